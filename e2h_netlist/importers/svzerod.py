@@ -1,0 +1,1338 @@
+"""svZeroDSolver configurations (JSON) translated into netlists.
+
+svZeroDSolver (SimVascular's 0D solver) describes a model as blocks (vessels, junctions,
+boundary conditions, chambers, valves) joined at *nodes*: every connection ``A -> B`` is one
+node named ``A:B`` that carries one pressure (``pressure:A:B``) and one flow
+(``flow:A:B``, positive from A to B). Each block relates the pressures and flows of its
+nodes by its own law. This module writes each block's law as netlist elements
+(docs/svzerod-import.md has each law as read from svZeroDSolver's source beside its
+translation), joins them at netlist nodes named ``A__B``, and records how svZeroDSolver
+names every result so that its output and ours can be compared name by name
+(:class:`NameMap`, both ways).
+
+What is translated exactly and nothing else: a block type, a parameter or an option that is
+not supported is one error naming the block and its type. Tables keep svZeroDSolver's
+semantics: linear interpolation, periodic with period ``t[-1] - t[0]``, evaluated at
+``fmod(t, period)`` (for a table whose first time is not 0 this extrapolates the first
+segment before ``t[0]``, as svZeroDSolver does; the netlist table then starts at 0).
+The initial state is the config's ``initial_condition`` or, when ``steady_initial`` is on
+(svZeroDSolver's default), the state its steady initialisation converges to: the operating
+point with every time-varying input at the mean of its samples, capacitors open and
+inductors shorted, solved here directly.
+
+Elements the core may not run yet are written as the contract has them (CONTRACT.md
+section 4): a stenosis coefficient gives a ``stenosis`` element, a tanh valve a resistor
+whose R depends on the pressures at its ends.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+import yaml
+
+from ..errors import NetlistError
+
+GROUND = "ground"
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+_RESERVED = {"t", "pi", "e", "P", "sin", "cos", "tan", "exp", "log", "sqrt", "abs", "tanh",
+             "min", "max", "where", "laplace_tube", "starling_tube"}
+
+# dimensions as exponents of (pressure, volume, time)
+PRESSURE, VOLUME, TIME, FLOW = (1, 0, 0), (0, 1, 0), (0, 0, 1), (0, 1, -1)
+RESISTANCE, COMPLIANCE, INERTANCE = (1, -1, 1), (-1, 1, 0), (1, -1, 2)
+STENOSIS, ELASTANCE, PER_PRESSURE, NONE = (1, -2, 2), (1, -1, 0), (-1, 0, 0), (0, 0, 0)
+
+UNIT_SYSTEMS = {  # --units NAME: the netlist's unit system; svZeroDSolver models are CGS
+    "cgs": ("dyn/cm**2", "cm**3", "s"),
+    "mmHg": ("mmHg", "ml", "s"),
+}
+
+
+def _fail(where: str, message: str):
+    raise NetlistError(f"{where}: {message}")
+
+
+# --- the result names --------------------------------------------------------------------
+@dataclass
+class NameEntry:
+    """One svZeroDSolver result: our kind (P, Q or V), the signed sum of our names that
+    equals it, and the factor from our units to svZeroDSolver's."""
+
+    kind: str
+    terms: dict[str, float]
+    scale: float = 1.0
+
+    @property
+    def netlist_name(self) -> str | None:
+        """``P[node]``, ``Q[element]`` or ``V[element]`` when it is one of ours alone."""
+        if len(self.terms) == 1:
+            (name, sign), = self.terms.items()
+            if sign == 1.0:
+                return f"{self.kind}[{name}]"
+        return None
+
+    @property
+    def expression(self) -> str:
+        parts = []
+        for name, sign in self.terms.items():
+            parts.append(("- " if sign < 0 else "+ ") + f"{self.kind}[{name}]")
+        text = " ".join(parts)
+        return text[2:] if text.startswith("+ ") else text
+
+
+@dataclass
+class NameMap:
+    """svZeroDSolver's result names (``pressure:A:B``, ``flow:A:B``, ``Vc:LV``, ...) and ours."""
+
+    entries: dict[str, NameEntry] = field(default_factory=dict)
+    missing: dict[str, str] = field(default_factory=dict)  # svZeroDSolver name -> why
+
+    def __contains__(self, svz_name: str) -> bool:
+        return svz_name in self.entries
+
+    def __iter__(self):
+        return iter(self.entries)
+
+    def __len__(self):
+        return len(self.entries)
+
+    def entry(self, svz_name: str) -> NameEntry:
+        if svz_name not in self.entries:
+            why = self.missing.get(svz_name)
+            raise KeyError(f"{svz_name!r}: {why}" if why else
+                           f"{svz_name!r} is not a result name of this model")
+        return self.entries[svz_name]
+
+    def to_netlist(self, svz_name: str) -> str:
+        """Our name for an svZeroDSolver result, or the signed sum of ours that equals it."""
+        e = self.entry(svz_name)
+        return e.netlist_name or e.expression
+
+    def to_svzerod(self, netlist_name: str) -> list[str]:
+        """Every svZeroDSolver result that is exactly this one of ours (``P[node]``, ...)."""
+        return [n for n, e in self.entries.items() if e.netlist_name == netlist_name]
+
+    def values(self, result, svz_name: str) -> np.ndarray:
+        """The svZeroDSolver result ``svz_name`` from one of our results, in its units."""
+        e = self.entry(svz_name)
+        table = {"P": result.P, "Q": result.Q, "V": result.V}[e.kind]
+        total = 0.0
+        for name, sign in e.terms.items():
+            total = total + sign * np.asarray(table[name], dtype=float)
+        return np.asarray(total, dtype=float) * e.scale
+
+    def frame(self, result, names=None):
+        """A pandas DataFrame: column ``time``, then one column per svZeroDSolver name."""
+        import pandas as pd
+        names = list(self.entries) if names is None else list(names)
+        data = {"time": np.asarray(result.t, dtype=float)}
+        for n in names:
+            data[n] = self.values(result, n)
+        return pd.DataFrame(data)
+
+    def rows(self) -> list[tuple[str, str]]:
+        return [(n, self.to_netlist(n)) for n in self.entries]
+
+
+# --- the import result -------------------------------------------------------------------
+@dataclass
+class SvZeroDImport:
+    """An imported svZeroDSolver model: the netlist, its result names and its run settings."""
+
+    mapping: dict
+    names: NameMap
+    simulation: dict
+    source: str | None = None
+    _netlist: object = None
+
+    def yaml(self) -> str:
+        """The netlist as YAML text (CONTRACT.md section 1)."""
+        head = f"# imported from svZeroDSolver configuration {self.source or '<mapping>'}\n"
+        return head + yaml.safe_dump(self.mapping, sort_keys=False, default_flow_style=None,
+                                     width=100)
+
+    @property
+    def netlist(self):
+        """The netlist, loaded and checked (raises :class:`NetlistError` as ``load`` does)."""
+        if self._netlist is None:
+            from ..netlist import load
+            self._netlist = load(self.yaml(), file=self.source and f"{self.source} (imported)")
+        return self._netlist
+
+    @property
+    def period(self) -> float:
+        return self.simulation["period"]
+
+    @property
+    def t_end(self) -> float:
+        """The end of svZeroDSolver's run: ``number_of_cardiac_cycles`` periods."""
+        return self.simulation["t_end"]
+
+    def output_times(self, points_per_cycle: int | None = None) -> np.ndarray:
+        """The times of svZeroDSolver's output (absolute: the last cycle is not shifted)."""
+        s = self.simulation
+        pts = points_per_cycle or s["points_per_cycle"]
+        n_steps = (pts - 1) * s["cycles"] + 1
+        dt = s["period"] / (pts - 1)
+        t = dt * np.arange(n_steps)
+        if not s["output_all_cycles"]:
+            t = t[n_steps - pts:]
+        return t[::s["output_interval"]] if s["output_all_cycles"] else t
+
+
+def import_svzerod(config, units: str | None = None) -> SvZeroDImport:
+    """Translate an svZeroDSolver configuration (a JSON path or a dict) into a netlist.
+
+    ``units="mmHg"`` converts the model from svZeroDSolver's CGS units (dyn/cm², cm³, s) to
+    mmHg, ml and s; the name map converts back, so comparisons stay in svZeroDSolver's units.
+    """
+    source = None
+    if isinstance(config, (str, os.PathLike)):
+        source = os.fspath(config)
+        try:
+            with open(source, encoding="utf-8") as fh:
+                config = json.load(fh)
+        except OSError as exc:
+            raise NetlistError(f"{source}: cannot read the configuration: {exc}") from None
+        except json.JSONDecodeError as exc:
+            raise NetlistError(f"{source}:{exc.lineno}: not valid JSON: {exc.msg}") from None
+    if not isinstance(config, dict):
+        raise NetlistError(f"{source or '<config>'}: an svZeroDSolver configuration is a JSON "
+                           f"object, got {type(config).__name__}")
+    if units not in (None, "cgs", "mmHg"):
+        raise NetlistError(f"unknown unit system {units!r} (one of: cgs, mmHg)")
+    return _Translator(config, source or "<config>", units or "cgs").run()
+
+
+# --- activation functions ------------------------------------------------------------------
+def _two_hill_peak(T, tau1, tau2, m1, m2) -> float:
+    """svZeroDSolver's normalisation of the two-hill function: its largest value sampled
+    every 1e-5 s over one period."""
+    ts = np.arange(0.0, T, 1e-5)
+    with np.errstate(all="ignore"):
+        g1 = (ts / tau1) ** m1
+        g2 = (ts / tau2) ** m2
+        v = g1 / (1.0 + g1) / (1.0 + g2)
+    peak = float(np.nanmax(v)) if v.size else 0.0
+    return peak
+
+
+# --- the translator -----------------------------------------------------------------------
+@dataclass
+class _Block:
+    name: str
+    type: str
+    values: dict
+    where: str
+    ins: list = field(default_factory=list)    # svZeroDSolver nodes, this block downstream
+    outs: list = field(default_factory=list)   # svZeroDSolver nodes, this block upstream
+    extra: dict = field(default_factory=dict)  # e.g. the activation function
+    kind: str = ""                             # vessel, junction, bc, chamber, valve
+
+
+class _Translator:
+    def __init__(self, config: dict, source: str, units: str):
+        self.config = config
+        self.source = source
+        self.units = units
+        self.blocks: dict[str, _Block] = {}
+        self.connections: list[tuple[str, str]] = []
+        self.parent = {}                       # union-find over node keys
+        self.elements: dict[str, dict] = {}
+        self.el_nodes: dict[str, tuple] = {}   # element -> (key a, key b)
+        self.templates: dict[str, dict] = {}   # element -> field -> (format, keys)
+        self.values: dict[str, float] = {}     # parameters (converted)
+        self.signals: dict[str, dict] = {}
+        self.dc: list[tuple] = []
+        self.carriers: dict[str, dict] = {}
+        self.balances: list[tuple] = []
+        self.initial: list[tuple] = []         # (element, field, kind, data) for p0/q0/v0
+        self.internal_names: dict[str, tuple] = {}
+        self.has_chamber = False
+        self.coronaries = []
+        self._factor_cache = {}
+        self.period = None
+
+    # ---- helpers ----
+    def fail(self, message, block: _Block | None = None):
+        where = self.source if block is None else \
+            f"{self.source}: block '{block.name}' ({block.type})"
+        _fail(where, message)
+
+    def factor(self, dim) -> float:
+        """From svZeroDSolver's CGS to the netlist's units, for a quantity of dimension dim."""
+        if self.units == "cgs" or dim == NONE:
+            return 1.0
+        if dim not in self._factor_cache:
+            import pint
+            ureg = _registry()
+            src, dst = UNIT_SYSTEMS["cgs"], UNIT_SYSTEMS[self.units]
+
+            def unit(names):
+                return ureg.Quantity(1.0, "dimensionless") * math.prod(
+                    ureg.Quantity(1.0, n) ** k for n, k in zip(names, dim))
+            try:
+                self._factor_cache[dim] = float(unit(src).to(unit(dst).units).magnitude)
+            except pint.errors.DimensionalityError as exc:  # pragma: no cover - fixed tables
+                raise NetlistError(f"unit conversion failed: {exc}") from None
+        return self._factor_cache[dim]
+
+    def find(self, k):
+        self.parent.setdefault(k, k)
+        while self.parent[k] != k:
+            self.parent[k] = self.parent[self.parent[k]]
+            k = self.parent[k]
+        return k
+
+    def merge(self, a, b):
+        ra, rb = self.find(a), self.find(b)
+        if ra == rb:
+            return
+        if rb == GROUND:
+            ra, rb = rb, ra
+        self.parent[rb] = ra
+
+    def pname(self, block: _Block, key: str) -> str:
+        return _ident(f"{block.name}_{key}")
+
+    def number(self, block: _Block, key: str, dim, default=None, required=True) -> float:
+        vals = block.values
+        if key not in vals:
+            if default is not None or not required:
+                return default
+            self.fail(f"missing value {key!r}", block)
+        v = vals[key]
+        if isinstance(v, list):
+            if len(v) == 1:
+                v = v[0]
+            else:
+                self.fail(f"{key!r} varies in time here; only a constant is supported for it",
+                          block)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            self.fail(f"{key!r} must be a finite number, got {v!r}", block)
+        return float(v) * self.factor(dim)
+
+    def parameter(self, block: _Block, key: str, value: float) -> str:
+        name = self.pname(block, key)
+        if name in self.values or name in self.signals:
+            self.fail(f"its parameter name {name!r} collides with another one", block)
+        self.values[name] = value
+        return name
+
+    def quantity(self, block: _Block, key: str, dim, default=None):
+        """A value that may be a table over ``t``: (expression, mean of samples, is_table)."""
+        vals = block.values
+        if key not in vals:
+            if default is None:
+                self.fail(f"missing value {key!r}", block)
+            return self.parameter(block, key, default), default, False
+        v = vals[key]
+        if isinstance(v, list) and len(v) > 1:
+            t = vals.get("t")
+            if not isinstance(t, list) or len(t) != len(v):
+                self.fail(f"{key!r} is a table: 't' must be a list of as many times", block)
+            try:
+                tt = np.array(t, dtype=float)
+                vv = np.array(v, dtype=float) * self.factor(dim)
+            except (TypeError, ValueError):
+                self.fail(f"{key!r} and 't' must be lists of numbers", block)
+            if not (np.all(np.isfinite(tt)) and np.all(np.isfinite(vv))):
+                self.fail(f"{key!r} and 't' must be finite", block)
+            if np.any(np.diff(tt) <= 0):
+                self.fail("'t' must be strictly increasing", block)
+            period = float(tt[-1] - tt[0])
+            self.set_period(period, block)
+            tk, vk = _svzerod_table(tt, vv)
+            name = self.pname(block, key)
+            if name in self.values or name in self.signals:
+                self.fail(f"its signal name {name!r} collides with another one", block)
+            self.signals[name] = {"table": {"t": [float(x) for x in tk],
+                                            "value": [float(x) for x in vk]},
+                                  "periodic": True}
+            return name, float(np.mean(vv)), True  # svZeroDSolver's steady value: sample mean
+        value = self.number(block, key, dim)
+        return self.parameter(block, key, value), value, False
+
+    def set_period(self, period, block):
+        if self.period is None:
+            self.period = period
+        elif abs(self.period - period) > 1e-12 * max(1.0, period):
+            self.fail(f"its table period {period:g} differs from the model's cardiac cycle "
+                      f"period {self.period:g} (svZeroDSolver refuses this too)", block)
+
+    def element(self, name, type_, a, b, block, **fields):
+        if name in self.elements:
+            self.fail(f"its element name {name!r} collides with another one", block)
+        self.elements[name] = {"type": type_, "nodes": None, **fields}
+        self.el_nodes[name] = (a, b)
+        return name
+
+    def series(self, block, tag, a, b, R, S=0.0, rname=None, sname=None):
+        """A resistance (with a stenosis coefficient) from key a to key b; merges a and b
+        when both are 0. Returns the element (or None)."""
+        if R < 0:
+            self.fail(f"resistance must not be negative, got {R:g}", block)
+        if R == 0 and S == 0:
+            self.merge(a, b)
+            return None
+        el = _ident(f"{block.name}_{tag}")
+        if S != 0:
+            self.element(el, "stenosis", a, b, block,
+                         R=self.parameter(block, rname, R), S=self.parameter(block, sname, S))
+            self.dc.append(("ST", el, a, b, R, S))
+        else:
+            self.element(el, "resistor", a, b, block, R=self.parameter(block, rname, R))
+            self.dc.append(("R", el, a, b, R))
+        return el
+
+    def pd_node(self, block, key, optional=False):
+        """The node at a distal pressure: ground when it is constant 0, else a source."""
+        if key not in block.values:
+            if optional:
+                return GROUND
+            self.fail(f"missing value {key!r}", block)
+        expr, mean, is_table = self.quantity(block, key, PRESSURE)
+        if not is_table and self.values[expr] == 0.0:
+            del self.values[expr]
+            return GROUND
+        node = f"{block.name}#{key}"
+        el = _ident(f"{block.name}_{key}")
+        self.element(el, "pressure_source", node, GROUND, block, P=expr)
+        self.dc.append(("PS", el, node, GROUND, mean))
+        return node
+
+    def carry(self, node, el, sign=1.0):
+        self.carriers.setdefault(node, {el: sign})
+
+    # ---- reading the configuration ----
+    def run(self) -> SvZeroDImport:
+        cfg = self.config
+        known = {"simulation_parameters", "vessels", "junctions", "boundary_conditions",
+                 "chambers", "valves", "initial_condition", "description",
+                 "closed_loop_blocks", "external_solver_coupling_blocks",
+                 "initial_condition_d"}
+        for key in cfg:
+            if key.startswith("_"):
+                continue
+            if key not in known:
+                self.fail(f"unknown top-level key {key!r}")
+        if cfg.get("closed_loop_blocks"):
+            b = cfg["closed_loop_blocks"][0]
+            self.fail(f"closed-loop block '{b.get('name', '?')}' "
+                      f"({b.get('closed_loop_type', '?')}) is not supported: its atria have a "
+                      "volume-dependent passive pressure and its valves inertances that clamp "
+                      "to zero flow, neither of which a netlist element expresses")
+        if cfg.get("external_solver_coupling_blocks"):
+            self.fail("external_solver_coupling_blocks (coupled 3D-0D runs) are not supported")
+        if "initial_condition_d" in cfg:
+            self.fail("initial_condition_d (initial time derivatives) is not supported: an ODE "
+                      "takes its derivatives from the state")
+        sim = self.read_simulation(cfg.get("simulation_parameters"))
+        self.read_blocks(cfg)
+        for a, b in self.connections:
+            node = f"{a}:{b}"
+            self.blocks[a].outs.append(node)
+            self.blocks[b].ins.append(node)
+        for blk in self.blocks.values():
+            self.translate(blk)
+        if self.period is None:
+            self.period = sim["cardiac_period"] or 1.0
+        elif sim["cardiac_period"] and abs(sim["cardiac_period"] - self.period) > 1e-12:
+            self.fail(f"cardiac_period {sim['cardiac_period']:g} differs from the period of "
+                      f"the tables {self.period:g}")
+        for b in self.chamber_blocks:
+            self.chamber_law(b)
+        nodes = self.node_names()
+        self.initial_state(sim, nodes)
+        self.fuse_capacitors(nodes)
+        mapping = self.mapping(nodes, sim)
+        names = self.name_map(nodes)
+        period = self.period
+        sim.update(period=period, t_end=period * sim["cycles"])
+        return SvZeroDImport(mapping, names, sim, None if self.source == "<config>"
+                             else self.source)
+
+    def read_simulation(self, sp):
+        if not isinstance(sp, dict):
+            self.fail("simulation_parameters is missing (svZeroDSolver requires it)")
+        allowed = {"number_of_cardiac_cycles", "number_of_time_pts_per_cardiac_cycle",
+                   "absolute_tolerance", "maximum_nonlinear_iterations", "steady_initial",
+                   "rho_infty", "output_variable_based", "output_interval", "output_mean_only",
+                   "output_derivative", "output_all_cycles", "cardiac_period"}
+        for key in sp:
+            if key.startswith("_"):
+                continue
+            if key == "coupled_simulation" and not sp[key]:
+                continue
+            if key in ("use_cycle_to_cycle_error", "sim_cycle_to_cycle_percent_error",
+                       "coupled_simulation", "number_of_time_pts", "external_step_size"):
+                self.fail(f"simulation parameter {key!r} is not supported (the run length "
+                          "must be a fixed number of cycles)")
+            if key not in allowed:
+                self.fail(f"unknown simulation parameter {key!r}")
+        try:
+            cycles = int(sp["number_of_cardiac_cycles"])
+            pts = int(sp["number_of_time_pts_per_cardiac_cycle"])
+        except (KeyError, TypeError, ValueError):
+            self.fail("simulation_parameters needs number_of_cardiac_cycles and "
+                      "number_of_time_pts_per_cardiac_cycle")
+        if cycles < 1 or pts < 2:
+            self.fail("number_of_cardiac_cycles must be at least 1 and "
+                      "number_of_time_pts_per_cardiac_cycle at least 2")
+        period = sp.get("cardiac_period", 0.0) or 0.0
+        if period:
+            period = float(period) * self.factor(TIME)
+        return {"cycles": cycles, "points_per_cycle": pts,
+                "steady_initial": bool(sp.get("steady_initial", True)),
+                "output_all_cycles": bool(sp.get("output_all_cycles", False)),
+                "output_interval": int(sp.get("output_interval", 1)),
+                "cardiac_period": float(period),
+                "absolute_tolerance": float(sp.get("absolute_tolerance", 1e-8)),
+                "rho_infty": float(sp.get("rho_infty", 0.5))}
+
+    def add_block(self, name, type_, values, kind, where, extra=None):
+        if not isinstance(name, str) or not name:
+            _fail(self.source, f"{where}: a block without a name")
+        if name in self.blocks:
+            _fail(self.source, f"{where}: block name {name!r} is used twice")
+        if not isinstance(values, dict):
+            _fail(self.source, f"block '{name}' ({type_}): its values must be an object")
+        self.blocks[name] = _Block(name, type_, values, where, kind=kind, extra=extra or {})
+
+    def read_blocks(self, cfg):
+        vessel_ids = {}
+        for i, v in enumerate(cfg.get("vessels") or []):
+            name = v.get("vessel_name")
+            self.add_block(name, v.get("zero_d_element_type"), v.get("zero_d_element_values",
+                                                                     {}), "vessel",
+                           f"vessels[{i}]")
+            vessel_ids[v.get("vessel_id")] = name
+        for i, bc in enumerate(cfg.get("boundary_conditions") or []):
+            self.add_block(bc.get("bc_name"), bc.get("bc_type"), bc.get("bc_values", {}), "bc",
+                           f"boundary_conditions[{i}]")
+        for i, v in enumerate(cfg.get("vessels") or []):
+            bcs = v.get("boundary_conditions") or {}
+            name = v.get("vessel_name")
+            for side in bcs:
+                if side not in ("inlet", "outlet"):
+                    _fail(self.source, f"vessel '{name}': unknown boundary condition side "
+                                       f"{side!r}")
+            if "inlet" in bcs:
+                self.connect(bcs["inlet"], name, f"vessel '{name}'")
+            if "outlet" in bcs:
+                self.connect(name, bcs["outlet"], f"vessel '{name}'")
+        for i, j in enumerate(cfg.get("junctions") or []):
+            name = j.get("junction_name")
+            self.add_block(name, j.get("junction_type"), j.get("junction_values", {}),
+                           "junction", f"junctions[{i}]")
+            if "inlet_vessels" in j and "outlet_vessels" in j:
+                ins = [vessel_ids.get(k) for k in j["inlet_vessels"]]
+                outs = [vessel_ids.get(k) for k in j["outlet_vessels"]]
+                if None in ins or None in outs:
+                    _fail(self.source, f"junction '{name}': it names a vessel id that no "
+                                       "vessel has")
+            elif "inlet_blocks" in j and "outlet_blocks" in j:
+                ins, outs = j["inlet_blocks"], j["outlet_blocks"]
+            else:
+                _fail(self.source, f"junction '{name}': needs inlet_vessels and "
+                                   "outlet_vessels, or inlet_blocks and outlet_blocks")
+            self._junction_links = getattr(self, "_junction_links", [])
+            self._junction_links += [(u, name) for u in ins] + [(name, d) for d in outs]
+        self.chamber_blocks = []
+        for i, c in enumerate(cfg.get("chambers") or []):
+            extra = {"activation_function": c.get("activation_function")}
+            self.add_block(c.get("name"), c.get("type"), c.get("values", {}), "chamber",
+                           f"chambers[{i}]", extra)
+        for i, v in enumerate(cfg.get("valves") or []):
+            params = dict(v.get("params") or {})
+            up, down = params.pop("upstream_block", None), params.pop("downstream_block", None)
+            self.add_block(v.get("name"), v.get("type"), params, "valve", f"valves[{i}]")
+            self._valve_links = getattr(self, "_valve_links", [])
+            self._valve_links += [(up, v.get("name")), (v.get("name"), down)]
+        for a, b in getattr(self, "_junction_links", []) + getattr(self, "_valve_links", []):
+            self.connect(a, b, f"block '{a if b in self.blocks else b}'")
+
+    def connect(self, a, b, where):
+        for n in (a, b):
+            if n not in self.blocks:
+                _fail(self.source, f"{where}: it is connected to {n!r}, which no block is "
+                                   "named")
+        self.connections.append((a, b))
+
+    # ---- the block laws ----
+    def translate(self, b: _Block):
+        handler = _HANDLERS.get((b.kind, b.type))
+        if handler is None:
+            supported = sorted(t for k, t in _HANDLERS if k == b.kind)
+            self.fail(f"block type {b.type!r} is not supported as a {b.kind} "
+                      f"(supported: {', '.join(supported)})", b)
+        allowed = _ALLOWED.get(b.type)
+        if allowed is not None:
+            for key in b.values:
+                if key.startswith("_") or key in allowed:
+                    continue
+                self.fail(f"unknown or unsupported value {key!r}", b)
+        if not b.ins and not b.outs:
+            self.fail("it is connected to nothing", b)
+        handler(self, b)
+
+    def ports(self, b, n_in, n_out):
+        if (n_in is not None and len(b.ins) != n_in) or (n_out is not None and
+                                                        len(b.outs) != n_out):
+            self.fail(f"expected {n_in if n_in is not None else 'any number of'} inlet(s) and "
+                      f"{n_out if n_out is not None else 'any number of'} outlet(s), found "
+                      f"{len(b.ins)} and {len(b.outs)}", b)
+
+    def vessel(self, b: _Block):
+        self.ports(b, 1, 1)
+        a, z = b.ins[0], b.outs[0]
+        R = self.number(b, "R_poiseuille", RESISTANCE)
+        C = self.number(b, "C", COMPLIANCE, 0.0)
+        L = self.number(b, "L", INERTANCE, 0.0)
+        S = self.number(b, "stenosis_coefficient", STENOSIS, 0.0)
+        if C < 0 or L < 0:
+            self.fail("C and L must not be negative", b)
+        mid = f"{b.name}#c"
+        el_r = self.series(b, "R", a, mid, R, S, "R_poiseuille", "stenosis_coefficient")
+        if el_r:
+            self.carry(a, el_r)
+        extra = {}
+        if C > 0:
+            el_c = self.element(_ident(f"{b.name}_C"), "capacitor", mid, GROUND, b,
+                                C=self.parameter(b, "C", C))
+            self.initial.append((el_c, "p0", "vessel_c", (a, R, S)))
+            extra[el_c] = 1.0
+        if L > 0:
+            el_l = self.element(_ident(f"{b.name}_L"), "inductor", mid, z, b,
+                                L=self.parameter(b, "L", L))
+            self.carry(z, el_l)
+            self.initial.append((el_l, "q0", "flow", z))
+            self.dc.append(("SH", el_l, mid, z))
+        else:
+            self.merge(mid, z)
+        self.balances.append(([a], [z], extra))
+
+    def vessel_crl(self, b: _Block):
+        self.ports(b, 1, 1)
+        a, z = b.ins[0], b.outs[0]
+        R = self.number(b, "R_poiseuille", RESISTANCE)
+        C = self.number(b, "C", COMPLIANCE, 0.0)
+        L = self.number(b, "L", INERTANCE, 0.0)
+        S = self.number(b, "stenosis_coefficient", STENOSIS, 0.0)
+        if C < 0 or L < 0:
+            self.fail("C and L must not be negative", b)
+        extra = {}
+        if C > 0:
+            el_c = self.element(_ident(f"{b.name}_C"), "capacitor", a, GROUND, b,
+                                C=self.parameter(b, "C", C))
+            self.initial.append((el_c, "p0", "pressure", a))
+            extra[el_c] = 1.0
+        mid = f"{b.name}#c"
+        el_r = self.series(b, "R", a, mid, R, S, "R_poiseuille", "stenosis_coefficient")
+        if el_r:
+            self.carry(z, el_r)
+        if L > 0:
+            el_l = self.element(_ident(f"{b.name}_L"), "inductor", mid, z, b,
+                                L=self.parameter(b, "L", L))
+            self.carry(z, el_l)
+            self.initial.append((el_l, "q0", "flow", z))
+            self.dc.append(("SH", el_l, mid, z))
+        else:
+            self.merge(mid, z)
+        self.balances.append(([a], [z], extra))
+
+    def normal_junction(self, b: _Block):
+        if not b.ins or not b.outs:
+            self.fail("a junction needs at least one inlet and one outlet", b)
+        first = b.ins[0]
+        for n in b.ins[1:] + b.outs:
+            self.merge(first, n)
+        self.balances.append((list(b.ins), list(b.outs), {}))
+
+    def lists(self, b, key, n, dim, required=True):
+        v = b.values.get(key)
+        if v is None:
+            if required:
+                self.fail(f"missing value {key!r} (a list, one per outlet)", b)
+            return [0.0] * n
+        if not isinstance(v, list) or len(v) != n:
+            self.fail(f"{key!r} must be a list of {n} numbers, one per "
+                      f"{'inlet and outlet' if b.type == 'resistive_junction' else 'outlet'}",
+                      b)
+        out = []
+        for x in v:
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                self.fail(f"{key!r} must hold finite numbers, got {x!r}", b)
+            out.append(float(x) * self.factor(dim))
+        return out
+
+    def vessel_junction(self, b: _Block):
+        self.ports(b, 1, None)
+        if not b.outs:
+            self.fail("a junction needs at least one outlet", b)
+        a, n = b.ins[0], len(b.outs)
+        Rs = self.lists(b, "R_poiseuille", n, RESISTANCE)
+        Ls = self.lists(b, "L", n, INERTANCE, required=False)
+        Ss = self.lists(b, "stenosis_coefficient", n, STENOSIS, required=False)
+        for i, z in enumerate(b.outs):
+            R, L, S = Rs[i], Ls[i], Ss[i]
+            if L < 0:
+                self.fail("L must not be negative", b)
+            mid = f"{b.name}#{i}"
+            tag = f"{i}"
+            el_r = self.series(b, f"R{tag}", a, mid, R, S, f"R_poiseuille_{i}",
+                               f"stenosis_coefficient_{i}")
+            if el_r:
+                self.carry(z, el_r)
+            if L > 0:
+                el_l = self.element(_ident(f"{b.name}_L{tag}"), "inductor", mid, z, b,
+                                    L=self.parameter(b, f"L_{i}", L))
+                self.carry(z, el_l)
+                self.initial.append((el_l, "q0", "flow", z))
+                self.dc.append(("SH", el_l, mid, z))
+            else:
+                self.merge(mid, z)
+        self.balances.append(([a], list(b.outs), {}))
+
+    def resistive_junction(self, b: _Block):
+        if not b.ins or not b.outs:
+            self.fail("a junction needs at least one inlet and one outlet", b)
+        ports = b.ins + b.outs
+        Rs = self.lists(b, "R", len(ports), RESISTANCE)
+        c = f"{b.name}#c"
+        for i, (node, R) in enumerate(zip(ports, Rs)):
+            if i < len(b.ins):
+                el = self.series(b, f"R{i}", node, c, R, rname=f"R_{i}")
+            else:
+                el = self.series(b, f"R{i}", c, node, R, rname=f"R_{i}")
+            if el:
+                self.carry(node, el)
+        self.balances.append((list(b.ins), list(b.outs), {}))
+
+    def bc_side(self, b: _Block, allowed=("inlet", "outlet")):
+        if len(b.ins) + len(b.outs) != 1:
+            self.fail(f"a boundary condition connects to exactly one block, found "
+                      f"{len(b.ins) + len(b.outs)}", b)
+        side = "outlet" if b.ins else "inlet"
+        if side not in allowed:
+            self.fail(f"it is only supported at an outlet (its law with the inflow sign of "
+                      f"an inlet is not a physical {b.type.lower()})", b)
+        return side, (b.ins or b.outs)[0]
+
+    def flow_bc(self, b: _Block):
+        side, node = self.bc_side(b)
+        expr, mean, _ = self.quantity(b, "Q", FLOW)
+        el = _ident(f"{b.name}")
+        if side == "inlet":
+            self.element(el, "flow_source", GROUND, node, b, Q=expr)
+            self.dc.append(("QS", el, GROUND, node, mean))
+        else:
+            self.element(el, "flow_source", node, GROUND, b, Q=expr)
+            self.dc.append(("QS", el, node, GROUND, mean))
+        self.carry(node, el)
+
+    def pressure_bc(self, b: _Block):
+        side, node = self.bc_side(b)
+        expr, mean, _ = self.quantity(b, "P", PRESSURE)
+        el = _ident(f"{b.name}")
+        if side == "inlet":  # oriented into the model: its flow is the svZeroDSolver flow
+            self.element(el, "pressure_source", GROUND, node, b, P=f"-{expr}")
+            self.dc.append(("PS", el, GROUND, node, -mean))
+        else:
+            self.element(el, "pressure_source", node, GROUND, b, P=expr)
+            self.dc.append(("PS", el, node, GROUND, mean))
+        self.carry(node, el)
+
+    def resistance_bc(self, b: _Block):
+        _, node = self.bc_side(b, ("outlet",))
+        expr, mean, is_table = self.quantity(b, "R", RESISTANCE)
+        pd = self.pd_node(b, "Pd")
+        el = _ident(f"{b.name}_R")
+        if not is_table and self.values[expr] <= 0:
+            self.fail(f"R must be positive, got {self.values[expr]:g}", b)
+        self.element(el, "resistor", node, pd, b, R=expr)
+        self.dc.append(("R", el, node, pd, mean))
+        self.carry(node, el)
+
+    def rcr_bc(self, b: _Block):
+        _, node = self.bc_side(b, ("outlet",))
+        Rp = self.number(b, "Rp", RESISTANCE)
+        C = self.number(b, "C", COMPLIANCE)
+        Rd = self.number(b, "Rd", RESISTANCE)
+        pd = self.pd_node(b, "Pd", optional=True)
+        c = f"{b.name}#c"
+        el_p = self.series(b, "Rp", node, c, Rp, rname="Rp")
+        if el_p:
+            self.carry(node, el_p)
+        if C <= 0:
+            self.fail(f"C must be positive, got {C:g}", b)
+        el_c = self.element(_ident(f"{b.name}_C"), "capacitor", c, GROUND, b,
+                            C=self.parameter(b, "C", C))
+        self.initial.append((el_c, "p0", "internal", f"pressure_c:{b.name}"))
+        self.internal_names[f"pressure_c:{b.name}"] = ("P", c)
+        if Rd <= 0:
+            self.fail(f"Rd must be positive, got {Rd:g}", b)
+        self.series(b, "Rd", c, pd, Rd, rname="Rd")
+
+    def coronary_bc(self, b: _Block):
+        _, node = self.bc_side(b, ("outlet",))
+        Ra = self.number(b, "Ra1", RESISTANCE)
+        Ram = self.number(b, "Ra2", RESISTANCE)
+        Rv = self.number(b, "Rv1", RESISTANCE)
+        Ca = self.number(b, "Ca", COMPLIANCE)
+        Cim = self.number(b, "Cc", COMPLIANCE)
+        if Ca <= 0 or Cim <= 0 or Rv <= 0:
+            self.fail("Ca, Cc and Rv1 must be positive", b)
+        a, m = f"{b.name}#a", f"{b.name}#m"
+        el = self.series(b, "Ra1", node, a, Ra, rname="Ra1")
+        if el:
+            self.carry(node, el)
+        el_ca = self.element(_ident(f"{b.name}_Ca"), "capacitor", a, GROUND, b,
+                             C=self.parameter(b, "Ca", Ca))
+        self.initial.append((el_ca, "p0", "vessel_c", (node, Ra, 0.0)))
+        self.series(b, "Ra2", a, m, Ram, rname="Ra2")
+        pim = self.pd_node(b, "Pim")
+        el_cim = self.element(_ident(f"{b.name}_Cc"), "capacitor", m, pim, b,
+                              C=self.parameter(b, "Cc", Cim))
+        self.initial.append((el_cim, "p0", "coronary", None))
+        self.coronaries.append(b)
+        pv = self.pd_node(b, "P_v")
+        self.series(b, "Rv1", m, pv, Rv, rname="Rv1")
+
+    def closed_loop_rcr(self, b: _Block):
+        self.ports(b, 1, 1)
+        if b.values.get("closed_loop_outlet"):
+            self.fail("closed_loop_outlet (an outlet into a ClosedLoopHeartAndPulmonary "
+                      "block) is not supported", b)
+        a, z = b.ins[0], b.outs[0]
+        Rp = self.number(b, "Rp", RESISTANCE)
+        C = self.number(b, "C", COMPLIANCE)
+        Rd = self.number(b, "Rd", RESISTANCE)
+        if C <= 0:
+            self.fail(f"C must be positive, got {C:g}", b)
+        c = f"{b.name}#c"
+        el = self.series(b, "Rp", a, c, Rp, rname="Rp")
+        if el:
+            self.carry(a, el)
+        el_c = self.element(_ident(f"{b.name}_C"), "capacitor", c, GROUND, b,
+                            C=self.parameter(b, "C", C))
+        self.initial.append((el_c, "p0", "internal", f"P_c:{b.name}"))
+        self.internal_names[f"P_c:{b.name}"] = ("P", c)
+        el = self.series(b, "Rd", c, z, Rd, rname="Rd")
+        if el:
+            self.carry(z, el)
+        self.balances.append(([a], [z], {el_c: 1.0}))
+
+    def chamber(self, b: _Block):
+        if not b.ins or not b.outs:
+            self.fail("a chamber needs at least one inlet and one outlet", b)
+        self.has_chamber = True
+        node = b.ins[0]
+        for n in b.ins[1:]:
+            self.merge(node, n)
+        if b.type == "LinearElastanceChamber":
+            for n in b.outs:
+                self.merge(node, n)
+            extra_out = {}
+        else:  # ChamberElastanceInductor: the inductor leads from the chamber to its outlet
+            self.ports(b, None, 1)
+            L = self.number(b, "Impedance", INERTANCE)
+            z = b.outs[0]
+            if L > 0:
+                el_l = self.element(_ident(f"{b.name}_L"), "inductor", node, z, b,
+                                    L=self.parameter(b, "Impedance", L))
+                self.carry(z, el_l)
+                self.initial.append((el_l, "q0", "flow", z))
+                self.dc.append(("SH", el_l, node, z))
+            else:
+                self.merge(node, z)
+        el = _ident(f"{b.name}")
+        self.element(el, "chamber", node, GROUND, b)  # E, V0 once the period is known
+        self.initial.append((el, "v0", "internal", f"Vc:{b.name}"))
+        self.internal_names[f"Vc:{b.name}"] = ("V", el)
+        self.balances.append((list(b.ins), list(b.outs), {el: 1.0}))
+        self.chamber_blocks.append(b)
+
+    def chamber_law(self, b: _Block):
+        """E(t) and the rest volume of a chamber, from its activation function."""
+        act = self.activation(b)
+        el = _ident(b.name)
+        if b.type == "LinearElastanceChamber":
+            emax = self.parameter(b, "Emax", self.number(b, "Emax", ELASTANCE))
+            epass = self.parameter(b, "Epass", self.number(b, "Epass", ELASTANCE))
+            vrest = self.parameter(b, "Vrest", self.number(b, "Vrest", VOLUME))
+            self.signals[self.pname(b, "E")] = {"expr": f"{epass} + {emax}*{act}"}
+            self.elements[el].update(E=self.pname(b, "E"), V0=vrest)
+        else:
+            emax = self.parameter(b, "Emax", self.number(b, "Emax", ELASTANCE))
+            emin = self.parameter(b, "Emin", self.number(b, "Emin", ELASTANCE))
+            vrd = self.parameter(b, "Vrd", self.number(b, "Vrd", VOLUME))
+            vrs = self.parameter(b, "Vrs", self.number(b, "Vrs", VOLUME))
+            self.signals[self.pname(b, "E")] = {"expr": f"({emax} - {emin})*{act} + {emin}"}
+            self.signals[self.pname(b, "Vrest")] = {
+                "expr": f"(1 - {act})*({vrd} - {vrs}) + {vrs}"}
+            self.elements[el].update(E=self.pname(b, "E"), V0=self.pname(b, "Vrest"))
+
+    def activation(self, b: _Block) -> str:
+        af = b.extra.get("activation_function")
+        if not isinstance(af, dict) or "type" not in af:
+            self.fail("its activation_function (an object with a 'type') is missing", b)
+        kind = af["type"]
+        T = self.period
+        period = self.parameter(b, "T", T)
+
+        def num(key, dim=TIME):
+            if key not in af:
+                self.fail(f"activation_function {kind!r} needs {key!r}", b)
+            v = af[key]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                self.fail(f"activation_function {key!r} must be a finite number", b)
+            return float(v) * self.factor(dim)
+
+        allowed = {"half_cosine": {"t_active", "t_twitch"},
+                   "piecewise_cosine": {"contract_start", "relax_start", "contract_duration",
+                                        "relax_duration"},
+                   "two_hill": {"t_shift", "tau_1", "tau_2", "m1", "m2"}}
+        if kind not in allowed:
+            self.fail(f"activation_function type {kind!r} is not supported (supported: "
+                      f"{', '.join(allowed)})", b)
+        for key in af:
+            if key != "type" and not key.startswith("_") and key not in allowed[kind]:
+                self.fail(f"activation_function {kind!r}: unknown value {key!r}", b)
+        name = self.pname(b, "act")
+        if kind == "half_cosine":  # t in cycle; contraction time; half cosine up and down
+            ta = self.parameter(b, "t_active", num("t_active"))
+            tw = self.parameter(b, "t_twitch", num("t_twitch"))
+            tc = f"where(t % {period} >= {ta}, t % {period} - {ta}, 0)"
+            expr = f"where({tc} <= {tw}, 0.5 - 0.5*cos(2*pi*({tc})/{tw}), 0)"
+        elif kind == "piecewise_cosine":  # C's fmod: negative before the first start
+            cs = self.parameter(b, "contract_start", num("contract_start"))
+            rs = self.parameter(b, "relax_start", num("relax_start"))
+            cd = self.parameter(b, "contract_duration", num("contract_duration"))
+            rd = self.parameter(b, "relax_duration", num("relax_duration"))
+            relax = (f"where(t >= {rs}, where((t - {rs}) % {period} < {rd}, "
+                     f"0.5*(1 + cos(pi*((t - {rs}) % {period})/{rd})), 0), 0)")
+            expr = (f"where(t >= {cs}, where((t - {cs}) % {period} < {cd}, "
+                    f"0.5*(1 - cos(pi*((t - {cs}) % {period})/{cd})), {relax}), {relax})")
+        else:  # two_hill, normalised by its sampled peak as svZeroDSolver does
+            vals = {k: num(k, NONE if k in ("m1", "m2") else TIME)
+                    for k in ("t_shift", "tau_1", "tau_2", "m1", "m2")}
+            if not (vals["tau_1"] > 0 and vals["tau_2"] > 0):
+                self.fail("two_hill needs tau_1 > 0 and tau_2 > 0", b)
+            if abs(vals["m1"]) > 64 or abs(vals["m2"]) > 64:
+                self.fail("two_hill exponents m1, m2 above 64 are not supported", b)
+            peak = _two_hill_peak(T, vals["tau_1"], vals["tau_2"], vals["m1"], vals["m2"])
+            if not (peak > 0 and math.isfinite(peak)):
+                self.fail("two_hill: its peak value over a period is not positive", b)
+            ts = self.parameter(b, "t_shift", vals["t_shift"])
+            t1 = self.parameter(b, "tau_1", vals["tau_1"])
+            t2 = self.parameter(b, "tau_2", vals["tau_2"])
+            norm = self.parameter(b, "two_hill_scale", 1.0 / peak)
+            self.signals[self.pname(b, "ts")] = {"expr": f"(t - {ts}) % {period}"}
+            s = self.pname(b, "ts")
+            g1 = f"({s}/{t1})**{_num(vals['m1'])}"
+            g2 = f"({s}/{t2})**{_num(vals['m2'])}"
+            expr = f"{norm}*({g1})/(1 + {g1})/(1 + {g2})"
+        self.signals[name] = {"expr": expr}
+        return name
+
+    def piecewise_valve(self, b: _Block):
+        self.ports(b, 1, 1)
+        a, z = b.ins[0], b.outs[0]
+        rmin = self.number(b, "Rmin", RESISTANCE)
+        rmax = self.number(b, "Rmax", RESISTANCE)
+        if not 0 < rmin < rmax:
+            self.fail(f"needs 0 < Rmin < Rmax, got Rmin = {rmin:g}, Rmax = {rmax:g}", b)
+        el = _ident(b.name)
+        self.element(el, "valve", a, z, b, R=self.parameter(b, "Rmin", rmin),
+                     R_closed=self.parameter(b, "Rmax", rmax))
+        self.dc.append(("VA", el, a, z, rmin, rmax))
+        self.carry(a, el)
+        self.carry(z, el)
+
+    def tanh_valve(self, b: _Block):
+        self.ports(b, 1, 1)
+        a, z = b.ins[0], b.outs[0]
+        rmin = self.number(b, "Rmin", RESISTANCE)
+        rmax = self.number(b, "Rmax", RESISTANCE)
+        k = self.number(b, "Steepness", PER_PRESSURE)
+        if not 0 < rmin <= rmax:
+            self.fail(f"needs 0 < Rmin <= Rmax, got Rmin = {rmin:g}, Rmax = {rmax:g}", b)
+        el = _ident(b.name)
+        p1, p2 = self.parameter(b, "Rmin", rmin), self.parameter(b, "Rmax", rmax)
+        pk = self.parameter(b, "Steepness", k)
+        self.element(el, "resistor", a, z, b)
+        self.templates[el] = {"R": (f"0.5*({p2} + {p1}) + 0.5*({p2} - {p1})*"
+                                    f"tanh({pk}*(P({{1}}) - P({{0}})))", (a, z))}
+        self.dc.append(("TV", el, a, z, rmin, rmax, k))
+        self.carry(a, el)
+        self.carry(z, el)
+
+    # ---- nodes, initial state, output ----
+    def node_names(self) -> dict:
+        """A netlist name for every node class: ``ground``, a junction's or chamber's name,
+        ``A__B`` for the svZeroDSolver node ``A:B``, ``block__x`` for a block's own."""
+        keys = set(self.parent)
+        for a, b in self.el_nodes.values():
+            keys.update((a, b))
+        self.find(GROUND)
+        classes = {}
+        for k in keys:
+            classes.setdefault(self.find(k), []).append(k)
+        names, used = {}, set()
+        for root, members in sorted(classes.items(), key=lambda kv: sorted(kv[1])[0]):
+            if self.find(GROUND) == root:
+                name = GROUND
+            else:
+                name = self.class_name(members)
+                base, i = name, 1
+                while name in used or name == GROUND:
+                    i += 1
+                    name = f"{base}_{i}"
+            used.add(name)
+            names[root] = name
+        return {k: names[self.find(k)] for k in keys}
+
+    def class_name(self, members) -> str:
+        for m in sorted(members):  # a junction or a chamber names the node it makes
+            if ":" in m:
+                a, b = m.split(":", 1)
+                if self.blocks[b].type in _NAMES_INLET_NODE:
+                    return _ident(b)
+                if self.blocks[a].type in _NAMES_OUTLET_NODE:
+                    return _ident(a)
+        svz = sorted(m for m in members if ":" in m)
+        if svz:
+            a, b = svz[0].split(":", 1)
+            return _ident(f"{a}__{b}")
+        blk, _, tag = sorted(members)[0].partition("#")
+        return _ident(f"{blk}__{tag}")
+
+    def initial_state(self, sim, nodes):
+        ic = self.config.get("initial_condition") or {}
+        if not isinstance(ic, dict):
+            self.fail("initial_condition must be an object")
+        if sim["steady_initial"]:
+            if self.has_chamber:
+                self.fail("steady_initial (svZeroDSolver's default) with a chamber is not "
+                          "supported: its steady iteration runs the chambers' activation; set "
+                          "\"steady_initial\": false and give an initial_condition")
+            state = self.steady_state(nodes)
+            for el, fname, _, _ in self.initial:
+                self.elements[el][fname] = float(state[el])
+            return
+        if self.coronaries:
+            b = self.coronaries[0]
+            self.fail("without steady_initial, its initial state is not reproducible: "
+                      "svZeroDSolver measures its volume_im from an offset taken at the "
+                      "initial state", b)
+        p_all, q_all = ic.get("pressure_all"), ic.get("flow_all")
+
+        def get(name):
+            if name in ic:
+                v = ic[name]
+            elif p_all is not None and (name.startswith("pressure:") or name.startswith("P_c:")):
+                v = p_all
+            elif q_all is not None and name.startswith("flow:"):
+                v = q_all
+            else:
+                return 0.0
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                self.fail(f"initial_condition {name!r} must be a number")
+            return float(v)
+
+        fp, fq, fv = self.factor(PRESSURE), self.factor(FLOW), self.factor(VOLUME)
+        for el, fname, kind, data in self.initial:
+            if kind == "pressure":
+                value = get(f"pressure:{data}") * fp
+            elif kind == "flow":
+                value = get(f"flow:{data}") * fq
+            elif kind == "vessel_c":  # the pressure after the resistance and stenosis
+                node, R, S = data
+                q = get(f"flow:{node}") * fq
+                value = get(f"pressure:{node}") * fp - (R + S * abs(q)) * q
+            else:  # an internal variable: pressure or volume
+                dim = VOLUME if data.startswith("Vc:") else PRESSURE
+                value = get(data) * self.factor(dim)
+            self.elements[el][fname] = value
+
+    def steady_state(self, nodes) -> dict:
+        """The operating point svZeroDSolver's steady initialisation converges to."""
+        from scipy.optimize import root
+
+        node_list = sorted({nodes[k] for e in self.dc for k in e[2:4]} - {GROUND})
+        idx = {n: i for i, n in enumerate(node_list)}
+        extra = [e for e in self.dc if e[0] in ("PS", "SH", "ST")]
+        xidx = {e[1]: len(node_list) + i for i, e in enumerate(extra)}
+        n = len(node_list) + len(extra)
+
+        def pr(x, key):
+            name = nodes[key]
+            return 0.0 if name == GROUND else x[idx[name]]
+
+        def flows(x):
+            out = {}
+            for e in self.dc:
+                kind, el, a, b = e[:4]
+                dp = pr(x, a) - pr(x, b)
+                if kind == "R":
+                    out[el] = dp / e[4]
+                elif kind == "VA":
+                    out[el] = dp / (e[4] if dp > 0 else e[5])
+                elif kind == "TV":
+                    R = 0.5 * (e[5] + e[4]) + 0.5 * (e[5] - e[4]) * math.tanh(e[6] * -dp)
+                    out[el] = dp / R
+                elif kind == "QS":
+                    out[el] = e[4]
+                else:
+                    out[el] = x[xidx[el]]
+            return out
+
+        def residual(x):
+            r = np.zeros(n)
+            q = flows(x)
+            for e in self.dc:
+                kind, el, a, b = e[:4]
+                for key, sign in ((a, 1.0), (b, -1.0)):
+                    name = nodes[key]
+                    if name != GROUND:
+                        r[idx[name]] += sign * q[el]
+                if kind in ("PS", "SH", "ST"):
+                    dp = pr(x, a) - pr(x, b)
+                    i = xidx[el]
+                    if kind == "PS":
+                        r[i] = dp - e[4]
+                    elif kind == "SH":
+                        r[i] = dp
+                    else:
+                        r[i] = dp - (e[4] + e[5] * abs(x[i])) * x[i]
+            return r
+
+        scale = max([1.0] + [abs(e[4]) for e in self.dc if e[0] in ("PS",)])
+        sol = root(residual, np.zeros(n), method="hybr", options={"xtol": 1e-13})
+        res = residual(sol.x) if n else np.zeros(0)
+        if n and not (np.all(np.isfinite(res)) and np.max(np.abs(res)) <= 1e-8 * scale):
+            self.fail("svZeroDSolver's steady initial state could not be found (a part of "
+                      "the model without a path for steady flow?): set \"steady_initial\": "
+                      "false and give an initial_condition")
+        x = sol.x
+        q = flows(x)
+        state = {}
+        for el, fname, kind, data in self.initial:
+            if fname == "q0":
+                state[el] = q[el]
+            else:
+                a, b = self.el_nodes[el]
+                state[el] = pr(x, a) - pr(x, b)
+        return state
+
+    def fuse_capacitors(self, nodes):
+        """Capacitors between the same two nodes become one (their C summed, their charge
+        kept): svZeroDSolver joins vessels whose capacitors then share a node, which is one
+        compliance; the netlist takes it once. Each one's flow is its share of the sum."""
+        groups: dict[tuple, list] = {}
+        for name, el in self.elements.items():
+            if el["type"] == "capacitor":
+                a, b = self.el_nodes[name]
+                groups.setdefault((nodes[a], nodes[b]), []).append(name)
+        self.alias = {}
+        for (na, nb), members in groups.items():
+            if len(members) < 2:
+                continue
+            caps = [self.values[self.elements[m]["C"]] for m in members]
+            total = sum(caps)
+            fused = _ident(f"{na}_C")
+            base, i = fused, 1
+            while fused in self.elements and fused not in members:
+                i += 1
+                fused = f"{base}_{i}"
+            p0 = sum(c * self.elements[m]["p0"] for c, m in zip(caps, members)) / total
+            keys = self.el_nodes[members[0]]
+            fields = {"type": "capacitor", "nodes": None,
+                      "C": " + ".join(self.elements[m]["C"] for m in members), "p0": p0}
+            for m, c in zip(members, caps):
+                del self.elements[m]
+                self.alias[m] = (fused, c / total)
+            self.elements[fused] = fields
+            self.el_nodes[fused] = keys
+
+    def mapping(self, nodes, sim) -> dict:
+        elements = {}
+        for name, el in self.elements.items():
+            a, b = self.el_nodes[name]
+            out = {"type": el["type"], "nodes": [nodes[a], nodes[b]]}
+            for k, v in el.items():
+                if k not in ("type", "nodes"):
+                    out[k] = v
+            for fname, (fmt, keys) in self.templates.get(name, {}).items():
+                out[fname] = fmt.format(*(nodes[k] for k in keys))
+            elements[name] = out
+        signals = {}
+        for name, s in self.signals.items():
+            signals[name] = s["expr"] if "expr" in s else {"table": s["table"],
+                                                          "periodic": True}
+        params = {"svzerod_period": self.period}
+        params.update(self.values)
+        units = "mmHg, ml, s" if self.units == "mmHg" else "svZeroDSolver's CGS: dyn/cm^2, " \
+            "cm^3, s"
+        out = {"name": _ident(os.path.splitext(os.path.basename(self.source))[0]
+                              if self.source != "<config>" else "svzerod_model"),
+               "description": f"imported from svZeroDSolver ({units}); "
+                              f"{sim['cycles']} cycles of {sim['points_per_cycle']} points",
+               "period": "svzerod_period",
+               "parameters": params}
+        if signals:
+            out["signals"] = signals
+        out["elements"] = elements
+        return out
+
+    def name_map(self, nodes) -> NameMap:
+        names = NameMap()
+        fp, fq, fv = self.factor(PRESSURE), self.factor(FLOW), self.factor(VOLUME)
+        flows = self.resolve_flows()
+        for a, b in self.connections:
+            node = f"{a}:{b}"
+            names.entries[f"pressure:{node}"] = NameEntry("P", {nodes[node]: 1.0}, 1.0 / fp)
+            if node in flows:
+                names.entries[f"flow:{node}"] = NameEntry("Q", flows[node], 1.0 / fq)
+            else:
+                names.missing[f"flow:{node}"] = "no element of the netlist carries this flow " \
+                                                "alone and no balance gives it"
+        for b in self.coronaries:
+            names.missing[f"volume_im:{b.name}"] = (
+                "svZeroDSolver measures it from an offset taken at the initial state; compare "
+                "the pressures instead")
+        for svz, (kind, key) in self.internal_names.items():
+            if kind == "P":
+                names.entries[svz] = NameEntry("P", {nodes[key]: 1.0}, 1.0 / fp)
+            else:
+                names.entries[svz] = NameEntry("V", {key: 1.0}, 1.0 / fv)
+        return names
+
+    def resolve_flows(self) -> dict:
+        """Each svZeroDSolver node's flow as a signed sum of element flows."""
+        flows = {n: dict(t) for n, t in self.carriers.items()}
+        alias = getattr(self, "alias", {})
+        balances = []
+        for ins, outs, extra in self.balances:
+            fixed: dict[str, float] = {}
+            for el, s in extra.items():
+                name, share = alias.get(el, (el, 1.0))
+                fixed[name] = fixed.get(name, 0.0) + s * share
+            balances.append((ins, outs, fixed))
+        changed = True
+        while changed:
+            changed = False
+            for ins, outs, extra in balances:
+                unknown = [n for n in ins + outs if n not in flows]
+                if len(unknown) != 1:
+                    continue
+                u = unknown[0]
+                sign_u = 1.0 if u in ins else -1.0
+                total: dict[str, float] = {}
+                # sign_u*Q(u) = sum(extra) - sum(ins others) + sum(outs others)
+                for el, s in extra.items():
+                    total[el] = total.get(el, 0.0) + s
+                for n in ins:
+                    if n != u:
+                        for el, s in flows[n].items():
+                            total[el] = total.get(el, 0.0) - s
+                for n in outs:
+                    if n != u:
+                        for el, s in flows[n].items():
+                            total[el] = total.get(el, 0.0) + s
+                flows[u] = {el: s * sign_u for el, s in total.items() if s != 0}
+                changed = True
+        return flows
+
+
+_NAMES_INLET_NODE = {"NORMAL_JUNCTION", "BloodVesselJunction", "LinearElastanceChamber",
+                     "ChamberElastanceInductor"}
+_NAMES_OUTLET_NODE = {"NORMAL_JUNCTION", "LinearElastanceChamber"}
+
+_HANDLERS = {
+    ("vessel", "BloodVessel"): _Translator.vessel,
+    ("vessel", "BloodVesselCRL"): _Translator.vessel_crl,
+    ("junction", "NORMAL_JUNCTION"): _Translator.normal_junction,
+    ("junction", "BloodVesselJunction"): _Translator.vessel_junction,
+    ("junction", "resistive_junction"): _Translator.resistive_junction,
+    ("bc", "FLOW"): _Translator.flow_bc,
+    ("bc", "PRESSURE"): _Translator.pressure_bc,
+    ("bc", "RESISTANCE"): _Translator.resistance_bc,
+    ("bc", "RCR"): _Translator.rcr_bc,
+    ("bc", "CORONARY"): _Translator.coronary_bc,
+    ("bc", "ClosedLoopRCR"): _Translator.closed_loop_rcr,
+    ("chamber", "LinearElastanceChamber"): _Translator.chamber,
+    ("chamber", "ChamberElastanceInductor"): _Translator.chamber,
+    ("valve", "PiecewiseValve"): _Translator.piecewise_valve,
+    ("valve", "ValveTanh"): _Translator.tanh_valve,
+}
+
+_ALLOWED = {
+    "BloodVessel": {"R_poiseuille", "C", "L", "stenosis_coefficient"},
+    "BloodVesselCRL": {"R_poiseuille", "C", "L", "stenosis_coefficient"},
+    "NORMAL_JUNCTION": set(),
+    "BloodVesselJunction": {"R_poiseuille", "L", "stenosis_coefficient"},
+    "resistive_junction": {"R"},
+    "FLOW": {"Q", "t"},
+    "PRESSURE": {"P", "t"},
+    "RESISTANCE": {"R", "Pd", "t"},
+    "RCR": {"Rp", "C", "Rd", "Pd"},
+    "CORONARY": {"Ra1", "Ra2", "Rv1", "Ca", "Cc", "Pim", "P_v", "t"},
+    "ClosedLoopRCR": {"Rp", "C", "Rd", "closed_loop_outlet"},
+    "LinearElastanceChamber": {"Emax", "Epass", "Vrest"},
+    "ChamberElastanceInductor": {"Emax", "Emin", "Vrd", "Vrs", "Impedance"},
+    "PiecewiseValve": {"Rmin", "Rmax"},
+    "ValveTanh": {"Rmin", "Rmax", "Steepness"},
+}
+
+
+def _svzerod_table(t: np.ndarray, v: np.ndarray):
+    """Knots of svZeroDSolver's periodic table on [0, period]: it evaluates at fmod(t, T)
+    with T = t[-1] - t[0] and extrapolates the first segment below t[0]."""
+    T = t[-1] - t[0]
+    if t[0] == 0.0:
+        return t, v
+
+    def f(x):
+        k = int(np.searchsorted(t, x, side="left"))
+        if k < len(t) and t[k] == x:
+            return v[k]
+        if k >= len(t):
+            k = len(t) - 1
+        m = k - 1 if k else 1
+        return v[m] + (v[k] - v[m]) / (t[k] - t[m]) * (x - t[m])
+
+    inside = [x for x in t if 0.0 < x < T]
+    knots = [0.0] + inside + [T]
+    return np.array(knots), np.array([f(x) for x in knots[:-1]] + [f(np.nextafter(T, 0))])
+
+
+def _ident(text: str) -> str:
+    """A netlist name for an svZeroDSolver name: [A-Za-z][A-Za-z0-9_]*, not reserved."""
+    s = re.sub(r"[^A-Za-z0-9_]", "_", str(text))
+    if not s or not s[0].isalpha():
+        s = "b" + s
+    if s in _RESERVED:
+        s += "_"
+    return s
+
+
+def _num(x: float) -> str:
+    return repr(float(x))
+
+
+_UREG = None
+
+
+def _registry():
+    global _UREG
+    if _UREG is None:
+        import pint
+        _UREG = pint.UnitRegistry()
+    return _UREG

@@ -9,7 +9,8 @@ from .compiler import compile  # noqa: A004
 from .errors import Issue, NetlistError, SimulationError
 from .netlist import Netlist, load
 from .solve import Model, Result
+from .importers import import_svzerod
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",
-           "Issue"]
+           "Issue", "import_svzerod"]
 __version__ = "0.1.0"

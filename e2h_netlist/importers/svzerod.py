@@ -79,8 +79,9 @@ class NameEntry:
     @property
     def expression(self) -> str:
         parts = []
-        for name, sign in self.terms.items():
-            parts.append(("- " if sign < 0 else "+ ") + f"{self.kind}[{name}]")
+        for name, sign in sorted(self.terms.items(), key=lambda kv: kv[1] < 0):
+            k = "" if abs(sign) == 1.0 else f"{abs(sign):.12g}*"
+            parts.append(("- " if sign < 0 else "+ ") + f"{k}{self.kind}[{name}]")
         text = " ".join(parts)
         return text[2:] if text.startswith("+ ") else text
 

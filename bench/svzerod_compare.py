@@ -1,0 +1,73 @@
+"""svZeroDSolver against the import of its own configuration, side by side in one run.
+
+    python bench/svzerod_compare.py CONFIG.json [CONFIG.json ...] [--refine 16] [--repeat 3]
+
+For each configuration: svZeroDSolver at its given step and at that step divided by
+``--refine`` (the reference), and the import through the project's default path
+(``e2h.compile(net)``, ``model.simulate()`` with its default method and tolerances) over
+the same run, output at svZeroDSolver's times. Accuracy is the largest difference over
+the last cycle from the reference, relative to each quantity's peak, worst quantity shown;
+wall times are the fastest of ``--repeat`` runs, compile (cached after the first) apart.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from e2h_netlist.importers import import_svzerod  # noqa: E402
+from e2h_netlist.importers.compare import relative_error, run_ours, run_svzerod  # noqa: E402
+
+
+def worst(values, ref, last, kind):
+    errs = {n: relative_error(values[n][last], ref[n][last], kind) for n in ref}
+    name = max(errs, key=errs.get)
+    return errs[name], name
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("configs", nargs="+")
+    parser.add_argument("--refine", type=int, default=16,
+                        help="step divisor of the reference run (default 16)")
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args(argv)
+    rows = []
+    for path in args.configs:
+        with open(path) as fh:
+            cfg = json.load(fh)
+        imp = import_svzerod(path)
+        base = run_svzerod(cfg, imp, 1, repeat=args.repeat)
+        ref = run_svzerod(cfg, imp, args.refine, repeat=1)
+        ours, res, t_compile, t_ours = run_ours(imp, base.t, repeat=args.repeat)
+        last = base.t >= imp.t_end - imp.period - 1e-9
+        row = {"case": os.path.basename(path), "states": len(res.states),
+               "steps": (base.points_per_cycle - 1) * imp.simulation["cycles"],
+               "svz_wall": base.wall, "ours_wall": t_ours, "compile": t_compile,
+               "nfev": res.stats.get("nfev")}
+        for kind in ("max", "rms"):
+            row[f"svz_{kind}"], row[f"svz_{kind}_q"] = worst(base.values, ref.values, last, kind)
+            row[f"ours_{kind}"], row[f"ours_{kind}_q"] = worst(ours, ref.values, last, kind)
+        rows.append(row)
+    print(f"reference: svZeroDSolver at its step / {args.refine}; errors over the last cycle, "
+          "relative to each quantity's peak, worst quantity")
+    print(f"{'case':34s} {'states':>6s} {'svZ steps':>9s} {'svZ s':>9s} {'ours s':>9s} "
+          f"{'ours/svZ':>9s} {'svZ max':>9s} {'ours max':>9s} {'svZ rms':>9s} {'ours rms':>9s}"
+          f" {'compile s':>9s} {'nfev':>7s}")
+    for r in rows:
+        print(f"{r['case']:34s} {r['states']:6d} {r['steps']:9d} {r['svz_wall']:9.4f} "
+              f"{r['ours_wall']:9.4f} {r['ours_wall'] / r['svz_wall']:9.1f} "
+              f"{r['svz_max']:9.2e} {r['ours_max']:9.2e} {r['svz_rms']:9.2e} "
+              f"{r['ours_rms']:9.2e} {r['compile']:9.3f} {str(r['nfev']):>7s}")
+    for r in rows:
+        print(f"  {r['case']}: worst max: svZ {r['svz_max_q']}, ours {r['ours_max_q']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

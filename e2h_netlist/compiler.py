@@ -29,8 +29,8 @@ def compile(net, backend: str = "numpy") -> Model:  # noqa: A001 - the contract'
     eq = prog.eq
     net.check_values(net.resolve_parameters())
     if backend == "c":
-        from .codegen import c_backend
-        functions = c_backend.functions_or_fallback(prog, key)
+        from . import c_runtime
+        functions = c_runtime.functions_or_fallback(prog, key)
     else:
         from .codegen.numpy_backend import NumpyFunctions
         functions = NumpyFunctions(prog)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import e2h_netlist as e2h
-from e2h_netlist.codegen import c_backend
+from e2h_netlist import c_runtime
 from conftest import circuit, netlist
 
 RTOL = 1e-9
@@ -204,7 +204,7 @@ def test_rc_ladder_matches_the_matrix_exponential(models):
 def test_no_compiler_falls_back_to_numpy_with_a_warning(monkeypatch):
     monkeypatch.setenv("CC", "/nonexistent/e2h-cc")
     net = e2h.load(circuit("windkessel3.yaml"))
-    with pytest.warns(c_backend.CBackendWarning, match="not available.*e2h-cc.*not found"):
+    with pytest.warns(c_runtime.CBackendWarning, match="not available.*e2h-cc.*not found"):
         model = e2h.compile(net, backend="c")
     assert model.backend == "numpy"
     res = model.simulate(t_end=0.8, t_eval=[0.8])
@@ -218,6 +218,6 @@ def test_a_failing_compiler_falls_back_to_numpy_with_its_message(monkeypatch, tm
     fake.chmod(0o755)
     monkeypatch.setenv("CC", str(fake))
     monkeypatch.setenv("E2H_CACHE_DIR", str(tmp_path / "cache"))
-    with pytest.warns(c_backend.CBackendWarning, match="(?s)exit 3.*internal error"):
+    with pytest.warns(c_runtime.CBackendWarning, match="(?s)exit 3.*internal error"):
         model = e2h.compile(circuit("rc_ladder.yaml"), backend="c")
     assert model.backend == "numpy"

@@ -13,6 +13,7 @@ import numpy as np
 import sympy as sp
 from sympy.logic.boolalg import ITE
 
+from .base import inlined_constants
 from .program import Program
 
 
@@ -67,15 +68,10 @@ class NumpyFunctions:
                          for i, tab in enumerate(eq.tables)}
         scalar = [scalar_tables, "math"]
         vector = [vector_tables, "numpy"]
-        p = list(eq.p)
-        consts = [e for _, e in prog.constants]
-        const_syms = [s for s, _ in prog.constants]
-        # constants may use earlier constants: inline them in order
-        inlined = {}
-        for s, e in prog.constants:
-            inlined[s] = e.xreplace(inlined)
-        self._constants = sp.lambdify([p], [inlined[s] for s in const_syms], modules=scalar,
-                                      cse=True) if consts else None
+        # constants may use earlier constants: inlined in order
+        inlined = list(inlined_constants(prog).values())
+        self._constants = sp.lambdify([list(eq.p)], inlined, modules=scalar,
+                                      cse=True) if inlined else None
         args = [eq.t, list(eq.x), prog.c]
         self._rhs = sp.lambdify(args, prog.rhs, modules=scalar, cse=True)
         self._jac = sp.lambdify(args, prog.jac_values, modules=scalar, cse=True) \

@@ -62,7 +62,9 @@ def readable_names(net: Netlist, prog: Program) -> dict[sp.Symbol, str]:
     return names
 
 
-class _Printer(StrPrinter):
+class ReadablePrinter(StrPrinter):
+    """sympy's str printer with the readable names of :func:`readable_names`."""
+
     def __init__(self, names):
         super().__init__()
         self.names = names
@@ -106,7 +108,7 @@ def _cell(text) -> str:
 def equations_sheet(net: Netlist, prog: Program) -> str:
     eq = prog.eq
     names = readable_names(net, prog)
-    pr = _Printer(names)
+    pr = ReadablePrinter(names)
     defaults = net.resolve_parameters()
     constant_syms = {s for s, _ in prog.constants}
     out = [f"# {eq.name}: the derived equations", "",

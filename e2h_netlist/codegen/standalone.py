@@ -2,11 +2,13 @@
 
 What ``e2h-compile`` writes as ``<name>_numpy.py``: it runs without the netlist, sympy or
 this package. Its right-hand side is printed exactly as the numpy backend's (sympy's
-Python printer after the same common-subexpression elimination), so both agree to the
-last bit; the parameters, derived ones included, and the period are printed from the
-netlist's expressions.
+Python printer after the same common-subexpression elimination, :mod:`.base`), so both
+agree to the last bit; the parameters, derived ones included, and the period are printed
+from the netlist's expressions. The fixed text of the module is in :mod:`.python_templates`.
 """
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
@@ -14,209 +16,125 @@ from sympy.printing.pycode import PythonCodePrinter
 from .. import __version__
 from .. import expressions as ex
 from ..netlist import Netlist, parameter_order
+from .base import CodeGenerator, NamedSymbolPrinter, inlined_constants, parameter_names
 from .program import Program
-from .templates import input_names, straight_line
+from .python_templates import INTERP, MODULE_HEAD, TABLE, TAIL
 
 
-class _Printer(PythonCodePrinter):
-    def __init__(self, names: dict):
-        super().__init__({"fully_qualified_modules": True})
-        self.names = names
-        self._not_supported, self._number_symbols = set(), set()  # doprint() would set these
+class PythonPrinter(NamedSymbolPrinter, PythonCodePrinter):
+    """sympy's Python printer (``math.`` functions) with our names for every symbol."""
 
-    def _print_Symbol(self, expr):
-        return self.names[expr]
+    language = "Python"
 
-    _print_Dummy = _print_Symbol
-
-    def line(self, expr) -> str:
-        text = self._print(expr)
-        if self._not_supported:
-            missing = sorted(map(str, self._not_supported))
-            raise AssertionError(f"not printable as Python: {missing}")
-        return text
+    def __init__(self, names: dict[sp.Symbol, str]):
+        super().__init__(names, {"fully_qualified_modules": True})
 
 
-def _function(signature: str, doc: str, body: list[str]) -> str:
-    return "\n".join([f"def {signature}:", f'    """{doc}"""'] + [f"    {b}" for b in body]) \
-        + "\n"
+class PythonGenerator(CodeGenerator):
+    """The standalone module of one netlist; deterministic (same netlist, same bytes)."""
 
+    printer_class = PythonPrinter
 
-def _straight_line(names, exprs) -> tuple[list[str], list[str]]:
-    """(statements of the temporaries, the printed expressions)."""
-    names = dict(names)
-    block, reduced = straight_line(exprs, names)
-    printer = _Printer(names)
-    return [f"{temp} = {printer.line(e)}" for temp, e in block], [printer.line(e) for e in reduced]
+    def __init__(self, net: Netlist, prog: Program):
+        super().__init__(prog)
+        self.net = net
 
+    def temporary(self, name: str, expr: sp.Basic, text: str) -> str:
+        return f"{name} = {text}"
 
-def _list_function(signature, doc, names, exprs, comments,
-                   wrap="np.array([{}], dtype=float)") -> str:
-    body, values = _straight_line(names, exprs)
-    if "y" in signature:  # plain floats: faster than numpy scalars, and as the backend rounds
-        body.insert(0, "y = np.asarray(y, dtype=float).tolist()")
-    items = "".join(f"\n        {v},  # {c}" for v, c in zip(values, comments))
-    body.append("return " + wrap.format(items + "\n    " if items else ""))
-    return _function(signature, doc, body)
+    @staticmethod
+    def function(signature: str, doc: str, body: list[str]) -> str:
+        return "\n".join([f"def {signature}:", f'    """{doc}"""']
+                         + [f"    {b}" for b in body]) + "\n"
 
+    def list_function(self, signature: str, doc: str, exprs: Sequence, comments: Sequence[str],
+                      wrap: str = "np.array([{}], dtype=float)") -> str:
+        body, values = self.statements(exprs)
+        if "y" in signature:  # plain floats: faster than numpy scalars, and as the backend rounds
+            body.insert(0, "y = np.asarray(y, dtype=float).tolist()")
+        items = "".join(f"\n        {v},  # {c}" for v, c in zip(values, comments))
+        body.append("return " + wrap.format(items + "\n    " if items else ""))
+        return self.function(signature, doc, body)
 
-def _parameter_expr(net: Netlist, prog: Program, expr: ex.Expression) -> sp.Expr:
-    symbols = dict(zip(prog.eq.parameters, prog.eq.p))
+    def parameter_expr(self, expr: ex.Expression) -> sp.Expr:
+        eq = self.prog.eq
+        symbols = dict(zip(eq.parameters, eq.p))
 
-    def no_pressure(node):
-        raise AssertionError("parameters do not depend on pressures")
+        def no_pressure(node):
+            raise AssertionError("parameters do not depend on pressures")
 
-    return sp.sympify(ex.to_sympy(expr, symbols.__getitem__, no_pressure, prog.eq.t))
+        return sp.sympify(ex.to_sympy(expr, symbols.__getitem__, no_pressure, eq.t))
+
+    def head(self, defaults: dict[str, float], derived: dict[str, str]) -> str:
+        prog, eq = self.prog, self.prog.eq
+        return MODULE_HEAD.format(
+            name=eq.name, version=__version__, states=list(eq.states),
+            state_kinds=list(eq.state_kinds),
+            parameters=", ".join(f"{n!r}: {defaults[n]!r}" for n in eq.parameters),
+            derived=derived, outputs=list(prog.output_names), jac_rows=prog.jac_rows.tolist(),
+            jac_cols=prog.jac_cols.tolist(), n_constants=len(prog.c))
+
+    def parameters_function(self, defaults: dict[str, float]) -> str:
+        net, eq = self.net, self.prog.eq
+        index = {n: i for i, n in enumerate(eq.parameters)}
+        p_printer = self.printer(parameter_names(self.prog))
+        body = ["values = dict(overrides or {})",
+                "unknown = sorted(set(values) - set(PARAMETERS))",
+                "if unknown:",
+                "    raise ValueError(f'unknown parameters {unknown} (known: {list(PARAMETERS)})')",
+                f"p = [0.0] * {len(eq.parameters)}"]
+        for pname in parameter_order(net.parameters):
+            expr = net.parameters[pname].expr
+            value = repr(defaults[pname]) if expr.is_number else \
+                p_printer.line(self.parameter_expr(expr))
+            body.append(f"p[{index[pname]}] = float(values[{pname!r}]) if {pname!r} in values "
+                        f"else {value}  # {pname}")
+        body.append("return p")
+        return self.function("parameters(overrides=None)",
+                             "Every parameter value (PARAMETERS order); derived ones follow "
+                             "the overrides.", body)
+
+    def period_function(self) -> str:
+        if self.net.period is None:
+            body = ["return None"]
+        else:
+            printer = self.printer(parameter_names(self.prog))
+            body = [f"return float({printer.line(self.parameter_expr(self.net.period))})"]
+        return self.function("period(p)", "The cycle length, or None.", body)
+
+    def constants_function(self) -> str:
+        inlined = inlined_constants(self.prog)
+        body, values = self.statements(list(inlined.values()), parameter_names(self.prog))
+        items = "".join(f"\n        {v},  # {s.name}" for v, s in zip(values, inlined))
+        body.append(f"return [float(v) for v in p] + [{items}\n    ]" if items else
+                    "return [float(v) for v in p]")
+        return self.function("constants(p)", "The run-time constants c: the parameters, "
+                                             "then what depends on them only.", body)
+
+    def source(self) -> str:
+        net, prog, eq = self.net, self.prog, self.prog.eq
+        defaults = net.resolve_parameters()
+        derived = {n: " ".join(p.expr.text.split()) for n, p in net.parameters.items()
+                   if not p.expr.is_number}
+        out = [self.head(defaults, derived), INTERP]
+        for k, (ts, vs, periodic) in enumerate(eq.tables):
+            data = f"{[float(v) for v in ts]!r}, {[float(v) for v in vs]!r}, {bool(periodic)!r}"
+            out.append(TABLE.format(k=k, data=data))
+        out += ["\n\n" + self.parameters_function(defaults), "\n\n" + self.period_function(),
+                "\n\n" + self.constants_function(),
+                "\n\n" + self.list_function("initial(c)", "The initial state.", prog.initial,
+                                            eq.states),
+                "\n\n" + self.list_function("rhs(t, y, c)", "dy/dt.", prog.rhs, eq.states),
+                "\n\n" + self.list_function("jac_values(t, y, c)",
+                                            "The Jacobian's entries at (JAC_ROWS, JAC_COLS).",
+                                            prog.jac_values, self.jacobian_comments()),
+                "\n\n" + self.list_function("outputs(t, y, c)",
+                                            "Every output of OUTPUTS at one time point.",
+                                            prog.outputs, prog.output_names, wrap="[{}]"),
+                TAIL]
+        return "".join(out)
 
 
 def module_source(net: Netlist, prog: Program) -> str:
     """The whole module text; deterministic (same netlist, same bytes)."""
-    eq = prog.eq
-    names = input_names(prog)
-    defaults = net.resolve_parameters()
-    index = {n: i for i, n in enumerate(eq.parameters)}
-    p_names = {s: f"p[{i}]" for i, s in enumerate(eq.p)}
-    p_printer = _Printer(p_names)
-    derived = {n: " ".join(p.expr.text.split()) for n, p in net.parameters.items()
-               if not p.expr.is_number}
-
-    out = [f'''"""{eq.name}_numpy: the generated solver of the netlist "{eq.name}".
-
-Numpy and math only (scipy for simulate).
-
-Generated by e2h-netlist {__version__}; do not edit (regenerate with e2h-compile).
-
-    import {eq.name}_numpy as m
-    p = m.parameters({{...}})      # all parameter values in PARAMETERS order; derived ones follow
-    c = m.constants(p)            # the run-time constants (parameters first)
-    y = m.initial(c)              # the initial state, in STATES order
-    dydt = m.rhs(0.0, y, c)
-    J = m.jac(0.0, y, c)          # dense; m.jac_values gives the entries at JAC_ROWS, JAC_COLS
-    res = m.simulate(t_end, params={{...}})   # scipy's solve_ivp: res.t, res.y, res.P, res.Q, res.V
-"""
-import bisect
-import math
-
-import numpy as np
-
-NAME = {eq.name!r}
-STATES = {list(eq.states)!r}
-STATE_KINDS = {list(eq.state_kinds)!r}  # what each state is: pressure across, flow or volume
-PARAMETERS = {{{", ".join(f"{n!r}: {defaults[n]!r}" for n in eq.parameters)}}}  # defaults
-DERIVED = {derived!r}  # parameters that are expressions of others
-OUTPUTS = {list(prog.output_names)!r}
-JAC_ROWS = np.array({prog.jac_rows.tolist()!r}, dtype=np.intp)
-JAC_COLS = np.array({prog.jac_cols.tolist()!r}, dtype=np.intp)
-N_CONSTANTS = {len(prog.c)}
-''']
-
-    out.append('''
-
-def _interp(x, ts, vs, periodic):
-    """Linear interpolation in a table, end values held; periodic: t0 + (x - t0) % period."""
-    if periodic:
-        x = ts[0] + (x - ts[0]) % (ts[-1] - ts[0])
-    if x <= ts[0]:
-        return vs[0]
-    if x >= ts[-1]:
-        return vs[-1]
-    i = bisect.bisect_right(ts, x) - 1
-    w = (x - ts[i]) / (ts[i + 1] - ts[i])
-    return vs[i] + w * (vs[i + 1] - vs[i])
-''')
-    for k, (ts, vs, periodic) in enumerate(eq.tables):
-        data = f"{[float(v) for v in ts]!r}, {[float(v) for v in vs]!r}, {bool(periodic)!r}"
-        out.append(f"\n\n_TABLE_{k} = ({data})\n\n\ndef table_{k}(x):\n"
-                   f"    return _interp(x, *_TABLE_{k})\n")
-
-    body = ["values = dict(overrides or {})",
-            "unknown = sorted(set(values) - set(PARAMETERS))",
-            "if unknown:",
-            "    raise ValueError(f'unknown parameters {unknown} (known: {list(PARAMETERS)})')",
-            f"p = [0.0] * {len(eq.parameters)}"]
-    for pname in parameter_order(net.parameters):
-        i = index[pname]
-        expr = net.parameters[pname].expr
-        value = repr(defaults[pname]) if expr.is_number else \
-            p_printer.line(_parameter_expr(net, prog, expr))
-        body.append(f"p[{i}] = float(values[{pname!r}]) if {pname!r} in values else {value}"
-                    f"  # {pname}")
-    body.append("return p")
-    out.append("\n\n" + _function("parameters(overrides=None)",
-                                  "Every parameter value (PARAMETERS order); derived ones follow "
-                                  "the overrides.", body))
-
-    if net.period is None:
-        period_body = ["return None"]
-    else:
-        period_body = [f"return float({p_printer.line(_parameter_expr(net, prog, net.period))})"]
-    out.append("\n\n" + _function("period(p)", "The cycle length, or None.", period_body))
-
-    inlined: dict[sp.Symbol, sp.Expr] = {}
-    for sym, expr in prog.constants:
-        inlined[sym] = expr.xreplace(inlined)
-    p_only = {s: f"p[{i}]" for i, s in enumerate(eq.p)}
-    body, values = _straight_line(p_only, list(inlined.values()))
-    items = "".join(f"\n        {v},  # {s.name}" for v, s in zip(values, inlined))
-    body.append(f"return [float(v) for v in p] + [{items}\n    ]" if items else
-                "return [float(v) for v in p]")
-    out.append("\n\n" + _function("constants(p)", "The run-time constants c: the parameters, "
-                                                   "then what depends on them only.", body))
-
-    out.append("\n\n" + _list_function("initial(c)", "The initial state.", names, prog.initial,
-                                       eq.states))
-    out.append("\n\n" + _list_function("rhs(t, y, c)", "dy/dt.", names, prog.rhs, eq.states))
-    comments = [f"d {eq.states[i]}' / d {eq.states[j]}"
-                for i, j in zip(prog.jac_rows.tolist(), prog.jac_cols.tolist())]
-    out.append("\n\n" + _list_function("jac_values(t, y, c)",
-                                       "The Jacobian's entries at (JAC_ROWS, JAC_COLS).", names,
-                                       prog.jac_values, comments))
-    out.append("\n\n" + _list_function("outputs(t, y, c)",
-                                       "Every output of OUTPUTS at one time point.", names,
-                                       prog.outputs, prog.output_names, wrap="[{}]"))
-    out.append(_TAIL)
-    return "".join(out)
-
-
-_TAIL = '''
-
-def jac(t, y, c):
-    """The dense Jacobian d rhs / d y."""
-    J = np.zeros((len(STATES), len(STATES)))
-    J[JAC_ROWS, JAC_COLS] = jac_values(t, y, c)
-    return J
-
-
-class Result:
-    """A trajectory: t, y (states x times), and every P[node], Q[element], V[element] by name."""
-
-    def __init__(self, t, y, c):
-        self.t, self.y = t, y
-        out = np.array([outputs(tk, y[:, k], c) for k, tk in enumerate(t)]).reshape(len(t), -1)
-        self.P, self.Q, self.V, self.other = {}, {}, {}, {}
-        for name, column in zip(OUTPUTS, out.T):
-            kind, _, rest = name.partition("[")
-            {"P": self.P, "Q": self.Q, "V": self.V}.get(kind, self.other)[rest[:-1]] = column
-
-
-def simulate(t_end, params=None, t0=0.0, y0=None, t_eval=None, rtol=1e-8, atol=1e-8,
-             method="BDF", max_step=None):
-    """Integrate from t0 to t_end with scipy's solve_ivp; y0 maps state names to values."""
-    try:
-        from scipy.integrate import solve_ivp
-    except ImportError as exc:  # everything else runs without scipy
-        raise ImportError("simulate() needs scipy") from exc
-    p = parameters(params)
-    c = constants(p)
-    y_start = initial(c)
-    for name, value in (y0 or {}).items():
-        y_start[STATES.index(name)] = float(value)
-    if max_step is None:
-        max_step = (period(p) or (t_end - t0)) / 100.0
-    sol = solve_ivp(lambda t, y: rhs(t, y, c), (t0, t_end), y_start, method=method,
-                    t_eval=t_eval, rtol=rtol, atol=atol, max_step=max_step,
-                    jac=lambda t, y: jac(t, y, c))
-    if sol.status < 0:
-        raise RuntimeError(f"{NAME}: the solver failed: {sol.message}")
-    return Result(sol.t, sol.y, c)
-'''
+    return PythonGenerator(net, prog).source()

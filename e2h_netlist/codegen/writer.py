@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import c_runtime, cache
 from ..errors import NetlistError
 from ..netlist import Netlist
 from . import c_backend, sheet, standalone
@@ -75,13 +76,11 @@ def write_codegen(net: Netlist, outdir=None, backend: str = "c") -> Written:
 
 def _check_c(prog: Program, source: str) -> None:
     """Build and load the library of the source just written (a cached one if built before)."""
-    from .. import cache
-
     try:
-        c_backend.load(prog, source)
+        c_runtime.load(prog, source)
     except (cache.CompilerError, OSError) as exc:
         warnings.warn(f"{prog.eq.name}: the C source was written but not built ({exc})",
-                      c_backend.CBackendWarning, stacklevel=3)
+                      c_runtime.CBackendWarning, stacklevel=3)
 
 
 def import_module(path: Path, name: str):

@@ -1,31 +1,36 @@
 """The netlist expression language: a tokenizer and parser of our own, never ``eval``.
 
-An expression is data. The grammar (CONTRACT.md section 1) is parsed into a small tree
-of tuples; the tree is then checked, evaluated to a float (parameters) or turned into
-sympy (everything that becomes generated code). Nothing here can call Python code or
-reach an attribute, and every construct that could take unbounded time or memory is
-refused with a message (length, nesting depth, constant overflow, huge exponents).
+An expression is data. The grammar (CONTRACT.md section 1) is parsed into a tree of small
+frozen node classes (:class:`Number`, :class:`Name`, :class:`Time`, :class:`Pressure`,
+:class:`Negate`, :class:`Chain`, :class:`Power`, :class:`Comparison`, :class:`Call`,
+:class:`Where`); each node knows how to fold itself, evaluate itself to a float
+(parameters), turn itself into sympy (everything that becomes generated code) and count
+the cases it splits into, so every operation is one method per node rather than a walk
+that tests tags. Functions come from one registry (:mod:`e2h_netlist.functions`).
+Nothing here can call Python code or reach an attribute, and every construct that could
+take unbounded time or memory is refused with a message (length, nesting depth, constant
+overflow, huge exponents, non-smooth functions nested too deeply).
 """
 from __future__ import annotations
 
 import math
+import operator
 import re
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import sympy as sp
 
 from . import symbolic
+from .functions import REGISTRY, Function
 
 MAX_LENGTH = 10_000  # characters in one expression
 MAX_DEPTH = 100  # nesting of parentheses and operators
 MAX_SYMBOLIC_EXPONENT = 64  # |n| in x**n with x not constant
 MAX_COMPARED_CASES = 4  # cases of what one comparison compares (see _check_cases)
 
-FUNCTIONS = {  # name: (min args, max args)
-    "sin": (1, 1), "cos": (1, 1), "tan": (1, 1), "exp": (1, 1), "log": (1, 1),
-    "sqrt": (1, 1), "abs": (1, 1), "tanh": (1, 1), "min": (2, None), "max": (2, None),
-    "where": (3, 3), "laplace_tube": (4, 4), "starling_tube": (4, 4), "P": (1, 1),
-}
+FUNCTIONS: Mapping[str, Function] = REGISTRY
 CONSTANTS = {"pi": math.pi, "e": math.e}
 RESERVED = {"t", *CONSTANTS, *FUNCTIONS}
 NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
@@ -39,26 +44,345 @@ class ExpressionError(ValueError):
         self.column = column
 
 
-# --- the tree -------------------------------------------------------------------------
-# ("num", value) ("name", name, col) ("t",) ("P", node, col) ("neg", a)
-# ("chain", first, [(op, operand), ...]) for + - and * / %, evaluated left to right
-# ("bin", "**", base, exponent, col) ("cmp", op, a, b, col) ("call", fname, [args], col)
+# --- arithmetic on floats ---------------------------------------------------------------
+
+
+def _finite(value: float) -> float:
+    if not math.isfinite(value):
+        raise ExpressionError("a constant part of the expression is not a finite number")
+    return value
+
+
+def _floored_mod(a: float, b: float) -> float:
+    return a - b * math.floor(a / b)
+
+
+class Operator(NamedTuple):
+    """A binary operator: its value on floats and its sympy form."""
+
+    to_float: Callable[[float, float], float]
+    to_sympy: Callable[[sp.Basic, sp.Basic], sp.Basic]
+
+
+OPERATORS: dict[str, Operator] = {
+    "+": Operator(operator.add, operator.add),
+    "-": Operator(operator.sub, operator.sub),
+    "*": Operator(operator.mul, operator.mul),
+    "/": Operator(operator.truediv, operator.truediv),
+    "%": Operator(_floored_mod, symbolic.floored_mod),
+    "**": Operator(operator.pow, operator.pow),
+}
+
+COMPARISONS: dict[str, tuple[Callable[[float, float], bool], type]] = {
+    "<": (operator.lt, sp.Lt), "<=": (operator.le, sp.Le), ">": (operator.gt, sp.Gt),
+    ">=": (operator.ge, sp.Ge), "==": (operator.eq, sp.Eq), "!=": (operator.ne, sp.Ne),
+}
+
+
+def _arith(op: str, a: float, b: float) -> float:
+    try:
+        result = OPERATORS[op].to_float(a, b)
+    except ZeroDivisionError:
+        raise ExpressionError("division by zero") from None
+    except OverflowError:
+        raise ExpressionError("a constant part of the expression overflows") from None
+    if isinstance(result, complex):  # only a power of a negative number
+        raise ExpressionError(f"({a:g})**{b:g} is not a real number")
+    return _finite(result)
+
+
+def _call_float(function: Function, args: list[float]) -> float:
+    fname = function.name
+    shown = ", ".join(f"{a:g}" for a in args)
+    try:
+        result = function.to_float(*args)
+    except OverflowError:
+        raise ExpressionError(f"{fname}({shown}) overflows") from None
+    except (ValueError, ZeroDivisionError):
+        raise ExpressionError(f"{fname}({shown}) is not defined") from None
+    if isinstance(result, complex):
+        raise ExpressionError(f"{fname}() of these arguments is not a real number")
+    return _finite(float(result))
+
+
+# --- the tree ---------------------------------------------------------------------------
+
+
+class Env(NamedTuple):
+    """What a float evaluation may read: parameter values and some node pressures."""
+
+    values: Mapping[str, float]
+    pressures: Mapping[str, float]
+
+
+class SympyNames(NamedTuple):
+    """How the names of an expression become sympy."""
+
+    name_symbol: Callable[[str], sp.Basic]
+    node_pressure: Callable[[str], sp.Basic]
+    t_symbol: sp.Basic
+
+
+Worst = tuple  # (cases compared, what compares them, column): see Node.cases
+_NONE_COMPARED: Worst = (0, None, None)
 
 
 @dataclass(frozen=True)
-class Expression:
-    """A parsed expression with the names it refers to."""
+class Node:
+    """A node of the expression tree."""
 
-    text: str
-    tree: tuple
-    names: frozenset  # parameter or signal names used
-    nodes: frozenset  # nodes used in P(...)
-    uses_time: bool
+    def children(self) -> tuple[Node, ...]:
+        return ()
+
+    def walk(self) -> Iterator[Node]:
+        """This node and every node below it, parents first."""
+        yield self
+        for child in self.children():
+            yield from child.walk()
+
+    def fold(self) -> Node:
+        """This subtree with its constant parts folded into numbers (overflow refused)."""
+        return self
+
+    def evaluate(self, env: Env) -> float:
+        raise ExpressionError("a parameter may not depend on t or on pressures")
+
+    def to_sympy(self, names: SympyNames) -> sp.Basic:
+        raise NotImplementedError(type(self).__name__)
+
+    def branching(self, counts: list[int]) -> tuple[int, Worst | None]:
+        """(cases, what it compares) given the cases of its children: smooth by default."""
+        return math.prod(counts), None
+
+    def cases(self) -> tuple[int, Worst]:
+        """(cases, worst): how many cases this subtree splits into once its non-smooth
+        functions are unfolded (an upper bound), and the worst comparison in it as
+        (cases compared, function, column)."""
+        parts = [child.cases() for child in self.children()]
+        counts = [c for c, _ in parts]
+        worst = max((w for _, w in parts), key=lambda w: w[0])
+        cases, compared = self.branching(counts)
+        if compared is not None and compared[0] > worst[0]:
+            worst = compared
+        return min(cases, 10**9), worst
+
+
+@dataclass(frozen=True)
+class Leaf(Node):
+    def cases(self) -> tuple[int, Worst]:
+        return 1, _NONE_COMPARED
+
+
+@dataclass(frozen=True)
+class Number(Leaf):
+    value: float
+
+    def evaluate(self, env: Env) -> float:
+        return self.value
+
+    def to_sympy(self, names: SympyNames) -> sp.Basic:
+        v = self.value
+        if v.is_integer() and abs(v) < 2**31:
+            return sp.Integer(int(v))
+        return sp.Float(v, 17)
+
+
+@dataclass(frozen=True)
+class Name(Leaf):
+    """A parameter or signal."""
+
+    name: str
+    column: int
+
+    def evaluate(self, env: Env) -> float:
+        return env.values[self.name]
+
+    def to_sympy(self, names: SympyNames) -> sp.Basic:
+        return names.name_symbol(self.name)
+
+
+@dataclass(frozen=True)
+class Time(Leaf):
+    def to_sympy(self, names: SympyNames) -> sp.Basic:
+        return names.t_symbol
+
+
+@dataclass(frozen=True)
+class Pressure(Leaf):
+    """``P(node)``."""
+
+    node: str
+    column: int
+
+    def evaluate(self, env: Env) -> float:
+        if self.node in env.pressures:
+            return env.pressures[self.node]
+        return super().evaluate(env)
+
+    def to_sympy(self, names: SympyNames) -> sp.Basic:
+        return names.node_pressure(self.node)
+
+
+@dataclass(frozen=True)
+class Negate(Node):
+    operand: Node
+
+    def children(self) -> tuple[Node, ...]:
+        return (self.operand,)
+
+    def fold(self) -> Node:
+        a = self.operand.fold()
+        return Number(-a.value) if isinstance(a, Number) else Negate(a)
+
+    def evaluate(self, env: Env) -> float:
+        return -self.operand.evaluate(env)
+
+    def to_sympy(self, names: SympyNames) -> sp.Basic:
+        return -self.operand.to_sympy(names)
+
+    def cases(self) -> tuple[int, Worst]:
+        return self.operand.cases()
+
+
+@dataclass(frozen=True)
+class Chain(Node):
+    """``first op1 operand1 op2 operand2 ...`` for + - or * / %, evaluated left to right.
+
+    n-ary, so that a long flat sum makes a shallow tree.
+    """
+
+    first: Node
+    rest: tuple[tuple[str, Node], ...]
+
+    def children(self) -> tuple[Node, ...]:
+        return (self.first, *(operand for _, operand in self.rest))
+
+    def fold(self) -> Node:
+        # fold the constant prefix; a constant later operand stays as it is
+        acc, rest = self.first.fold(), []
+        for op, operand in self.rest:
+            operand = operand.fold()
+            if not rest and isinstance(acc, Number) and isinstance(operand, Number):
+                acc = Number(_arith(op, acc.value, operand.value))
+            else:
+                rest.append((op, operand))
+        return Chain(acc, tuple(rest)) if rest else acc
+
+    def evaluate(self, env: Env) -> float:
+        acc = self.first.evaluate(env)
+        for op, operand in self.rest:
+            acc = _arith(op, acc, operand.evaluate(env))
+        return acc
+
+    def to_sympy(self, names: SympyNames) -> sp.Basic:
+        acc = self.first.to_sympy(names)
+        for op, operand in self.rest:
+            acc = OPERATORS[op].to_sympy(acc, operand.to_sympy(names))
+        return acc
+
+
+@dataclass(frozen=True)
+class Power(Node):
+    """``base ** exponent``, right-associative."""
+
+    base: Node
+    exponent: Node
+    column: int
+
+    def children(self) -> tuple[Node, ...]:
+        return (self.base, self.exponent)
+
+    def fold(self) -> Node:
+        a, b = self.base.fold(), self.exponent.fold()
+        if isinstance(a, Number) and isinstance(b, Number):
+            return Number(_arith("**", a.value, b.value))
+        if isinstance(b, Number) and abs(b.value) > MAX_SYMBOLIC_EXPONENT:
+            raise ExpressionError(
+                f"exponent {b.value:g} is too large (at most {MAX_SYMBOLIC_EXPONENT} in "
+                f"magnitude)", self.column)
+        return Power(a, b, self.column)
+
+    def evaluate(self, env: Env) -> float:
+        return _arith("**", self.base.evaluate(env), self.exponent.evaluate(env))
+
+    def to_sympy(self, names: SympyNames) -> sp.Basic:
+        return self.base.to_sympy(names) ** self.exponent.to_sympy(names)
+
+
+@dataclass(frozen=True)
+class Comparison(Node):
+    """``left op right``; only as the condition of :class:`Where`."""
+
+    op: str
+    left: Node
+    right: Node
+    column: int
+
+    def children(self) -> tuple[Node, ...]:
+        return (self.left, self.right)
+
+    def fold(self) -> Node:
+        return Comparison(self.op, self.left.fold(), self.right.fold(), self.column)
+
+    def holds(self, env: Env) -> bool:
+        a, b = self.left.evaluate(env), self.right.evaluate(env)
+        return COMPARISONS[self.op][0](a, b)
+
+    def to_sympy(self, names: SympyNames) -> sp.Basic:
+        a, b = self.left.to_sympy(names), self.right.to_sympy(names)
+        return COMPARISONS[self.op][1](a, b, evaluate=False)
+
+    def branching(self, counts: list[int]) -> tuple[int, Worst | None]:
+        cases = math.prod(counts)
+        return cases, (cases, "a comparison", self.column)
+
+
+@dataclass(frozen=True)
+class Call(Node):
+    """A call of a function of the registry with values for arguments."""
+
+    function: Function
+    args: tuple[Node, ...]
+    column: int
+
+    def children(self) -> tuple[Node, ...]:
+        return self.args
+
+    def fold(self) -> Node:
+        args = tuple(a.fold() for a in self.args)
+        if all(isinstance(a, Number) for a in args):
+            return Number(_call_float(self.function, [a.value for a in args]))
+        return type(self)(self.function, args, self.column)
+
+    def evaluate(self, env: Env) -> float:
+        return _call_float(self.function, [a.evaluate(env) for a in self.args])
+
+    def to_sympy(self, names: SympyNames) -> sp.Basic:
+        return self.function.to_sympy(*(a.to_sympy(names) for a in self.args))
+
+    def branching(self, counts: list[int]) -> tuple[int, Worst | None]:
+        cases, compared = self.function.cases(counts)
+        return cases, None if compared is None else (compared, f"{self.function.name}()",
+                                                     self.column)
+
+
+@dataclass(frozen=True)
+class Where(Call):
+    """``where(condition, then, otherwise)``: only the branch selected is evaluated."""
 
     @property
-    def is_number(self) -> bool:
-        return self.tree[0] == "num"
+    def condition(self) -> Node:
+        return self.args[0]
 
+    def fold(self) -> Node:  # never folded away: the branch not taken may be undefined
+        return Where(self.function, tuple(a.fold() for a in self.args), self.column)
+
+    def evaluate(self, env: Env) -> float:
+        cond, then, otherwise = self.args
+        return then.evaluate(env) if cond.holds(env) else otherwise.evaluate(env)
+
+
+# --- the parser ------------------------------------------------------------------------
 
 _TOKEN_RE = re.compile(
     r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_][A-Za-z0-9_]*)"
@@ -73,7 +397,10 @@ _NOT_IN_LANGUAGE = {  # characters that mean a construct the language does not h
 }
 
 
-def _tokenize(text: str):
+Token = tuple  # (kind, text, column)
+
+
+def _tokenize(text: str) -> list[Token]:
     tokens, pos = [], 0
     while pos < len(text):
         if text[pos:].strip() == "":
@@ -100,34 +427,34 @@ class _Parser:
         self.i = 0
         self.depth = 0
 
-    def peek(self):
+    def peek(self) -> Token:
         return self.tokens[self.i]
 
-    def take(self):
+    def take(self) -> Token:
         tok = self.tokens[self.i]
         self.i += 1
         return tok
 
-    def expect(self, value):
+    def expect(self, value: str) -> Token:
         tok = self.take()
         if tok[1] != value:
             found = "the end" if tok[0] == "end" else repr(tok[1])
             raise ExpressionError(f"expected {value!r}, found {found}", tok[2])
         return tok
 
-    def enter(self, col):
+    def enter(self, col: int) -> None:
         self.depth += 1
         if self.depth > MAX_DEPTH:
             raise ExpressionError(f"expression nested deeper than {MAX_DEPTH} levels", col)
 
-    def parse(self):
+    def parse(self) -> Node:
         tree = self.comparison()
         tok = self.peek()
         if tok[0] != "end":
             raise ExpressionError(f"unexpected {tok[1]!r}", tok[2])
         return tree
 
-    def comparison(self):
+    def comparison(self) -> Node:
         left = self.sum()
         tok = self.peek()
         if tok[1] in ("<", "<=", ">", ">=", "==", "!="):
@@ -135,35 +462,35 @@ class _Parser:
             right = self.sum()
             if self.peek()[1] in ("<", "<=", ">", ">=", "==", "!="):
                 raise ExpressionError("chained comparisons are not allowed", self.peek()[2])
-            return ("cmp", tok[1], left, right, tok[2])
+            return Comparison(tok[1], left, right, tok[2])
         return left
 
-    def sum(self):
+    def sum(self) -> Node:
         # n-ary, so that a long flat sum makes a shallow tree
         first, rest = self.product(), []
         while self.peek()[1] in ("+", "-"):
             op = self.take()[1]
             rest.append((op, self.product()))
-        return ("chain", first, rest) if rest else first
+        return Chain(first, tuple(rest)) if rest else first
 
-    def product(self):
+    def product(self) -> Node:
         first, rest = self.unary(), []
         while self.peek()[1] in ("*", "/", "%"):
             op = self.take()[1]
             rest.append((op, self.unary()))
-        return ("chain", first, rest) if rest else first
+        return Chain(first, tuple(rest)) if rest else first
 
-    def unary(self):
+    def unary(self) -> Node:
         tok = self.peek()
         if tok[1] in ("-", "+"):
             self.take()
             self.enter(tok[2])
             operand = self.unary()
             self.depth -= 1
-            return ("neg", operand) if tok[1] == "-" else operand
+            return Negate(operand) if tok[1] == "-" else operand
         return self.power()
 
-    def power(self):
+    def power(self) -> Node:
         base = self.atom()
         tok = self.peek()
         if tok[1] == "**":
@@ -171,14 +498,14 @@ class _Parser:
             self.enter(tok[2])
             exponent = self.unary()  # right-associative, and 2**-1 is allowed
             self.depth -= 1
-            return ("bin", "**", base, exponent, tok[2])
+            return Power(base, exponent, tok[2])
         return base
 
-    def atom(self):
+    def atom(self) -> Node:
         tok = self.take()
         kind, value, col = tok
         if kind == "num":
-            return ("num", float(value))
+            return Number(float(value))
         if kind == "name":
             if value.startswith("_"):
                 raise ExpressionError(f"names may not start with an underscore: {value!r}", col)
@@ -187,10 +514,10 @@ class _Parser:
             if value in FUNCTIONS:
                 raise ExpressionError(f"{value!r} is a function: write {value}(...)", col)
             if value == "t":
-                return ("t",)
+                return Time()
             if value in CONSTANTS:
-                return ("num", CONSTANTS[value])
-            return ("name", value, col)
+                return Number(CONSTANTS[value])
+            return Name(value, col)
         if value == "(":
             self.enter(col)
             inner = self.comparison()
@@ -200,7 +527,7 @@ class _Parser:
         found = "the end of the expression" if kind == "end" else repr(value)
         raise ExpressionError(f"unexpected {found}", col)
 
-    def call(self, fname, col):
+    def call(self, fname: str, col: int) -> Node:
         if fname not in FUNCTIONS:
             known = ", ".join(sorted(FUNCTIONS))
             raise ExpressionError(f"unknown function {fname!r} (known: {known})", col)
@@ -216,212 +543,80 @@ class _Parser:
                 break
         self.expect(")")
         self.depth -= 1
-        lo, hi = FUNCTIONS[fname]
-        if len(args) < lo or (hi is not None and len(args) > hi):
-            want = str(lo) if lo == hi else (f"at least {lo}" if hi is None else f"{lo} to {hi}")
-            noun = "argument" if want == "1" else "arguments"
-            raise ExpressionError(f"{fname}() takes {want} {noun}, got {len(args)}", col)
+        function = FUNCTIONS[fname]
+        message = function.arity_error(len(args))
+        if message:
+            raise ExpressionError(message, col)
         if fname == "P":
             arg = args[0]
-            if arg[0] != "name":
+            if not isinstance(arg, Name):
                 raise ExpressionError("P() takes a node name, as in P(aorta)", col)
-            return ("P", arg[1], col)
-        return ("call", fname, args, col)
+            return Pressure(arg.name, col)
+        if fname == "where":
+            return Where(function, tuple(args), col)
+        return Call(function, tuple(args), col)
 
 
-def _check_comparisons(tree, allowed=False):
+def _check_comparisons(tree: Node, allowed: bool = False) -> None:
     """Comparisons may stand only as the first argument of where()."""
-    kind = tree[0]
-    if kind == "cmp":
-        if not allowed:
-            raise ExpressionError("a comparison may only be the first argument of where()", tree[4])
-        _check_comparisons(tree[2]), _check_comparisons(tree[3])
-    elif kind == "bin":
-        _check_comparisons(tree[2]), _check_comparisons(tree[3])
-    elif kind == "chain":
-        _check_comparisons(tree[1])
-        for _, operand in tree[2]:
-            _check_comparisons(operand)
-    elif kind == "neg":
-        _check_comparisons(tree[1])
-    elif kind == "call":
-        for i, arg in enumerate(tree[2]):
-            _check_comparisons(arg, allowed=(tree[1] == "where" and i == 0))
-        if tree[1] == "where" and tree[2][0][0] != "cmp":
-            raise ExpressionError("where() needs a comparison as its first argument", tree[3])
+    if isinstance(tree, Comparison) and not allowed:
+        raise ExpressionError("a comparison may only be the first argument of where()",
+                              tree.column)
+    for i, child in enumerate(tree.children()):
+        _check_comparisons(child, allowed=isinstance(tree, Where) and i == 0)
+    if isinstance(tree, Where) and not isinstance(tree.condition, Comparison):
+        raise ExpressionError("where() needs a comparison as its first argument", tree.column)
 
 
-def _fold(tree):
-    """Fold constant subtrees into numbers, refusing overflow and non-finite results.
-
-    This is what makes ``9**9**9`` fail at once instead of asking sympy for a number
-    with 370 million digits.
-    """
-    kind = tree[0]
-    if kind == "chain":
-        # fold the constant prefix; a constant later operand stays as it is
-        acc, rest = _fold(tree[1]), []
-        for op, operand in tree[2]:
-            operand = _fold(operand)
-            if not rest and acc[0] == "num" and operand[0] == "num":
-                acc = ("num", _arith(op, acc[1], operand[1]))
-            else:
-                rest.append((op, operand))
-        return ("chain", acc, rest) if rest else acc
-    if kind == "bin":
-        a, b = _fold(tree[2]), _fold(tree[3])
-        op = tree[1]
-        if a[0] == "num" and b[0] == "num":
-            return ("num", _arith(op, a[1], b[1]))
-        if op == "**" and b[0] == "num" and abs(b[1]) > MAX_SYMBOLIC_EXPONENT:
-            raise ExpressionError(
-                f"exponent {b[1]:g} is too large (at most {MAX_SYMBOLIC_EXPONENT} in magnitude)",
-                tree[4])
-        return ("bin", op, a, b) + tuple(tree[4:])
-    if kind == "neg":
-        a = _fold(tree[1])
-        return ("num", -a[1]) if a[0] == "num" else ("neg", a)
-    if kind == "cmp":
-        return ("cmp", tree[1], _fold(tree[2]), _fold(tree[3]), tree[4])
-    if kind == "call":
-        args = [_fold(a) for a in tree[2]]
-        if tree[1] not in ("where",) and all(a[0] == "num" for a in args):
-            return ("num", _call_float(tree[1], [a[1] for a in args]))
-        return ("call", tree[1], args, tree[3])
-    return tree
+_NON_SMOOTH = ", ".join(f.name for f in REGISTRY.values() if not f.smooth)
 
 
-def _cases(tree):
-    """(cases, worst): how many cases ``tree`` splits into once its non-smooth functions
-    are unfolded (an upper bound), and the worst comparison in it as (cases compared,
-    function, column)."""
-    kind = tree[0]
-    if kind in ("num", "name", "t", "P"):
-        return 1, (0, None, None)
-    if kind == "neg":
-        return _cases(tree[1])
-    if kind == "chain":
-        parts = [_cases(tree[1])] + [_cases(operand) for _, operand in tree[2]]
-    elif kind in ("bin", "cmp"):
-        parts = [_cases(tree[2]), _cases(tree[3])]
-    else:
-        parts = [_cases(arg) for arg in tree[2]]
-    counts = [c for c, _ in parts]
-    worst = max((w for _, w in parts), key=lambda w: w[0])
-    cases = math.prod(counts)
-    compared = None
-    if kind == "cmp":
-        compared = (cases, "a comparison", tree[4])
-    elif kind == "call":
-        fname = tree[1]
-        if fname == "abs":
-            compared, cases = (counts[0], "abs()", tree[3]), 2 * cases
-        elif fname in ("min", "max"):
-            compared, cases = (cases, f"{fname}()", tree[3]), len(counts) * cases
-        elif fname == "starling_tube":  # its branches carry powers: weigh them double
-            compared, cases = (counts[0], "starling_tube()", tree[3]), 4 * cases
-        elif fname == "where":
-            cases = counts[0] * (counts[1] + counts[2])
-    if compared is not None and compared[0] > worst[0]:
-        worst = compared
-    return min(cases, 10**9), worst
-
-
-def _check_cases(tree):
+def _check_cases(tree: Node) -> None:
     """Refuse non-smooth functions nested so deeply inside comparisons that sympy's
     canonical form of them (every case of the compared operands spelt out, and each
     case's inequality solved) would take minutes or hours, as ``abs(abs(abs(abs(x))))``
     or ``max(max(x, 1, 2, 3, 4), 5, 6, 7, 8)`` do."""
-    _, (cases, where, col) = _cases(tree)
+    _, (cases, where, col) = tree.cases()
     if cases > MAX_COMPARED_CASES:
         raise ExpressionError(
-            f"non-smooth functions (abs, min, max, where, starling_tube) nested too deeply: "
+            f"non-smooth functions ({_NON_SMOOTH}) nested too deeply: "
             f"{where} here compares an operand of {cases} cases (at most "
             f"{MAX_COMPARED_CASES})", col)
 
 
-def _finite(value):
-    if not math.isfinite(value):
-        raise ExpressionError("a constant part of the expression is not a finite number")
-    return value
+def _collect(tree: Node) -> tuple[set[str], set[str], bool]:
+    """(names, nodes of P(...), whether t occurs) of a tree."""
+    names, nodes, uses_time = set(), set(), False
+    for node in tree.walk():
+        if isinstance(node, Name):
+            names.add(node.name)
+        elif isinstance(node, Pressure):
+            nodes.add(node.node)
+        elif isinstance(node, Time):
+            uses_time = True
+    return names, nodes, uses_time
 
 
-def _arith(op, a, b):
-    try:
-        if op == "+":
-            return _finite(a + b)
-        if op == "-":
-            return _finite(a - b)
-        if op == "*":
-            return _finite(a * b)
-        if op == "/":
-            return _finite(a / b)
-        if op == "%":
-            return _finite(a - b * math.floor(a / b))
-        if op == "**":
-            result = a ** b
-            if isinstance(result, complex):
-                raise ExpressionError(f"({a:g})**{b:g} is not a real number")
-            return _finite(result)
-    except ZeroDivisionError:
-        raise ExpressionError("division by zero") from None
-    except OverflowError:
-        raise ExpressionError("a constant part of the expression overflows") from None
-    raise AssertionError(op)
+@dataclass(frozen=True)
+class Expression:
+    """A parsed expression with the names it refers to."""
+
+    text: str
+    tree: Node
+    names: frozenset  # parameter or signal names used
+    nodes: frozenset  # nodes used in P(...)
+    uses_time: bool
+
+    @property
+    def is_number(self) -> bool:
+        return isinstance(self.tree, Number)
 
 
-def laplace_tube(dp, k0, kp, kl):
-    return (1.0 / k0) * (1.0 + dp / (kp * kl)) ** (-4)
+def _number(text: str, value: float) -> Expression:
+    return Expression(text, Number(value), frozenset(), frozenset(), False)
 
 
-def starling_tube(dp, k0, kp, kl):
-    if dp >= 0:
-        return laplace_tube(dp, k0, kp, kl)
-    return (1.0 / k0) * (1.0 - dp / kp) ** (4.0 / 3.0)
-
-
-_FLOAT_FUNCTIONS = {
-    "sin": math.sin, "cos": math.cos, "tan": math.tan, "exp": math.exp, "log": math.log,
-    "sqrt": math.sqrt, "abs": abs, "tanh": math.tanh, "min": min, "max": max,
-    "laplace_tube": laplace_tube, "starling_tube": starling_tube,
-}
-
-
-def _call_float(fname, args):
-    shown = ", ".join(f"{a:g}" for a in args)
-    try:
-        result = _FLOAT_FUNCTIONS[fname](*args)
-    except OverflowError:
-        raise ExpressionError(f"{fname}({shown}) overflows") from None
-    except (ValueError, ZeroDivisionError):
-        raise ExpressionError(f"{fname}({shown}) is not defined") from None
-    if isinstance(result, complex):
-        raise ExpressionError(f"{fname}() of these arguments is not a real number")
-    return _finite(float(result))
-
-
-def _collect(tree, names, nodes, flags):
-    kind = tree[0]
-    if kind == "name":
-        names.add(tree[1])
-    elif kind == "P":
-        nodes.add(tree[1])
-    elif kind == "t":
-        flags.add("t")
-    elif kind in ("bin", "cmp"):
-        _collect(tree[2], names, nodes, flags), _collect(tree[3], names, nodes, flags)
-    elif kind == "chain":
-        _collect(tree[1], names, nodes, flags)
-        for _, operand in tree[2]:
-            _collect(operand, names, nodes, flags)
-    elif kind == "neg":
-        _collect(tree[1], names, nodes, flags)
-    elif kind == "call":
-        for a in tree[2]:
-            _collect(a, names, nodes, flags)
-
-
-def parse(text) -> Expression:
+def parse(text: str | float) -> Expression:
     """Parse an expression string (or a number) into an :class:`Expression`."""
     if isinstance(text, bool):
         raise ExpressionError(f"expected a number or an expression, got {text!r}")
@@ -429,7 +624,7 @@ def parse(text) -> Expression:
         value = float(text)
         if not math.isfinite(value):
             raise ExpressionError(f"expected a finite number, got {text!r}")
-        return Expression(repr(text), ("num", value), frozenset(), frozenset(), False)
+        return _number(repr(text), value)
     if not isinstance(text, str):
         raise ExpressionError(f"expected a number or an expression, got {type(text).__name__}")
     if len(text) > MAX_LENGTH:
@@ -445,84 +640,48 @@ def parse(text) -> Expression:
     if value is not None:
         if not math.isfinite(value):
             raise ExpressionError(f"expected a finite number, got {stripped!r}")
-        return Expression(text, ("num", value), frozenset(), frozenset(), False)
+        return _number(text, value)
     tree = _Parser(text).parse()
     _check_comparisons(tree)
-    tree = _fold(tree)
+    tree = tree.fold()
     _check_cases(tree)
-    names, nodes, flags = set(), set(), set()
-    _collect(tree, names, nodes, flags)
-    return Expression(text, tree, frozenset(names), frozenset(nodes), "t" in flags)
+    names, nodes, uses_time = _collect(tree)
+    return Expression(text, tree, frozenset(names), frozenset(nodes), uses_time)
 
 
 # --- evaluation -------------------------------------------------------------------------
 
 
-def evaluate(expr: Expression, values: dict, pressures: dict | None = None) -> float:
+def evaluate(expr: Expression, values: Mapping[str, float],
+             pressures: Mapping[str, float] | None = None) -> float:
     """Evaluate an expression of parameters (no t; P(node) only of ``pressures``) to a float."""
-    return _eval(expr.tree, values, pressures or {})
+    return expr.tree.evaluate(Env(values, pressures or {}))
 
 
-def _eval(tree, values, pressures):
-    kind = tree[0]
-    if kind == "num":
-        return tree[1]
-    if kind == "name":
-        return values[tree[1]]
-    if kind == "P" and tree[1] in pressures:
-        return pressures[tree[1]]
-    if kind == "neg":
-        return -_eval(tree[1], values, pressures)
-    if kind == "bin":
-        return _arith(tree[1], _eval(tree[2], values, pressures),
-                      _eval(tree[3], values, pressures))
-    if kind == "chain":
-        acc = _eval(tree[1], values, pressures)
-        for op, operand in tree[2]:
-            acc = _arith(op, acc, _eval(operand, values, pressures))
-        return acc
-    if kind == "call":
-        if tree[1] == "where":
-            cond, a, b = tree[2]
-            if _compare(cond, values, pressures):
-                return _eval(a, values, pressures)
-            return _eval(b, values, pressures)
-        return _call_float(tree[1], [_eval(a, values, pressures) for a in tree[2]])
-    raise ExpressionError("a parameter may not depend on t or on pressures")
-
-
-def check_constant_parts(expr: Expression, values: dict, pressures: dict | None = None):
+def check_constant_parts(expr: Expression, values: Mapping[str, float],
+                         pressures: Mapping[str, float] | None = None) -> None:
     """Evaluate every part of an expression that depends on parameters only (and on the
     pressures given), raising :class:`ExpressionError` for the first that is undefined or
     infinite with these values: what a run would otherwise meet as a division by zero."""
-    pressures = pressures or {}
+    env = Env(values, pressures or {})
 
-    def constant(tree):
-        names, nodes, flags = set(), set(), set()
-        _collect(tree, names, nodes, flags)
-        return not flags and names <= values.keys() and nodes <= pressures.keys()
+    def constant(tree: Node) -> bool:
+        names, nodes, uses_time = _collect(tree)
+        return not uses_time and names <= env.values.keys() and nodes <= env.pressures.keys()
 
-    def visit(tree):
-        if tree[0] in ("num", "name", "t", "P"):
+    def visit(tree: Node) -> None:
+        if isinstance(tree, Leaf):
             return
         if constant(tree):
-            if tree[0] == "cmp":
-                _compare(tree, values, pressures)
+            if isinstance(tree, Comparison):
+                tree.holds(env)
             else:
-                _eval(tree, values, pressures)
+                tree.evaluate(env)
             return
-        children = {"neg": lambda: [tree[1]], "bin": lambda: [tree[2], tree[3]],
-                    "cmp": lambda: [tree[2], tree[3]], "call": lambda: tree[2],
-                    "chain": lambda: [tree[1]] + [operand for _, operand in tree[2]]}[tree[0]]()
-        for child in children:
+        for child in tree.children():
             visit(child)
 
     visit(expr.tree)
-
-
-def _compare(tree, values, pressures):
-    op, a, b = tree[1], _eval(tree[2], values, pressures), _eval(tree[3], values, pressures)
-    return {"<": a < b, "<=": a <= b, ">": a > b, ">=": a >= b, "==": a == b, "!=": a != b}[op]
 
 
 # --- sympy ------------------------------------------------------------------------------
@@ -548,48 +707,7 @@ def undefined_part(expr: Expression, ground: str) -> str | None:
     return None
 
 
-def to_sympy(expr: Expression, name_symbol, node_pressure, t_symbol):
+def to_sympy(expr: Expression, name_symbol: Callable[[str], sp.Basic],
+             node_pressure: Callable[[str], sp.Basic], t_symbol: sp.Basic) -> sp.Basic:
     """Build the sympy expression; ``name_symbol(name)`` and ``node_pressure(node)`` map names."""
-
-    def build(tree):
-        kind = tree[0]
-        if kind == "num":
-            value = tree[1]
-            if value.is_integer() and abs(value) < 2**31:
-                return sp.Integer(int(value))
-            return sp.Float(value, 17)
-        if kind == "name":
-            return name_symbol(tree[1])
-        if kind == "t":
-            return t_symbol
-        if kind == "P":
-            return node_pressure(tree[1])
-        if kind == "neg":
-            return -build(tree[1])
-        if kind == "bin":  # the power
-            return build(tree[2]) ** build(tree[3])
-        if kind == "chain":
-            acc = build(tree[1])
-            for op, operand in tree[2]:
-                b = build(operand)
-                if op == "+":
-                    acc = acc + b
-                elif op == "-":
-                    acc = acc - b
-                elif op == "*":
-                    acc = acc * b
-                elif op == "/":
-                    acc = acc / b
-                else:
-                    acc = symbolic.floored_mod(acc, b)
-            return acc
-        if kind == "cmp":
-            a, b = build(tree[2]), build(tree[3])
-            return {"<": sp.Lt, "<=": sp.Le, ">": sp.Gt, ">=": sp.Ge,
-                    "==": sp.Eq, "!=": sp.Ne}[tree[1]](a, b, evaluate=False)
-        if kind == "call":
-            fname, args = tree[1], [build(a) for a in tree[2]]
-            return symbolic.FUNCTIONS[fname](*args)
-        raise AssertionError(kind)
-
-    return build(expr.tree)
+    return expr.tree.to_sympy(SympyNames(name_symbol, node_pressure, t_symbol))

@@ -3,9 +3,12 @@
 Every non-smooth function of the expression language becomes a ``Piecewise`` here, so
 that differentiation (the analytic Jacobian) and every code printer treat it alike;
 the few functions sympy lacks (floored modulo, tables) are small ``Function`` classes
-that know how to print themselves for Python and C.
+that know how to print themselves for Python and C. Which name of the expression language
+means which of these is the function registry's business (:mod:`e2h_netlist.functions`).
 """
 from __future__ import annotations
+
+from collections.abc import Callable, Sequence
 
 import sympy as sp
 
@@ -16,11 +19,11 @@ def symbol(name: str) -> sp.Symbol:
     return sp.Symbol(name, real=True)
 
 
-def where(cond, a, b):
+def where(cond: sp.Basic, a: sp.Basic, b: sp.Basic) -> sp.Piecewise:
     return sp.Piecewise((a, cond), (b, True))
 
 
-def _extreme(args, beats):
+def _extreme(args: Sequence[sp.Basic], beats: Callable) -> sp.Piecewise:
     """max or min as one flat Piecewise: the first argument that ``beats`` every later one.
 
     Nesting two-argument Piecewise instead would put each partial result into the next
@@ -32,24 +35,24 @@ def _extreme(args, beats):
     return sp.Piecewise(*clauses, (args[-1], True))
 
 
-def minimum(*args):
+def minimum(*args: sp.Basic) -> sp.Piecewise:
     return _extreme(args, sp.Le)
 
 
-def maximum(*args):
+def maximum(*args: sp.Basic) -> sp.Piecewise:
     return _extreme(args, sp.Ge)
 
 
-def absolute(x):
+def absolute(x: sp.Basic) -> sp.Piecewise:
     return sp.Piecewise((x, sp.Ge(x, 0)), (-x, True))
 
 
-def laplace_tube(dp, k0, kp, kl):
+def laplace_tube(dp: sp.Basic, k0: sp.Basic, kp: sp.Basic, kl: sp.Basic) -> sp.Basic:
     """Laplace tube law (Guidoboni 2014): R = (1/k0)(1 + dp/(Kp Kl))^-4."""
     return (1 / k0) * (1 + dp / (kp * kl)) ** (-4)
 
 
-def starling_tube(dp, k0, kp, kl):
+def starling_tube(dp: sp.Basic, k0: sp.Basic, kp: sp.Basic, kl: sp.Basic) -> sp.Piecewise:
     """Starling law: Laplace when distended (dp >= 0), (1/k0)(1 - dp/Kp)^(4/3) when collapsing."""
     collapsed = (1 / k0) * (1 - dp / kp) ** sp.Rational(4, 3)
     return sp.Piecewise((laplace_tube(dp, k0, kp, kl), sp.Ge(dp, 0)), (collapsed, True))
@@ -75,7 +78,7 @@ class FlooredMod(sp.Function):
         return f"e2h_fmod_floor({a}, {b})"
 
 
-def floored_mod(a, b):
+def floored_mod(a: sp.Basic, b: sp.Basic) -> FlooredMod:
     return FlooredMod(a, b)
 
 
@@ -99,12 +102,5 @@ class Table(sp.Function):
         return f"e2h_table_{int(self.args[0])}({printer._print(self.args[1])})"
 
 
-FUNCTIONS = {
-    "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "exp": sp.exp, "log": sp.log,
-    "sqrt": sp.sqrt, "tanh": sp.tanh, "abs": absolute, "min": minimum, "max": maximum,
-    "where": where, "laplace_tube": laplace_tube, "starling_tube": starling_tube,
-}
-
-
-def depends_on(expr, symbols) -> bool:
+def depends_on(expr: sp.Basic, symbols: set) -> bool:
     return bool(expr.free_symbols & symbols)

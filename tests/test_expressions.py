@@ -115,7 +115,7 @@ def test_runaway_expressions_are_refused_quickly():
 
 def test_numbers_are_folded_to_finite_floats():
     e = ex.parse("2 * 3 + x")
-    assert e.tree[0] == "chain" and e.tree[1] == ("num", 6.0)
+    assert isinstance(e.tree, ex.Chain) and e.tree.first == ex.Number(6.0)
     assert math.isfinite(value("1e308 * 1e-10"))
     with pytest.raises(ex.ExpressionError):
         ex.parse("1e308 * 10")

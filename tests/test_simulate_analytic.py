@@ -159,7 +159,7 @@ def test_resistor_mesh_against_direct_linear_solve(compile_text):
         for name, el in net.elements.items():
             if el.type != "resistor":
                 continue
-            g = 1 / float(el.fields["R"].tree[1])
+            g = 1 / float(el.fields["R"].tree.value)
             a, bnode = el.nodes
             for x, y in ((a, bnode), (bnode, a)):
                 if x in idx:

@@ -8,9 +8,10 @@ defaults (as ``lambdify(cse=True)`` uses them, so that every backend rounds alik
 module owns that, and the printing of a symbol by its given name; a target is a sympy code
 printer mixed with :class:`NamedSymbolPrinter` plus a :class:`CodeGenerator` subclass that
 knows how its language spells a statement and a function, and its templates in one module.
-Functions of the expression language print themselves: sympy's printers know the standard
-ones and the non-smooth ones are ``Piecewise`` (:mod:`e2h_netlist.symbolic`), so no target
-keeps a function table of its own.
+The functions of the expression language are called by the names the function registry
+(:mod:`e2h_netlist.functions`) gives each target; the non-smooth ones are ``Piecewise``
+(:mod:`e2h_netlist.symbolic`) and print as conditionals, so no target keeps a function
+table of its own.
 """
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from collections.abc import Sequence
 
 import sympy as sp
 
+from ..functions import printer_functions
 from .program import Program
 
 
@@ -71,13 +73,17 @@ class NamedSymbolPrinter:
     """Mixed into a sympy code printer: every symbol printed by the name it was given.
 
     ``line`` prints one expression and refuses what the target cannot print (sympy's
-    printers otherwise leave a comment or an undefined name in the text).
+    printers otherwise leave a comment or an undefined name in the text). The functions
+    of the expression language are called by the names the registry gives them for this
+    target (``function_names``, an attribute of :class:`e2h_netlist.functions.Function`).
     """
 
     language = "code"
+    function_names = "c_name"
 
     def __init__(self, names: dict[sp.Symbol, str], settings: dict):
         super().__init__(settings)
+        self.known_functions.update(printer_functions(self.function_names))
         self.names = names
         self._not_supported, self._number_symbols = set(), set()  # doprint() would set these
 

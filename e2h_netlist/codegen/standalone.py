@@ -25,6 +25,7 @@ class PythonPrinter(NamedSymbolPrinter, PythonCodePrinter):
     """sympy's Python printer (``math.`` functions) with our names for every symbol."""
 
     language = "Python"
+    function_names = "python_name"
 
     def __init__(self, names: dict[sp.Symbol, str]):
         super().__init__(names, {"fully_qualified_modules": True})

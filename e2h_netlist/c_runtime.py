@@ -64,7 +64,7 @@ class CFunctions:
                           f"{expected}")
         vp, dbl, lng = ctypes.c_void_p, ctypes.c_double, ctypes.c_long
 
-        def function(suffix, *argtypes):
+        def function(suffix: str, *argtypes: type) -> ctypes._CFuncPtr:
             f = getattr(library, prefix + suffix)
             f.argtypes, f.restype = argtypes, None
             return f

@@ -30,7 +30,16 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, TypeVar
+
+if TYPE_CHECKING:  # for annotations only: the cache needs nothing of them at run time
+    from .codegen.program import Program
+    from .expressions import Expression
+    from .netlist import Netlist
+
+_T = TypeVar("_T")
 
 FLAGS = ("-O2", "-fPIC", "-shared", "-ffp-contract=off")  # no -ffast-math: exact IEEE results
 # Above this size (vessel trees of a thousand vessels) -O2 costs the compiler most of a
@@ -87,11 +96,11 @@ def package_digest() -> str:
     return _package_digest
 
 
-def _expression_text(expr):
+def _expression_text(expr: Expression | None) -> str | None:
     return None if expr is None else expr.text
 
 
-def netlist_key(net) -> str:
+def netlist_key(net: Netlist) -> str:
     """A hash of every part of the netlist that can change the derived equations."""
     description = {
         "name": net.name, "ground": net.ground, "period": _expression_text(net.period),
@@ -117,7 +126,7 @@ def _write_atomic(path: Path, data: bytes) -> None:
         raise
 
 
-def _remove(path) -> None:
+def _remove(path: str | Path) -> None:
     try:
         os.unlink(path)
     except OSError:
@@ -140,7 +149,8 @@ def _write_checked(path: Path, payload: bytes) -> None:
     _write_atomic(path, _MAGIC + _sha256(payload).encode() + b"\n" + payload)
 
 
-def _cached(name: str, make, dump, load):
+def _cached(name: str, make: Callable[[], _T], dump: Callable[[_T], bytes],
+            load: Callable[[bytes], _T]) -> _T:
     """The entry ``name``, made by ``make()`` when missing or unreadable.
 
     A cache that cannot be written (read-only, full) costs speed, never a result.
@@ -163,14 +173,14 @@ def _cached(name: str, make, dump, load):
     return value
 
 
-def derived(key: str, derive):
+def derived(key: str, derive: Callable[[], Program]) -> Program:
     """The program of the netlist with ``key`` (:func:`netlist_key`), derived once."""
     return _cached(f"{key}.program", derive,
                    lambda prog: pickle.dumps(prog, protocol=pickle.HIGHEST_PROTOCOL),
                    pickle.loads)
 
 
-def text(key: str, kind: str, generate) -> str:
+def text(key: str, kind: str, generate: Callable[[], str]) -> str:
     """Text generated from the program of ``key`` (e.g. ``kind="c"``), generated once."""
     return _cached(f"{key}.{kind}", generate, str.encode, bytes.decode)
 
@@ -193,7 +203,7 @@ def compiler() -> tuple[list[str], str]:
     st = os.stat(path)
     ident = (path, st.st_size, st.st_mtime_ns, tuple(command[1:]))
 
-    def ask():
+    def ask() -> str:
         try:
             run = subprocess.run([found, *command[1:], "--version"], capture_output=True,
                                  text=True, timeout=60)

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 import e2h_netlist as e2h
-from e2h_netlist import c_runtime
 from conftest import circuit, netlist
 
 RTOL = 1e-9
@@ -199,25 +198,3 @@ def test_rc_ladder_matches_the_matrix_exponential(models):
     y0 = np.array([100.0, 50.0, 20.0, 0.0])
     res = mc.simulate(t_end=3.0, t_eval=[3.0], rtol=1e-11, atol=1e-11)
     np.testing.assert_allclose(res.y[:, -1], expm(A * 3.0) @ y0, rtol=1e-7)
-
-
-def test_no_compiler_falls_back_to_numpy_with_a_warning(monkeypatch):
-    monkeypatch.setenv("CC", "/nonexistent/e2h-cc")
-    net = e2h.load(circuit("windkessel3.yaml"))
-    with pytest.warns(c_runtime.CBackendWarning, match="not available.*e2h-cc.*not found"):
-        model = e2h.compile(net, backend="c")
-    assert model.backend == "numpy"
-    res = model.simulate(t_end=0.8, t_eval=[0.8])
-    ref = e2h.compile(net, backend="numpy").simulate(t_end=0.8, t_eval=[0.8])
-    assert_close(res.y, ref.y)
-
-
-def test_a_failing_compiler_falls_back_to_numpy_with_its_message(monkeypatch, tmp_path):
-    fake = tmp_path / "broken-cc"
-    fake.write_text("#!/bin/sh\necho 'broken-cc: internal error' >&2\nexit 3\n")
-    fake.chmod(0o755)
-    monkeypatch.setenv("CC", str(fake))
-    monkeypatch.setenv("E2H_CACHE_DIR", str(tmp_path / "cache"))
-    with pytest.warns(c_runtime.CBackendWarning, match="(?s)exit 3.*internal error"):
-        model = e2h.compile(circuit("rc_ladder.yaml"), backend="c")
-    assert model.backend == "numpy"

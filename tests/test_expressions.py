@@ -120,3 +120,22 @@ def test_numbers_are_folded_to_finite_floats():
     with pytest.raises(ex.ExpressionError):
         ex.parse("1e308 * 10")
     assert np.isclose(value("2 * x", x=1.5), 3.0)
+
+
+def test_the_tree_is_typed_frozen_nodes():
+    import dataclasses
+    e = ex.parse("-x ** 2 + where(P(a) >= 1, sin(y), 0)")
+    first, ((op, call),) = e.tree.first, e.tree.rest
+    assert first == ex.Negate(ex.Power(ex.Name("x", 2), ex.Number(2.0), 4))
+    assert op == "+" and isinstance(call, ex.Where)
+    assert call.condition == ex.Comparison(">=", ex.Pressure("a", 17), ex.Number(1.0), 22)
+    assert isinstance(call.args[1], ex.Call) and call.args[1].function.name == "sin"
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        first.operand = ex.Number(1.0)
+    assert hash(e.tree) == hash(ex.parse("-x ** 2 + where(P(a) >= 1, sin(y), 0)").tree)
+
+
+def test_where_evaluates_only_the_branch_it_selects():
+    # the other branch divides by zero with these values
+    assert value("where(x > 0, 1 / x, 1 / (x + 1))", x=0.0) == 1.0
+    assert value("where(x > 0, 1 / x, 1 / (x + 1))", x=2.0) == 0.5

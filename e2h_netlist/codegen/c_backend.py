@@ -14,6 +14,7 @@ backend's to rounding, not merely to a tolerance.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable, Sequence
 
 import sympy as sp
 from sympy.printing.c import C99CodePrinter, get_math_macros
@@ -71,7 +72,8 @@ class CGenerator(CodeGenerator):
         ctype = "int" if is_boolean(expr) else "double"
         return f"const {ctype} {name} = {text};"
 
-    def assignments(self, exprs, target, comments) -> list[str]:
+    def assignments(self, exprs: Sequence, target: Callable[[int], str],
+                    comments: Sequence[str]) -> list[str]:
         """The temporaries, then ``target(k) = exprs[k];`` with its comment, a line each."""
         body, values = self.statements(exprs)
         return body + [f"{target(k)} = {text};  /* {comment} */"
@@ -106,7 +108,7 @@ class CGenerator(CodeGenerator):
     def arrays(self) -> list[str]:
         prog, eq, name = self.prog, self.prog.eq, self.prog.eq.name
 
-        def ints(values):
+        def ints(values: list[int]) -> str:
             return "{" + (", ".join(map(str, values)) or "0") + "}"
 
         return [f"const char *const e2h_{name}_state_names[] = {c_string_list(eq.states)};",

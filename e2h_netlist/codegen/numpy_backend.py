@@ -8,8 +8,10 @@ printed for numpy.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 import sympy as sp
 from sympy.logic.boolalg import ITE
 
@@ -17,7 +19,8 @@ from .base import inlined_constants
 from .program import Program
 
 
-def table_function(ts, vs, periodic, vectorised):
+def table_function(ts: Sequence[float], vs: Sequence[float], periodic: bool,
+                   vectorised: bool) -> Callable:
     ts = np.asarray(ts, dtype=float)
     vs = np.asarray(vs, dtype=float)
     t0, span = ts[0], ts[-1] - ts[0]
@@ -86,18 +89,18 @@ class NumpyFunctions:
         extra = self._constants(list(p)) if self._constants else []
         return np.concatenate([np.asarray(p, dtype=float), np.asarray(extra, dtype=float)])
 
-    def initial(self, c) -> np.ndarray:
+    def initial(self, c: Sequence[float]) -> np.ndarray:
         return np.array(self._initial(list(c)), dtype=float)
 
-    def rhs(self, t, y, c):
+    def rhs(self, t: float, y: np.ndarray, c: Sequence[float]) -> np.ndarray:
         return np.array(self._rhs(t, y.tolist(), c), dtype=float)
 
-    def jac_values(self, t, y, c):
+    def jac_values(self, t: float, y: np.ndarray, c: Sequence[float]) -> np.ndarray:
         if self._jac is None:
             return np.zeros(0)
         return np.array(self._jac(t, y.tolist(), c), dtype=float)
 
-    def outputs(self, t, y, c) -> np.ndarray:
+    def outputs(self, t: ArrayLike, y: ArrayLike, c: Sequence[float]) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         # constants as arrays too, so that no condition of a select is a lone scalar
         c = [np.broadcast_to(np.float64(v), t.shape) for v in c]  # views: no copies

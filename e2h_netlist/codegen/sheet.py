@@ -65,7 +65,7 @@ def readable_names(net: Netlist, prog: Program) -> dict[sp.Symbol, str]:
 class ReadablePrinter(StrPrinter):
     """sympy's str printer with the readable names of :func:`readable_names`."""
 
-    def __init__(self, names):
+    def __init__(self, names: dict[sp.Symbol, str]):
         super().__init__()
         self.names = names
 

@@ -14,6 +14,7 @@ import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 
@@ -51,7 +52,8 @@ def _write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def write_codegen(net: Netlist, outdir=None, backend: str = "c") -> Written:
+def write_codegen(net: Netlist, outdir: str | os.PathLike | None = None,
+                  backend: str = "c") -> Written:
     """Write the generated files of ``net`` and check them with ``backend`` ("c" or "numpy")."""
     from ..compiler import BACKENDS, program
 
@@ -83,7 +85,7 @@ def _check_c(prog: Program, source: str) -> None:
                       c_runtime.CBackendWarning, stacklevel=3)
 
 
-def import_module(path: Path, name: str):
+def import_module(path: Path, name: str) -> ModuleType:
     """Import a generated module from its file, under a private module name."""
     spec = importlib.util.spec_from_file_location(f"_e2h_generated_{name}", path)
     module = importlib.util.module_from_spec(spec)

@@ -9,7 +9,7 @@ from .compiler import compile  # noqa: A004
 from .errors import Issue, NetlistError, SimulationError
 from .netlist import Netlist, load
 from .solve import Model, Result
+from .version import __version__
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",
            "Issue"]
-__version__ = "0.1.0"

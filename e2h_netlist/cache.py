@@ -34,6 +34,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeVar
 
+from .version import __version__
+
 if TYPE_CHECKING:  # for annotations only: the cache needs nothing of them at run time
     from .codegen.program import Program
     from .expressions import Expression
@@ -60,7 +62,6 @@ class CompilerError(Exception):
 
 
 def _package_version() -> str:
-    from . import __version__
     return __version__
 
 

@@ -1,8 +1,9 @@
 """The pipeline in one call: netlist -> structure -> equations -> program -> code -> model."""
 from __future__ import annotations
 
-from . import analysis, cache, equations
+from . import analysis, c_runtime, cache, equations
 from .codegen import program as programs
+from .codegen.numpy_backend import NumpyFunctions
 from .errors import NetlistError
 from .netlist import Netlist, load
 from .solve import Model
@@ -29,9 +30,7 @@ def compile(net, backend: str = "numpy") -> Model:  # noqa: A001 - the contract'
     eq = prog.eq
     net.check_values(net.resolve_parameters())
     if backend == "c":
-        from . import c_runtime
         functions = c_runtime.functions_or_fallback(prog, key)
     else:
-        from .codegen.numpy_backend import NumpyFunctions
         functions = NumpyFunctions(prog)
     return Model(net, eq, prog, functions)

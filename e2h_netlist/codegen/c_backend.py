@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 import sympy as sp
 from sympy.printing.c import C99CodePrinter, get_math_macros
 
-from .. import __version__
+from ..version import __version__
 from .base import CodeGenerator, NamedSymbolPrinter, inlined_constants, is_boolean
 from .c_templates import (C_FILE_COMMENT, C_HEADER, C_HEADER_DEFAULTS, C_PRELUDE, C_TABLE,
                           C_TABLE_PERIODIC, c_number_list, c_string_list)

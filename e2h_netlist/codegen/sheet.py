@@ -14,7 +14,7 @@ import inspect
 import sympy as sp
 from sympy.printing.str import StrPrinter
 
-from .. import __version__
+from ..version import __version__
 from ..netlist import Netlist
 from ..symbolic import FlooredMod, Table
 from .program import Program

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
-from .. import __version__
+from ..version import __version__
 from .. import expressions as ex
 from ..netlist import Netlist, parameter_order
 from .base import CodeGenerator, NamedSymbolPrinter, inlined_constants, parameter_names

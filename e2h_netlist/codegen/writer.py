@@ -19,6 +19,7 @@ from types import ModuleType
 import numpy as np
 
 from .. import c_runtime, cache
+from ..compiler import BACKENDS, program
 from ..errors import NetlistError
 from ..netlist import Netlist
 from . import c_backend, sheet, standalone
@@ -55,8 +56,6 @@ def _write(path: Path, text: str) -> None:
 def write_codegen(net: Netlist, outdir: str | os.PathLike | None = None,
                   backend: str = "c") -> Written:
     """Write the generated files of ``net`` and check them with ``backend`` ("c" or "numpy")."""
-    from ..compiler import BACKENDS, program
-
     if backend not in BACKENDS:
         raise NetlistError(f"unknown backend {backend!r} (one of: {', '.join(BACKENDS)})")
     prog = program(net)

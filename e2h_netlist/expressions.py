@@ -123,7 +123,7 @@ class SympyNames(NamedTuple):
     t_symbol: sp.Basic
 
 
-Worst = tuple  # (cases compared, what compares them, column): see Node.cases
+Worst = tuple[int, "str | None", "int | None"]  # (cases compared, what, column): Node.cases
 _NONE_COMPARED: Worst = (0, None, None)
 
 
@@ -397,7 +397,7 @@ _NOT_IN_LANGUAGE = {  # characters that mean a construct the language does not h
 }
 
 
-Token = tuple  # (kind, text, column)
+Token = tuple[str, str, int]  # (kind, text, column)
 
 
 def _tokenize(text: str) -> list[Token]:
@@ -457,10 +457,10 @@ class _Parser:
     def comparison(self) -> Node:
         left = self.sum()
         tok = self.peek()
-        if tok[1] in ("<", "<=", ">", ">=", "==", "!="):
+        if tok[1] in COMPARISONS:
             self.take()
             right = self.sum()
-            if self.peek()[1] in ("<", "<=", ">", ">=", "==", "!="):
+            if self.peek()[1] in COMPARISONS:
                 raise ExpressionError("chained comparisons are not allowed", self.peek()[2])
             return Comparison(tok[1], left, right, tok[2])
         return left

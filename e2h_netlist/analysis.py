@@ -1,13 +1,23 @@
 """Structure of a circuit: its graph, its states, and what can be solved how.
 
-The analyser runs before any symbolic work and either returns a :class:`Structure`
-or raises one :class:`NetlistError` listing every degenerate part, each by name:
+The analyser runs before any symbolic work and returns a :class:`Verdict` (as libCellML's
+analyser does): either valid, holding the :class:`Structure` the derivation starts from, or
+not, holding every degenerate part as a located :class:`Issue` with a stable code:
 
-- floating parts (no path to ground);
-- loops of pressure-fixing elements (capacitors, chambers, pressure sources);
-- cut sets of flow-fixing elements (inductors, flow sources);
-- compliance-free nodes joined only through ideal valves and flow sources;
-- pressure-dependent resistances whose pressure is decided by themselves (implicit).
+- ``dangling-node``: a node touched by one element only;
+- ``floating-part``: a part with no path to ground;
+- ``pressure-loop``: a loop of pressure-fixing elements (capacitors, chambers, sources);
+- ``flow-cut-set``: a cut set of flow-fixing elements (inductors, flow sources);
+- ``ideal-valves-in-series``: one-way elements in series through compliance-free nodes;
+- ``valve-only-node``: a compliance-free node joined only through one-way elements;
+- ``piecewise-cluster``: a switching element inside a linear system of several unknown
+  pressures (its algebra is piecewise);
+- ``implicit-algebra``: an unknown pressure or flow that depends on itself, which this
+  version does not solve: a pressure-dependent resistance that decides its own pressure, a
+  flow law between pressures that are not known before it, an element whose law is
+  implicit in its flow.
+
+Elements are told apart by their role (``elements.Role``), never by their kind's name.
 
 Pressure-fixing elements form a forest; each tree is a *group* whose node pressures
 are one root pressure plus known offsets. The group holding ground is known; every
@@ -17,13 +27,18 @@ one edge. Free groups joined by chains form *clusters*, solved one by one, in or
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import networkx as nx
 
-from .elements import Valve
+from .elements import Role
 from .errors import Issue, NetlistError
 from .netlist import Netlist
+
+# the stable codes of the analyser's issues (see the module docstring)
+CODES = ("dangling-node", "floating-part", "pressure-loop", "flow-cut-set",
+         "ideal-valves-in-series", "valve-only-node", "piecewise-cluster", "implicit-algebra")
 
 
 @dataclass
@@ -37,7 +52,7 @@ class Chain:
     b: str
 
     @property
-    def name(self):
+    def name(self) -> str:
         return self.elements[0] if len(self.elements) == 1 else "+".join(self.elements)
 
 
@@ -53,19 +68,50 @@ class Structure:
     chains: list[Chain]
     clusters: list[list[str]]  # free group roots, in the order they must be solved
     group_nodes: dict[str, list[str]] = field(default_factory=dict)
+    flow_laws: list[str] = field(default_factory=list)  # explicit flow-law elements, in order
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What the analyser decided: valid with a :class:`Structure`, or the located issues."""
+
+    netlist: Netlist
+    issues: tuple[Issue, ...]
+    structure: Structure | None
+
+    @property
+    def valid(self) -> bool:
+        return not self.issues
+
+    @property
+    def codes(self) -> list[str]:
+        return [i.code for i in self.issues]
+
+    def raise_if_invalid(self) -> Structure:
+        """The structure of a valid verdict; a :class:`NetlistError` of all issues otherwise."""
+        if self.issues or self.structure is None:
+            raise NetlistError(list(self.issues))
+        return self.structure
 
 
 def _element_list(names):
     return ", ".join(sorted(names))
 
 
-def analyse(net: Netlist) -> Structure:
+Refuse = Callable[..., None]
+
+
+def analyse(net: Netlist) -> Verdict:
+    """The verdict on a loaded netlist's structure; never raises for a bad circuit."""
     issues: list[Issue] = []
 
-    def refuse(message, element=None, line=None):
+    def refuse(code: str, message: str, element: str | None = None) -> None:
         el = net.elements.get(element) if element else None
-        issues.append(Issue(message, net.file, line or (el.line if el else None),
-                            f"element '{element}'" if element else None, element))
+        issues.append(Issue(message, net.file, el.line if el else None,
+                            f"element '{element}'" if element else None, element, code=code))
+
+    def verdict(structure: Structure | None = None) -> Verdict:
+        return Verdict(net, tuple(issues), None if issues else structure)
 
     graph = nx.MultiGraph()
     for name, el in net.elements.items():
@@ -75,16 +121,17 @@ def analyse(net: Netlist) -> Structure:
     for node in graph.nodes:
         if graph.degree(node) == 1 and node != net.ground:
             (_, _, name), = graph.edges(node, keys=True)
-            refuse(f"node {node!r} is touched by this element only: connect it to another "
+            refuse("dangling-node",
+                   f"node {node!r} is touched by this element only: connect it to another "
                    "element", name)
 
     for component in nx.connected_components(graph):
         if net.ground not in component:
             names = [k for _, _, k in graph.subgraph(component).edges(keys=True)]
-            refuse(f"no path to ground ({net.ground!r}) from the part made of "
+            refuse("floating-part", f"no path to ground ({net.ground!r}) from the part made of "
                    f"{_element_list(names)}", sorted(names)[0])
     if issues:
-        raise NetlistError(issues)
+        return verdict()
 
     role = {name: el.kind.role for name, el in net.elements.items()}
     states = [name for name, el in net.elements.items() if el.kind.state]
@@ -94,13 +141,14 @@ def analyse(net: Netlist) -> Structure:
     forest.add_nodes_from(graph.nodes)
     tree_of = _UnionFind()  # which tree of the forest a node is in, without a search each time
     for name, el in net.elements.items():
-        if role[name] != "pressure":
+        if role[name] is not Role.PRESSURE:
             continue
         a, b = el.nodes
         if not tree_of.union(a, b):
             path = nx.shortest_path(forest, a, b)
             loop = [forest.edges[u, v]["element"] for u, v in zip(path, path[1:])] + [name]
-            refuse("a loop of capacitors, chambers and pressure sources fixes the same pressure "
+            refuse("pressure-loop",
+                   "a loop of capacitors, chambers and pressure sources fixes the same pressure "
                    f"twice: {_element_list(loop)}", name)
             continue
         forest.add_edge(a, b, element=name)
@@ -108,17 +156,18 @@ def analyse(net: Netlist) -> Structure:
     # flow-fixing elements must not form a cut set
     rest = nx.Graph()
     rest.add_nodes_from(graph.nodes)
-    rest.add_edges_from(el.nodes for name, el in net.elements.items() if role[name] != "flow")
+    rest.add_edges_from(el.nodes for name, el in net.elements.items()
+                        if role[name] is not Role.FLOW)
     for part in nx.connected_components(rest):
         if net.ground in part:
             continue
         cut = sorted({k for u, v, k in graph.edges(part, keys=True)
-                      if role[k] == "flow" and not (u in part and v in part)})
-        refuse("a cut set of inductors and flow sources: the flows of "
+                      if role[k] is Role.FLOW and not (u in part and v in part)})
+        refuse("flow-cut-set", "a cut set of inductors and flow sources: the flows of "
                f"{_element_list(cut)} around node(s) {_element_list(part)} are not free",
                cut[0])
     if issues:
-        raise NetlistError(issues)
+        return verdict()
 
     # orient the forest: ground's tree from ground, the others from their first node
     parent, order, root = {}, [], {}
@@ -141,11 +190,12 @@ def analyse(net: Netlist) -> Structure:
     chains = _chains(net, graph, role, group_nodes, root, referenced)
 
     ideal = {name for name, el in net.elements.items()
-             if el.type == "valve" and Valve.is_ideal(el.fields)}
+             if el.kind.role is Role.SWITCHING and el.kind.is_one_way(el.fields)}
     for chain in chains:
         valves = [e for e in chain.elements if e in ideal]
         if len(valves) > 1 and chain.interior:
-            refuse("ideal valves in series through compliance-free nodes leave the pressure "
+            refuse("ideal-valves-in-series",
+                   "ideal valves in series through compliance-free nodes leave the pressure "
                    f"between them undefined when they close: {_element_list(valves)}", valves[0])
 
     interior = {n for c in chains for n in c.interior}
@@ -161,17 +211,35 @@ def analyse(net: Netlist) -> Structure:
         through = touching[r]
         if through and all(any(e in ideal for e in c.elements) for c in through):
             names = sorted({e for c in through for e in c.elements if e in ideal})
-            refuse(f"compliance-free node {r!r} is joined only through valves and flow sources "
+            refuse("valve-only-node",
+                   f"compliance-free node {r!r} is joined only through valves and flow sources "
                    f"({_element_list(names)}): its pressure is undefined when they close",
                    names[0])
+
+    # a flow law is explicit where its end pressures are known before its flow is needed:
+    # inside one pressure group, its flow enters no group's balance (only the flows through
+    # the group's own pressure-fixing elements); between groups, it would be in the balance
+    # that decides an unknown pressure, which this version does not solve
+    flow_laws = []
+    for name, el in net.elements.items():
+        if role[name] is Role.FLOW_LAW:
+            a, b = el.nodes
+            if root[a] == root[b]:
+                flow_laws.append(name)
+            else:
+                free = a if root[a] != net.ground else b
+                refuse("implicit-algebra", f"its flow law joins node {free!r}, whose pressure "
+                       "depends on that flow: the algebra is implicit, which this version does "
+                       f"not solve (add a compliance at {free!r} to ground)", name)
+        elif role[name] is Role.IMPLICIT:
+            refuse("implicit-algebra", "its law is implicit in its flow, which this version "
+                   "does not solve", name)
     if issues:
-        raise NetlistError(issues)
+        return verdict()
 
     clusters = _clusters(net, chains, root, free_roots, refuse)
-    if issues:
-        raise NetlistError(issues)
-    return Structure(net, graph, states, parent, order, root, net.ground, chains, clusters,
-                     group_nodes)
+    return verdict(Structure(net, graph, states, parent, order, root, net.ground, chains,
+                             clusters, group_nodes, flow_laws))
 
 
 class _UnionFind:
@@ -204,12 +272,12 @@ def _chains(net, graph, role, group_nodes, root, referenced) -> list[Chain]:
         if node == net.ground or len(group_nodes.get(root[node], ())) != 1 or node in referenced:
             return False
         incident = list(graph.edges(node, keys=True))
-        return len(incident) == 2 and all(role[k] == "resistive" for _, _, k in incident)
+        return len(incident) == 2 and all(role[k].chains for _, _, k in incident)
 
     interior = {n for n in graph.nodes if is_interior(n)}
     seen, chains = set(), []
     for name, el in net.elements.items():
-        if role[name] != "resistive" or name in seen:
+        if not role[name].chains or name in seen:
             continue
         # walk to one end of the run, then collect it from there
         node, element = el.nodes[0], name
@@ -242,7 +310,7 @@ def _chains(net, graph, role, group_nodes, root, referenced) -> list[Chain]:
     return chains
 
 
-def _clusters(net, chains, root, free_roots, refuse) -> list[list[str]]:
+def _clusters(net, chains, root, free_roots, refuse: Refuse) -> list[list[str]]:
     """Free groups joined by chains, in an order where each is solved after those it needs."""
     links = nx.Graph()
     links.add_nodes_from(free_roots)
@@ -260,9 +328,10 @@ def _clusters(net, chains, root, free_roots, refuse) -> list[list[str]]:
         ends = {root[chain.a], root[chain.b]}
         if any(len(clusters[cluster_of[r]]) > 1 for r in ends if r in cluster_of):
             for ename in chain.elements:
-                if net.elements[ename].type == "valve":
+                if net.elements[ename].kind.role is Role.SWITCHING:
                     nodes = sorted(r for r in ends if r in cluster_of)
-                    refuse("a valve between compliance-free nodes that are joined to further "
+                    refuse("piecewise-cluster",
+                           "a valve between compliance-free nodes that are joined to further "
                            f"compliance-free nodes ({_element_list(nodes)}) makes their "
                            "algebra piecewise, which this version does not solve: add a "
                            "compliance at one of them", ename)
@@ -281,7 +350,8 @@ def _clusters(net, chains, root, free_roots, refuse) -> list[list[str]]:
                     if used is None:
                         continue
                     if used in ends:
-                        refuse(f"its resistance depends on P({node}), a compliance-free pressure "
+                        refuse("implicit-algebra",
+                               f"its resistance depends on P({node}), a compliance-free pressure "
                                "that depends on this resistance itself: the algebra is implicit, "
                                "which this version does not solve (add a compliance at "
                                f"{node!r} or take the pressure from a node with compliance)",
@@ -296,7 +366,8 @@ def _clusters(net, chains, root, free_roots, refuse) -> list[list[str]]:
     except nx.NetworkXUnfeasible:
         cycle = nx.find_cycle(needs)
         names = sorted({r for i, _ in cycle for r in clusters[i]})
-        refuse("pressure-dependent resistances make the pressures of compliance-free nodes "
+        refuse("implicit-algebra",
+               "pressure-dependent resistances make the pressures of compliance-free nodes "
                f"{_element_list(names)} depend on each other: the algebra is implicit")
         return []
     return [clusters[i] for i in order]

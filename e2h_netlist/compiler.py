@@ -1,5 +1,11 @@
-"""The pipeline in one call: netlist -> structure -> equations -> program -> code -> model."""
+"""The pipeline in one call: netlist -> verdict -> equations -> program -> code -> model.
+
+The analyser's verdict is where a circuit that cannot be solved stops (``equations.derive``
+raises its issues); everything after it works on a valid structure.
+"""
 from __future__ import annotations
+
+import os
 
 from . import analysis, cache, equations
 from .codegen import program as programs
@@ -11,14 +17,14 @@ BACKENDS = ("numpy", "c")
 
 
 def program(net: Netlist, key: str | None = None) -> programs.Program:
-    """Structure, equations and their split into a program; from the cache when done before."""
-    def derive():
+    """Verdict, equations and their split into a program; from the cache when done before."""
+    def derive() -> programs.Program:
         return programs.build(equations.derive(analysis.analyse(net)))
 
     return cache.derived(key or cache.netlist_key(net), derive)
 
 
-def compile(net, backend: str = "numpy") -> Model:  # noqa: A001 - the contract's name
+def compile(net: Netlist | str | os.PathLike, backend: str = "numpy") -> Model:  # noqa: A001 - the contract's name
     """Compile a netlist (a :class:`Netlist`, a path or YAML text) into a :class:`Model`."""
     if not isinstance(net, Netlist):
         net = load(net)

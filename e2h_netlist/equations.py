@@ -5,6 +5,11 @@ flows, cluster solutions) followed by the state derivatives, plus its sparse ana
 Jacobian obtained by forward accumulation through the same assignments. Every step is
 local (a node, a chain, a cluster), so the work grows with the size of the circuit; no
 symbolic matrix of the whole circuit is ever formed, let alone inverted.
+
+The derivation starts only from a valid verdict of the analyser, and asks each element's
+kind for its law through its role (``elements.Role``): a switching element's two
+resistances make a chain's flow and its interior pressures piecewise, a flow law is
+evaluated once the pressures it needs are known.
 """
 from __future__ import annotations
 
@@ -15,7 +20,8 @@ import sympy as sp
 
 from . import expressions as ex
 from . import symbolic
-from .analysis import Chain, Structure
+from .analysis import Chain, Structure, Verdict
+from .elements import INFINITY, Role
 
 
 ZERO = sp.Integer(0)
@@ -62,8 +68,9 @@ class _Program:
         return sym
 
 
-def derive(structure: Structure) -> Equations:
-    return _Derivation(structure).run()
+def derive(verdict: Verdict) -> Equations:
+    """The equations of a circuit the analyser found valid; raises its issues otherwise."""
+    return _Derivation(verdict.raise_if_invalid()).run()
 
 
 class _Derivation:
@@ -150,7 +157,7 @@ class _Derivation:
         # flows that inductors and flow sources push into each group, in element order
         self.injected: dict[str, list[sp.Expr]] = {}
         for name, el in net.elements.items():
-            if el.kind.role != "flow":
+            if el.kind.role is not Role.FLOW:
                 continue
             q = el.kind.flow(self.fields[name], self.x.get(name))
             ra, rb = s.root[el.nodes[0]], s.root[el.nodes[1]]
@@ -202,9 +209,16 @@ class _Derivation:
             later = settle_chains(later + [i for node in found for i in waiting.get(node, ())])
         assert len(done_chains) == len(s.chains)
 
+        for name in s.flow_laws:  # explicit: every pressure is known by now
+            el = net.elements[name]
+            a, b = el.nodes
+            f = self.element_fields(name, with_pressures=True)
+            self.fields[name] = f
+            self.Q[name] = self.prog.assign(f"Q_{name}",
+                                            el.kind.flow_of_pressures(f, self.P[a] - self.P[b]))
         self.tree_flows()
         for name, el in net.elements.items():
-            if el.kind.role == "flow":
+            if el.kind.role is Role.FLOW:
                 self.Q[name] = self.prog.assign(f"Q_{name}",
                                                 el.kind.flow(self.fields[name], self.x.get(name)))
         rhs = []
@@ -268,7 +282,7 @@ class _Derivation:
             for ename, sign in zip(chain.elements, chain.signs):
                 el = self.net.elements[ename]
                 r = el.kind.resistance(self.resistance_fields(ename), forward=(sign == direction))
-                if r is sp.oo:
+                if r is INFINITY:
                     total = None
                     break
                 total = total + r
@@ -306,16 +320,17 @@ class _Derivation:
         resist = []
         blocked = None
         for j, (ename, sign) in enumerate(zip(chain.elements, chain.signs)):
-            el = self.net.elements[ename]
+            kind = self.net.elements[ename].kind
             f = self.resistance_fields(ename)
-            if el.type == "valve":
-                if "R_closed" not in f:
+            if kind.role is Role.SWITCHING:
+                backward = kind.resistance(f, False)
+                if backward is INFINITY:
                     blocked = j
                     resist.append(None)
                     continue
-                r = sp.Piecewise((f["R"], sp.Gt(sign * q, 0)), (f["R_closed"], True))
+                r = sp.Piecewise((kind.resistance(f, True), sp.Gt(sign * q, 0)), (backward, True))
             else:
-                r = el.kind.resistance(f, True)
+                r = kind.resistance(f, True)
             resist.append(r)
         for k, node in enumerate(chain.interior):  # node k lies after element k
             if blocked is None or k < blocked:
@@ -436,10 +451,14 @@ class _Derivation:
             outflow[chain.a].append(q)
             outflow[chain.b].append(-q)
         for name, el in net.elements.items():
-            if el.kind.role == "flow":
+            if el.kind.role is Role.FLOW:
                 q = el.kind.flow(self.fields[name], self.x.get(name))
                 outflow[el.nodes[0]].append(q)
                 outflow[el.nodes[1]].append(-q)
+        for name in s.flow_laws:
+            a, b = net.elements[name].nodes
+            outflow[a].append(self.Q[name])
+            outflow[b].append(-self.Q[name])
         for node in reversed(s.order):
             if node not in s.parent:
                 continue

@@ -1,4 +1,9 @@
-"""One exception type for everything a user can get wrong, with the place it went wrong."""
+"""One exception type for everything a user can get wrong, with the place it went wrong.
+
+Every problem found in a netlist is an :class:`Issue` with a stable ``code`` (listed, with
+what each means, in ``docs/issue-codes.md``), so that programs and tests tell problems apart
+without reading the words, which are written for people and may be improved.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -14,6 +19,7 @@ class Issue:
     subject: str | None = None  # e.g. "element 'Rp'", "parameter 'Tc'", "signal 'q_in'"
     element: str | None = None  # the element, parameter or signal name at fault
     field: str | None = None  # the field of that element, when there is one
+    code: str | None = None  # stable, e.g. "pressure-loop"; None for a misused call, not a netlist
 
     def __str__(self) -> str:
         where = self.file or ("<netlist>" if self.line is not None else "")
@@ -30,7 +36,7 @@ class NetlistError(Exception):
     (``file``, ``line``, ``element``, ``field``) are those of the first one.
     """
 
-    def __init__(self, issues: list[Issue] | Issue | str):
+    def __init__(self, issues: list[Issue] | tuple[Issue, ...] | Issue | str) -> None:
         if isinstance(issues, str):
             issues = [Issue(issues)]
         elif isinstance(issues, Issue):
@@ -51,14 +57,15 @@ class SimulationError(NetlistError):
 class IssueCollector:
     """Gathers independent problems so that a user sees all of them at once."""
 
-    def __init__(self, file: str | None):
+    def __init__(self, file: str | None) -> None:
         self.file = file
         self.issues: list[Issue] = []
 
-    def add(self, message, line=None, kind=None, name=None, field=None):
+    def add(self, code: str, message: str, line: int | None = None, kind: str | None = None,
+            name: str | None = None, field: str | None = None) -> None:
         subject = f"{kind} '{name}'" if kind and name else None
-        self.issues.append(Issue(message, self.file, line, subject, name, field))
+        self.issues.append(Issue(message, self.file, line, subject, name, field, code))
 
-    def raise_if_any(self):
+    def raise_if_any(self) -> None:
         if self.issues:
             raise NetlistError(self.issues)

@@ -1,21 +1,27 @@
 """A run that fails or leaves the physical domain, told in the netlist's terms.
 
 Every failure becomes a :class:`SimulationError` naming the time, the quantity and the
-element (with its line in the netlist): a resistance or compliance that stops being
-positive, a chamber whose volume turns negative, a pressure, flow or state that is no
-longer a finite number, or a solver that cannot get past a time.
+element (with its line in the netlist): a field its kind declares positive that stops being
+positive (a resistance, a compliance), an output that leaves a bound its kind declares (a
+chamber's volume turning negative: ``ElementKind.bounds``), a pressure, flow or state that is
+no longer a finite number, or a solver that cannot get past a time. Each carries a stable
+code: ``not-positive``, the bound's own code, ``not-finite``, ``cannot-evaluate``,
+``solver-failed``.
 """
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
 from . import expressions as ex
 from .errors import Issue, NetlistError, SimulationError
+from .netlist import Netlist
 
 # the order in which simultaneous problems are told: the cause before its consequences
-_FIELD, _CHAMBER, _FLOW, _PRESSURE, _VOLUME, _STATE = range(6)
+_FIELD, _BOUND, _FLOW, _PRESSURE, _VOLUME, _STATE = range(6)
 _STATE_WORDS = {"pressure": "pressure across", "flow": "flow", "volume": "volume"}
 
 
@@ -28,7 +34,8 @@ class GuardedRhs:
     if the run cannot get past it, :func:`solver_error` explains the last such point.
     """
 
-    def __init__(self, rhs, jac_values, n: int, n_jac: int):
+    def __init__(self, rhs: Callable | None, jac_values: Callable | None, n: int,
+                 n_jac: int) -> None:
         self._rhs, self._jac, self.n, self.n_jac = rhs, jac_values, n, n_jac
         self.failed = None  # (t, y, exception or None) of the last failure
 
@@ -37,7 +44,7 @@ class GuardedRhs:
         if np.isfinite(t) and np.isfinite(y).all():
             self.failed = (float(t), np.array(y, dtype=float), exc)
 
-    def rhs(self, t, y):
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         try:
             dy = self._rhs(t, y)
         except (ArithmeticError, ValueError) as exc:
@@ -47,7 +54,7 @@ class GuardedRhs:
             self._record(t, y, None)
         return dy
 
-    def jac_values(self, t, y):
+    def jac_values(self, t: float, y: np.ndarray) -> np.ndarray:
         try:
             return self._jac(t, y)
         except (ArithmeticError, ValueError) as exc:
@@ -55,10 +62,18 @@ class GuardedRhs:
             return np.full(self.n_jac, np.nan)
 
 
-def _element_issue(net, name, message, field=None):
+def _element_issue(net, name, message, field=None, *, code):
     el = net.elements[name]
     line = el.field_lines.get(field, el.line) if field else el.line
-    return Issue(message, net.file, line, f"element '{name}'", name, field)
+    return Issue(message, net.file, line, f"element '{name}'", name, field, code)
+
+
+def _bounded(model) -> list[tuple[str, object, int]]:
+    """(element, bound, output index) of every bound the elements' kinds declare."""
+    index_of = {name: i for i, name in enumerate(model.program.output_names)}
+    return [(name, bound, index_of[f"{bound.output}[{name}]"])
+            for name, el in model.netlist.elements.items() for bound in el.kind.bounds
+            if f"{bound.output}[{name}]" in index_of]
 
 
 def _pressures_used(net, ename, fname, out_at, index_of):
@@ -69,23 +84,22 @@ def _pressures_used(net, ename, fname, out_at, index_of):
     return f" ({', '.join(shown)})" if shown else ""
 
 
-def _all_well(model, y, out) -> bool:
+def _all_well(model, y, out, bounded) -> bool:
     """True when nothing below would be found: every value finite, every checked field
-    positive, every chamber volume non-negative."""
-    names = model.program.output_names
+    positive, every bounded output within its bound."""
     checked = [idx for _, _, idx in model.program.checks]
-    chambers = [names.index(f"V[{n}]") for n in model.states
-                if model.netlist.elements[n].type == "chamber" and f"V[{n}]" in names]
     out = np.asarray(out)
     return bool(np.isfinite(y).all() and np.isfinite(out).all()
-                and (out[checked] > 0).all() and (out[chambers] >= 0).all())
+                and (out[checked] > 0).all()
+                and all((out[idx] >= bound.minimum).all() for _, bound, idx in bounded))
 
 
-def first_violation(model, t, y, out) -> Issue | None:
+def first_violation(model: Any, t: Any, y: np.ndarray, out: np.ndarray) -> Issue | None:
     """The earliest problem of a trajectory (times ``t``, states ``y``, outputs ``out``)."""
     net = model.netlist
     names = model.program.output_names
-    if _all_well(model, y, out):  # the common case, in a few whole-array operations
+    bounded = _bounded(model)
+    if _all_well(model, y, out, bounded):  # the common case, in a few whole-array operations
         return None
     index_of = {name: i for i, name in enumerate(names)}
     t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -102,23 +116,23 @@ def first_violation(model, t, y, out) -> Issue | None:
                 what = (f"must stay positive, but is {v:.6g}" if np.isfinite(v)
                         else f"is {v} (not a finite number)")
                 used = _pressures_used(net, ename, fname, out[:, k], index_of)
+                code = "not-positive" if np.isfinite(v) else "not-finite"
                 return _element_issue(net, ename, f"{fname} {what} at t = {t[k]:.6g}{used}",
-                                      fname)
+                                      fname, code=code)
             found.append((k, _FIELD, issue))
+    for name, bound, idx in bounded:
+        row = out[idx]
+        k = first(row < bound.minimum)
+        if k is not None:
+            found.append((k, _BOUND, lambda k=k, name=name, row=row, bound=bound: _element_issue(
+                net, name, bound.message.format(value=row[k], t=t[k]), code=bound.code)))
     for i, name in enumerate(model.states):
         el = net.elements[name]
-        if el.type == "chamber" and f"V[{name}]" in index_of:
-            row = out[index_of[f"V[{name}]"]]
-            k = first(row < 0)
-            if k is not None:
-                found.append((k, _CHAMBER, lambda k=k, name=name, row=row: _element_issue(
-                    net, name, f"the chamber volume became negative ({row[k]:.6g}) at "
-                               f"t = {t[k]:.6g}")))
         k = first(~np.isfinite(y[i]))
         if k is not None:
             found.append((k, _STATE, lambda k=k, name=name, i=i, el=el: _element_issue(
                 net, name, f"its {_STATE_WORDS.get(el.kind.state, 'state')} became {y[i][k]} "
-                           f"at t = {t[k]:.6g}")))
+                           f"at t = {t[k]:.6g}", code="not-finite")))
     for idx, name in enumerate(names):
         kind, _, rest = name.partition("[")
         if kind not in ("P", "Q", "V"):
@@ -133,27 +147,29 @@ def first_violation(model, t, y, out) -> Issue | None:
                 continue
             found.append((k, _PRESSURE, lambda k=k, idx=idx, element=element, subject=subject:
                           _element_issue(net, element, f"the pressure of its node {subject!r} "
-                                         f"became {out[idx][k]} at t = {t[k]:.6g}")))
+                                         f"became {out[idx][k]} at t = {t[k]:.6g}",
+                                         code="not-finite")))
         else:
             order = _FLOW if kind == "Q" else _VOLUME
             word = "flow" if kind == "Q" else "volume"
             found.append((k, order, lambda k=k, idx=idx, subject=subject, word=word:
                           _element_issue(net, subject, f"its {word} became {out[idx][k]} at "
-                                         f"t = {t[k]:.6g}")))
+                                         f"t = {t[k]:.6g}", code="not-finite")))
     if not found:
         return None
     _, _, make = min(found, key=lambda f: (f[0], f[1]))
     return make()
 
 
-def check_run(model, t, y, out) -> None:
+def check_run(model: Any, t: Any, y: np.ndarray, out: np.ndarray) -> None:
     """No result is returned that has left the physical or numerical domain."""
     issue = first_violation(model, t, y, out)
     if issue is not None:
         raise SimulationError(issue)
 
 
-def parameter_error(net, values, overrides) -> NetlistError:
+def parameter_error(net: Netlist, values: dict[str, float],
+                    overrides: dict[str, float]) -> NetlistError:
     """Parameter values for which a part of the circuit fixed by the parameters alone is
     undefined or infinite: the element (or signal) and the field where that happens."""
     ground = {net.ground: 0.0}
@@ -169,12 +185,13 @@ def parameter_error(net, values, overrides) -> NetlistError:
         except ex.ExpressionError as exc:
             label = f"{fname} " if fname else ""
             return NetlistError(Issue(f"{label}cannot be evaluated{with_overrides}: {exc}",
-                                      net.file, line, f"{kind} '{name}'", name, fname))
+                                      net.file, line, f"{kind} '{name}'", name, fname,
+                                      "cannot-evaluate"))
     return NetlistError(Issue(f"the parameters{with_overrides} make a derived constant of the "
-                              "circuit undefined or infinite", net.file))
+                              "circuit undefined or infinite", net.file, code="cannot-evaluate"))
 
 
-def check_constant_fields(model, c, overrides) -> None:
+def check_constant_fields(model: Any, c: Any, overrides: dict[str, float] | None) -> None:
     """R, C and L that the parameters fix must be positive (``Program.constant_checks``:
     most are one of the run-time constants ``c``, the others a small expression of them)."""
     index = {sym: i for i, sym in enumerate(model.program.c)}
@@ -193,7 +210,7 @@ def check_constant_fields(model, c, overrides) -> None:
                 if overrides else ""
             issues.append(_element_issue(model.netlist, ename, f"{fname} must be positive, got "
                                                                f"{value:g}{with_overrides}",
-                                         fname))
+                                         fname, code="not-positive"))
     if issues:
         raise NetlistError(issues)
 
@@ -202,7 +219,8 @@ def _outputs_at(model, c, t, y):
     return model.functions.outputs(np.asarray(t, dtype=float), np.asarray(y, dtype=float), c)
 
 
-def solver_error(model, c, guard: GuardedRhs, sol, reason: str) -> SimulationError:
+def solver_error(model: Any, c: Any, guard: GuardedRhs, sol: Any,
+                 reason: str) -> SimulationError:
     """Why a run failed: a violation on the way while the state was still finite, the
     point where the equations failed, or else where it stopped and the largest flow there."""
     net = model.netlist
@@ -221,12 +239,13 @@ def solver_error(model, c, guard: GuardedRhs, sol, reason: str) -> SimulationErr
             if issue is not None:
                 return SimulationError(Issue(
                     f"the run cannot go on: {issue.message}", issue.file, issue.line,
-                    issue.subject, issue.element, issue.field))
+                    issue.subject, issue.element, issue.field, issue.code))
             if exc is not None:
                 return SimulationError(Issue(f"the equations cannot be evaluated at t = {t:.6g}: "
-                                             f"{exc}", net.file))
+                                             f"{exc}", net.file, code="cannot-evaluate"))
         if sol is None or not len(sol.t):
-            return SimulationError(Issue(f"the solver stopped at the start: {reason}", net.file))
+            return SimulationError(Issue(f"the solver stopped at the start: {reason}", net.file,
+                                         code="solver-failed"))
         if not np.isfinite(sol.y).all():
             return SimulationError(first_violation(
                 model, sol.t, sol.y, _outputs_at(model, c, sol.t, sol.y)))
@@ -235,8 +254,9 @@ def solver_error(model, c, guard: GuardedRhs, sol, reason: str) -> SimulationErr
     names = model.program.output_names
     flows = [(abs(out[i]), name[2:-1]) for i, name in enumerate(names) if name.startswith("Q[")]
     if not flows:
-        return SimulationError(Issue(f"the solver failed at t = {t:.6g}: {reason}", net.file))
+        return SimulationError(Issue(f"the solver failed at t = {t:.6g}: {reason}", net.file,
+                                     code="solver-failed"))
     size, element = max(flows)
     return SimulationError(_element_issue(
         net, element, f"the solver failed at t = {t:.6g} ({reason}); the largest flow there is "
-                      f"this element's, {size:.6g}"))
+                      f"this element's, {size:.6g}", code="solver-failed"))

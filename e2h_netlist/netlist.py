@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Collection
 from dataclasses import dataclass, field
 
 from . import expressions as ex
-from .elements import KINDS, PARAMETERS, STATE, TIME
-from .elements.base import DEPENDS_WORDS
+from .elements import DEPENDS_WORDS, ELEMENT_KINDS, PARAMETERS, STATE, TIME, ElementKind
 from .errors import Issue, IssueCollector, NetlistError
 from .yamlsource import Located, read
 
@@ -41,7 +41,7 @@ class Signal:
         return self.expr is None
 
     @property
-    def names(self):
+    def names(self) -> frozenset[str]:
         return self.expr.names if self.expr is not None else frozenset()
 
 
@@ -55,8 +55,8 @@ class Element:
     field_lines: dict[str, int]
 
     @property
-    def kind(self):
-        return KINDS[self.type]
+    def kind(self) -> ElementKind:
+        return ELEMENT_KINDS[self.type]
 
 
 @dataclass
@@ -95,7 +95,8 @@ class Netlist:
         if unknown:
             known = ", ".join(self.parameters)
             raise NetlistError([Issue(f"unknown parameter {u!r} (parameters: {known})",
-                                      self.file, None, f"parameter '{u}'", u) for u in unknown])
+                                      self.file, None, f"parameter '{u}'", u,
+                                      code="unknown-parameter") for u in unknown])
         values: dict[str, float] = {}
         for name in parameter_order(self.parameters, overrides):
             if name in overrides:
@@ -103,21 +104,25 @@ class Netlist:
                     values[name] = float(overrides[name])
                 except (TypeError, ValueError):
                     raise NetlistError(Issue(f"override must be a number, got {overrides[name]!r}",
-                                             self.file, None, f"parameter '{name}'", name)) from None
+                                             self.file, None, f"parameter '{name}'", name,
+                                             code="not-a-number")) from None
                 if not math.isfinite(values[name]):
                     raise NetlistError(Issue(f"override must be finite, got {overrides[name]!r}",
-                                             self.file, None, f"parameter '{name}'", name))
+                                             self.file, None, f"parameter '{name}'", name,
+                                             code="not-a-number"))
                 continue
             p = self.parameters[name]
             try:
                 values[name] = ex.evaluate(p.expr, values)
             except ex.ExpressionError as exc:
                 raise NetlistError(Issue(f"cannot be evaluated: {exc}", self.file, p.line,
-                                         f"parameter '{name}'", name)) from None
+                                         f"parameter '{name}'", name,
+                                         code="cannot-evaluate")) from None
         return values
 
     def check_values(self, values: dict[str, float]) -> None:
-        """Raise if these parameter values give an element an impossible value."""
+        """Raise if these parameter values (defaults or overrides) give an element an
+        impossible value: what each kind checks of the fields the parameters fix."""
         issues = element_value_issues(self.file, self.ground, self.elements, values)
         if issues:
             raise NetlistError(issues)
@@ -129,14 +134,14 @@ class Netlist:
             period = ex.evaluate(self.period, values)
         except ex.ExpressionError as exc:
             raise NetlistError(Issue(f"period cannot be evaluated: {exc}", self.file,
-                                     self.period_line)) from None
+                                     self.period_line, code="cannot-evaluate")) from None
         if not period > 0:
             raise NetlistError(Issue(f"period must be positive, got {period:g}", self.file,
-                                     self.period_line))
+                                     self.period_line, code="not-positive"))
         return period
 
 
-def shown(value, limit=60) -> str:
+def shown(value: object, limit: int = 60) -> str:
     """A value as a message quotes it: short, and without the YAML reader's internals."""
     if isinstance(value, dict):
         return "a mapping"
@@ -149,7 +154,8 @@ def shown(value, limit=60) -> str:
     return repr(value)
 
 
-def parameter_order(parameters: dict[str, Parameter], overrides=()) -> list[str]:
+def parameter_order(parameters: dict[str, Parameter],
+                    overrides: Collection[str] = ()) -> list[str]:
     """Parameters in an order where each comes after those its expression uses."""
     order, state = [], {}
 
@@ -197,19 +203,21 @@ def _find_cycle(graph: dict[str, set]) -> list[str] | None:
     return None
 
 
-def element_value_issues(file, ground, elements, values) -> list[Issue]:
+def element_value_issues(file: str | None, ground: str, elements: dict[str, Element],
+                         values: dict[str, float]) -> list[Issue]:
     """What the parameters alone decide about the elements, for these parameter values.
 
-    R, C, L and R_closed positive, a valve's R below its R_closed, a chamber's v0 not
-    negative. Fields that depend on t, signals or pressures (other than P(ground) = 0) are
-    checked along the run instead.
+    Every field its kind declares positive must be, and then each kind checks what it needs
+    more than one field for (``ElementKind.value_problems``: a valve's R below its R_closed,
+    a chamber's v0 not negative). Fields that depend on t, signals or pressures (other than
+    P(ground) = 0) are checked along the run instead.
     """
     issues = []
     pressures = {ground: 0.0}
 
-    def issue(message, el, fname):
+    def issue(code, message, el, fname):
         issues.append(Issue(message, file, el.field_lines.get(fname, el.line),
-                            f"element '{el.name}'", el.name, fname))
+                            f"element '{el.name}'", el.name, fname, code))
 
     for el in elements.values():
         got = {}
@@ -219,21 +227,17 @@ def element_value_issues(file, ground, elements, values) -> list[Issue]:
             try:
                 v = ex.evaluate(expr, values, pressures)
             except ex.ExpressionError as exc:  # e.g. an override that divides by zero
-                issue(f"{fname} cannot be evaluated: {exc}", el, fname)
+                issue("cannot-evaluate", f"{fname} cannot be evaluated: {exc}", el, fname)
                 continue
             got[fname] = v
             if el.kind.fields[fname].positive and not v > 0:
-                issue(f"{fname} must be positive, got {v:g}", el, fname)
-        if el.type == "valve" and got.get("R", 0) > 0 and got.get("R_closed", 0) > 0 \
-                and not got["R"] < got["R_closed"]:
-            issue(f"R_closed must be larger than R (R = {got['R']:g}, R_closed = "
-                  f"{got['R_closed']:g})", el, "R_closed")
-        if el.type == "chamber" and got.get("v0", 0) < 0:
-            issue(f"v0 (the initial volume) must not be negative, got {got['v0']:g}", el, "v0")
+                issue("not-positive", f"{fname} must be positive, got {v:g}", el, fname)
+        for problem in el.kind.value_problems(got):
+            issue(problem.code, problem.message, el, problem.field)
     return issues
 
 
-def load(source, *, file: str | None = None) -> Netlist:
+def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
     """Load a netlist from a path or from YAML text; raises :class:`NetlistError`."""
     if isinstance(source, os.PathLike) or (isinstance(source, str) and "\n" not in source
                                              and os.path.isfile(source)):
@@ -242,16 +246,18 @@ def load(source, *, file: str | None = None) -> Netlist:
             with open(path, encoding="utf-8") as fh:
                 text = fh.read()
         except (OSError, UnicodeDecodeError) as exc:
-            raise NetlistError(Issue(f"cannot read the netlist: {exc}", path)) from None
+            raise NetlistError(Issue(f"cannot read the netlist: {exc}", path,
+                                     code="cannot-read")) from None
         file = file or path
     elif isinstance(source, str):
         text = source
         # one line without a colon cannot be a netlist mapping: it was meant as a path
         if "\n" not in source and (source.strip().endswith((".yaml", ".yml"))
                                    or ":" not in source):
-            raise NetlistError(Issue("no such netlist file", source))
+            raise NetlistError(Issue("no such netlist file", source, code="cannot-read"))
     else:
-        raise NetlistError(Issue(f"expected a path or YAML text, got {type(source).__name__}"))
+        raise NetlistError(Issue(f"expected a path or YAML text, got {type(source).__name__}",
+                                 code="cannot-read"))
     issues = IssueCollector(file)
     root = read(text, file, issues.issues)
     return _Builder(root, file, issues).build()
@@ -270,29 +276,33 @@ class _Builder:
     # --- small helpers ---------------------------------------------------------------
     def check_name(self, name, line, what, kind=None, owner=None):
         if not isinstance(name, str) or not ex.NAME_RE.match(name):
-            self.add(f"{what} {shown(name)} is not a valid name (letters, digits and _, "
+            self.add("bad-name",
+                     f"{what} {shown(name)} is not a valid name (letters, digits and _, "
                      "starting with a letter)", line, kind, owner)
             return False
         if name in ex.RESERVED:
-            self.add(f"{what} {name!r} is a reserved name", line, kind, owner)
+            self.add("reserved-name", f"{what} {name!r} is a reserved name", line, kind, owner)
             return False
         return True
 
     def expression(self, value: Located, kind, owner, field_name=None):
         label = f"{field_name}: " if field_name else ""
         if isinstance(value.text, (dict, list)) or value.text is None:
-            self.add(f"{label}expected a number or an expression, got {shown(value.text)}",
+            self.add("not-an-expression",
+                     f"{label}expected a number or an expression, got {shown(value.text)}",
                      value.line, kind, owner, field_name)
             return None
         try:
             expr = ex.parse(value.text)
         except ex.ExpressionError as exc:
-            self.add(f"{label}invalid expression {shown(value.text)}: {exc}", value.line, kind,
+            self.add("invalid-expression",
+                     f"{label}invalid expression {shown(value.text)}: {exc}", value.line, kind,
                      owner, field_name)
             return None
         problem = ex.undefined_part(expr, self.ground)
         if problem:
-            self.add(f"{label}{shown(expr.text)} {problem}", value.line, kind, owner, field_name)
+            self.add("undefined-expression",
+                     f"{label}{shown(expr.text)} {problem}", value.line, kind, owner, field_name)
             return None
         return expr
 
@@ -300,11 +310,12 @@ class _Builder:
         entry = self.root.value.get(key)
         if entry is None:
             if required:
-                self.add(f"'{key}' is missing: the netlist needs a mapping of its {key}",
+                self.add("missing-section",
+                         f"'{key}' is missing: the netlist needs a mapping of its {key}",
                          self.root.line)
             return {}
         if not isinstance(entry.value, dict):
-            self.add(f"'{key}' must be a mapping of names to entries", entry.line)
+            self.add("not-a-mapping", f"'{key}' must be a mapping of names to entries", entry.line)
             return {}
         return entry.value
 
@@ -312,15 +323,17 @@ class _Builder:
     def build(self) -> Netlist:
         if not isinstance(self.root.value, dict):
             raise NetlistError(Issue("a netlist is a YAML mapping (name:, parameters:, "
-                                     "elements:, ...)", self.file, self.root.line))
+                                     "elements:, ...)", self.file, self.root.line,
+                                     code="not-a-mapping"))
         top = self.root.value
         for key, value in top.items():
             if key not in TOP_LEVEL:
-                self.add(f"unknown top-level key {key!r} (known: {', '.join(TOP_LEVEL)})",
+                self.add("unknown-key",
+                         f"unknown top-level key {key!r} (known: {', '.join(TOP_LEVEL)})",
                          value.key_line or value.line)
         name_entry = top.get("name")
         if name_entry is None:
-            self.add("the netlist needs a 'name'", self.root.line)
+            self.add("missing-name", "the netlist needs a 'name'", self.root.line)
             name = "netlist"
         else:
             name = name_entry.text
@@ -345,13 +358,14 @@ class _Builder:
                                 "period")
         elements = self.elements(parameters, signals)
         variants = self.variants(parameters)
-        self.check_values(parameters, elements, period, period_line)
+        self.check_default_values(parameters, elements, period, period_line)
         nodes = {n for el in elements.values() for n in el.nodes}
         if elements and ground not in nodes:
             # every element floats: name them, the first one as the culprit
             first = next(iter(elements.values()))
             shown = ", ".join(list(elements)[:8]) + (", ..." if len(elements) > 8 else "")
-            self.add(f"no element touches the ground node {ground!r}: no path to ground from "
+            self.add("no-ground",
+                     f"no element touches the ground node {ground!r}: no path to ground from "
                      f"{shown}", first.line, "element", first.name)
         self.issues.raise_if_any()
         return Netlist(name, description, ground, period, parameters, signals, elements, variants,
@@ -368,18 +382,21 @@ class _Builder:
                 self.broken.add(pname)
                 continue
             if expr.uses_time or expr.nodes:
-                self.add("a parameter may depend on other parameters only (not on t or P(...))",
+                self.add("dependency-not-allowed",
+                         "a parameter may depend on other parameters only (not on t or P(...))",
                          value.line, "parameter", pname)
                 self.broken.add(pname)
                 continue
             result[pname] = Parameter(pname, expr, value.line)
         for p in result.values():
             for used in sorted(p.expr.names - set(result) - self.broken):
-                self.add(f"unknown parameter {used!r} in {p.expr.text!r}", p.line, "parameter",
+                self.add("unknown-name",
+                         f"unknown parameter {used!r} in {p.expr.text!r}", p.line, "parameter",
                          p.name)
         cycle = _find_cycle({n: set(p.expr.names) for n, p in result.items()})
         if cycle:
-            self.add(f"parameters depend on each other in a cycle: {' -> '.join(cycle)}",
+            self.add("dependency-cycle",
+                     f"parameters depend on each other in a cycle: {' -> '.join(cycle)}",
                      result[cycle[0]].line, "parameter", cycle[0])
         return result
 
@@ -390,7 +407,8 @@ class _Builder:
             if not self.check_name(sname, line, "signal name", "signal", sname):
                 continue
             if sname in parameters:
-                self.add(f"{sname!r} is both a parameter and a signal", line, "signal", sname)
+                self.add("name-clash",
+                         f"{sname!r} is both a parameter and a signal", line, "signal", sname)
                 continue
             if isinstance(value.value, dict):
                 signal = self.table(sname, value)
@@ -398,7 +416,8 @@ class _Builder:
                 signal = None
                 expr = self.expression(value, "signal", sname)
                 if expr is not None and expr.nodes:
-                    self.add("a signal may not depend on pressures P(...)", value.line, "signal",
+                    self.add("dependency-not-allowed",
+                             "a signal may not depend on pressures P(...)", value.line, "signal",
                              sname)
                 elif expr is not None:
                     signal = Signal(sname, value.line, expr=expr)
@@ -408,10 +427,12 @@ class _Builder:
                 self.broken.add(sname)
         for s in result.values():
             for used in sorted(s.names - set(result) - set(parameters) - self.broken):
-                self.add(f"unknown name {used!r} in {s.expr.text!r}", s.line, "signal", s.name)
+                self.add("unknown-name",
+                         f"unknown name {used!r} in {s.expr.text!r}", s.line, "signal", s.name)
         cycle = _find_cycle({n: set(s.names) & set(result) for n, s in result.items()})
         if cycle:
-            self.add(f"signals depend on each other in a cycle: {' -> '.join(cycle)}",
+            self.add("dependency-cycle",
+                     f"signals depend on each other in a cycle: {' -> '.join(cycle)}",
                      result[cycle[0]].line, "signal", cycle[0])
         return result
 
@@ -419,11 +440,13 @@ class _Builder:
         spec = value.value
         for key in spec:
             if key not in ("table", "periodic"):
-                self.add(f"unknown key {key!r} in a table signal (known: table, periodic)",
+                self.add("unknown-key",
+                         f"unknown key {key!r} in a table signal (known: table, periodic)",
                          spec[key].key_line, "signal", sname)
                 return None
         if "table" not in spec or not isinstance(spec["table"].value, dict):
-            self.add("a table signal needs 'table: {t: [...], value: [...]}'", value.line,
+            self.add("bad-table",
+                     "a table signal needs 'table: {t: [...], value: [...]}'", value.line,
                      "signal", sname)
             return None
         table = spec["table"].value
@@ -431,7 +454,8 @@ class _Builder:
         for key in ("t", "value"):
             column = table.get(key)
             if column is None or not isinstance(column.value, list):
-                self.add(f"the table needs a list '{key}'", spec["table"].line, "signal", sname)
+                self.add("bad-table",
+                         f"the table needs a list '{key}'", spec["table"].line, "signal", sname)
                 return None
             numbers = []
             for item in column.value:
@@ -440,33 +464,37 @@ class _Builder:
                     if isinstance(item.value, bool) or not math.isfinite(number):
                         raise ValueError
                 except (TypeError, ValueError):
-                    self.add(f"table {key} entries must be finite numbers, got {item.value!r}",
+                    self.add("bad-table",
+                             f"table {key} entries must be finite numbers, got {item.value!r}",
                              item.line, "signal", sname)
                     return None
                 numbers.append(number)
             columns[key] = numbers
         for key in table:
             if key not in ("t", "value"):
-                self.add(f"unknown key {key!r} in a table (known: t, value)", table[key].key_line,
+                self.add("unknown-key",
+                         f"unknown key {key!r} in a table (known: t, value)", table[key].key_line,
                          "signal", sname)
                 return None
         ts, vs = columns["t"], columns["value"]
         line = spec["table"].line
         if len(ts) != len(vs):
-            self.add(f"table t has {len(ts)} entries but value has {len(vs)}", line, "signal",
+            self.add("bad-table",
+                     f"table t has {len(ts)} entries but value has {len(vs)}", line, "signal",
                      sname)
             return None
         if len(ts) < 2:
-            self.add("a table needs at least two points", line, "signal", sname)
+            self.add("bad-table", "a table needs at least two points", line, "signal", sname)
             return None
         if any(b <= a for a, b in zip(ts, ts[1:])):
-            self.add("table times must be strictly increasing", line, "signal", sname)
+            self.add("bad-table", "table times must be strictly increasing", line, "signal", sname)
             return None
         periodic = False
         if "periodic" in spec:
             periodic = spec["periodic"].value
             if not isinstance(periodic, bool):
-                self.add(f"periodic must be true or false, got {periodic!r}", spec["periodic"].line,
+                self.add("bad-table",
+                         f"periodic must be true or false, got {periodic!r}", spec["periodic"].line,
                          "signal", sname)
                 return None
         return Signal(sname, value.line, table_t=tuple(ts), table_v=tuple(vs), periodic=periodic)
@@ -481,29 +509,34 @@ class _Builder:
                 continue
             if used in signals:
                 if depends == PARAMETERS:
-                    self.add(f"{label}may depend on {DEPENDS_WORDS[depends]}, but uses the signal "
+                    self.add("dependency-not-allowed",
+                             f"{label}may depend on {DEPENDS_WORDS[depends]}, but uses the signal "
                              f"{used!r}", line, kind, owner, field_name)
                     ok = False
                 continue
-            self.add(f"{label}unknown name {used!r} in {expr.text!r}", line, kind, owner,
+            self.add("unknown-name",
+                     f"{label}unknown name {used!r} in {expr.text!r}", line, kind, owner,
                      field_name)
             ok = False
         if expr.uses_time and depends == PARAMETERS:
-            self.add(f"{label}may depend on {DEPENDS_WORDS[depends]}, but uses t", line, kind,
+            self.add("dependency-not-allowed",
+                     f"{label}may depend on {DEPENDS_WORDS[depends]}, but uses t", line, kind,
                      owner, field_name)
             ok = False
         if expr.nodes and depends != STATE:
-            self.add(f"{label}may depend on {DEPENDS_WORDS[depends]}, but uses "
+            self.add("dependency-not-allowed",
+                     f"{label}may depend on {DEPENDS_WORDS[depends]}, but uses "
                      f"P({sorted(expr.nodes)[0]})", line, kind, owner, field_name)
             ok = False
         if nodes is not None:
             for node in sorted(expr.nodes - nodes):
-                self.add(f"{label}P({node}) names no node of the circuit", line, kind, owner,
+                self.add("unknown-node",
+                         f"{label}P({node}) names no node of the circuit", line, kind, owner,
                          field_name)
                 ok = False
         return ok
 
-    def check_values(self, parameters, elements, period, period_line):
+    def check_default_values(self, parameters, elements, period, period_line):
         """What the parameters alone decide must hold for their default values: R, C, L and
         R_closed positive, a valve's R below its R_closed, a chamber's v0 not negative, a
         positive period. (Values that change during a run are checked during the run.)"""
@@ -515,16 +548,17 @@ class _Builder:
             try:
                 values[name] = ex.evaluate(p.expr, values)
             except ex.ExpressionError as exc:
-                self.add(f"cannot be evaluated: {exc}", p.line, "parameter", name)
+                self.add("cannot-evaluate",
+                         f"cannot be evaluated: {exc}", p.line, "parameter", name)
         self.issues.issues.extend(element_value_issues(self.file, self.ground, elements, values))
         if period is not None and period.names <= values.keys() and not period.uses_time:
             try:
                 v = ex.evaluate(period, values)
             except ex.ExpressionError as exc:
-                self.add(f"period cannot be evaluated: {exc}", period_line)
+                self.add("cannot-evaluate", f"period cannot be evaluated: {exc}", period_line)
             else:
                 if not v > 0:
-                    self.add(f"period must be positive, got {v:g}", period_line)
+                    self.add("not-positive", f"period must be positive, got {v:g}", period_line)
 
     def elements(self, parameters, signals) -> dict[str, Element]:
         entries = self.mapping("elements", required=True)
@@ -534,20 +568,24 @@ class _Builder:
             if not self.check_name(ename, line, "element name", "element", ename):
                 continue
             if not isinstance(value.value, dict):
-                self.add("an element is a mapping {type: ..., nodes: [a, b], ...}", value.line,
+                self.add("not-a-mapping",
+                         "an element is a mapping {type: ..., nodes: [a, b], ...}", value.line,
                          "element", ename)
                 continue
             spec = value.value
             type_entry = spec.get("type")
             if type_entry is None:
-                self.add(f"missing 'type' (one of: {', '.join(KINDS)})", line, "element", ename)
+                self.add("missing-type",
+                         f"missing 'type' (one of: {', '.join(ELEMENT_KINDS)})", line, "element",
+                         ename)
                 continue
             etype = type_entry.text
-            if not isinstance(etype, str) or etype not in KINDS:
-                self.add(f"unknown type {shown(etype)} (one of: {', '.join(KINDS)})",
+            if not isinstance(etype, str) or etype not in ELEMENT_KINDS:
+                self.add("unknown-type",
+                         f"unknown type {shown(etype)} (one of: {', '.join(ELEMENT_KINDS)})",
                          type_entry.line, "element", ename, "type")
                 continue
-            kind = KINDS[etype]
+            kind = ELEMENT_KINDS[etype]
             nodes = self.element_nodes(ename, spec, line)
             fields, field_lines = {}, {}
             for fname, fvalue in spec.items():
@@ -555,7 +593,8 @@ class _Builder:
                     continue
                 if fname not in kind.fields:
                     known = ", ".join(kind.fields)
-                    self.add(f"unknown field {fname!r} for a {etype} (fields: {known})",
+                    self.add("unknown-field",
+                             f"unknown field {fname!r} for a {etype} (fields: {known})",
                              fvalue.key_line or fvalue.line, "element", ename, fname)
                     continue
                 expr = self.expression(fvalue, "element", ename, fname)
@@ -564,7 +603,8 @@ class _Builder:
                     field_lines[fname] = fvalue.line
             for fname, fspec in kind.fields.items():
                 if fspec.required and fname not in spec:
-                    self.add(f"missing field {fname!r} for a {etype}", line, "element", ename,
+                    self.add("missing-field",
+                             f"missing field {fname!r} for a {etype}", line, "element", ename,
                              fname)
             if nodes is None:
                 continue
@@ -581,10 +621,11 @@ class _Builder:
     def element_nodes(self, ename, spec, line):
         entry = spec.get("nodes")
         if entry is None:
-            self.add("missing 'nodes: [a, b]'", line, "element", ename, "nodes")
+            self.add("missing-nodes", "missing 'nodes: [a, b]'", line, "element", ename, "nodes")
             return None
         if not isinstance(entry.value, list) or len(entry.value) != 2:
-            self.add("nodes must be a list of two node names [a, b]", entry.line, "element", ename,
+            self.add("bad-nodes",
+                     "nodes must be a list of two node names [a, b]", entry.line, "element", ename,
                      "nodes")
             return None
         a, b = (item.text for item in entry.value)
@@ -592,7 +633,8 @@ class _Builder:
         if not ok:
             return None
         if a == b:
-            self.add(f"both nodes are {a!r}: an element must join two different nodes",
+            self.add("same-nodes",
+                     f"both nodes are {a!r}: an element must join two different nodes",
                      entry.line, "element", ename, "nodes")
             return None
         return (a, b)
@@ -606,17 +648,20 @@ class _Builder:
             spec = value.value if isinstance(value.value, dict) else None
             if spec is None or "parameters" not in spec or not isinstance(
                     spec["parameters"].value, dict):
-                self.add("a variant is {description: ..., parameters: {NAME: number, ...}}", line,
+                self.add("bad-variant",
+                         "a variant is {description: ..., parameters: {NAME: number, ...}}", line,
                          "variant", vname)
                 continue
             for key in spec:
                 if key not in ("description", "parameters"):
-                    self.add(f"unknown key {key!r} in a variant", spec[key].key_line, "variant",
+                    self.add("unknown-key",
+                             f"unknown key {key!r} in a variant", spec[key].key_line, "variant",
                              vname)
             overrides = {}
             for pname, pvalue in spec["parameters"].value.items():
                 if pname not in parameters:
-                    self.add(f"unknown parameter {pname!r}", pvalue.key_line or pvalue.line,
+                    self.add("unknown-parameter",
+                             f"unknown parameter {pname!r}", pvalue.key_line or pvalue.line,
                              "variant", vname)
                     continue
                 try:
@@ -624,7 +669,8 @@ class _Builder:
                     if isinstance(pvalue.value, bool) or not math.isfinite(number):
                         raise ValueError
                 except (TypeError, ValueError):
-                    self.add(f"{pname}: a variant sets numbers, got {pvalue.value!r}", pvalue.line,
+                    self.add("not-a-number",
+                             f"{pname}: a variant sets numbers, got {pvalue.value!r}", pvalue.line,
                              "variant", vname)
                     continue
                 overrides[pname] = number

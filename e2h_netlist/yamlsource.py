@@ -58,7 +58,7 @@ def _check_flow_depth(text: str, file: str | None):
             depth += 1
             if depth > MAX_FLOW_DEPTH:
                 raise NetlistError(Issue(f"YAML nested deeper than {MAX_FLOW_DEPTH} levels of "
-                                         "[ and {", file, line))
+                                         "[ and {", file, line, code="yaml-too-deep"))
         elif ch in "]}":
             depth = max(depth - 1, 0)
         if ch not in " \t":
@@ -73,10 +73,10 @@ def _check_events(text: str, file: str | None):
             line = line.line + 1 if line is not None else None
             if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
                 raise NetlistError(Issue("YAML anchors and aliases are not allowed in a netlist",
-                                         file, line))
+                                         file, line, code="yaml-anchor"))
             if getattr(event, "tag", None) is not None:
                 raise NetlistError(Issue(f"YAML tags ({event.tag}) are not allowed in a netlist",
-                                         file, line))
+                                         file, line, code="yaml-tag"))
     except yaml.YAMLError as exc:
         raise _yaml_error(exc, file) from None
 
@@ -87,7 +87,7 @@ def _yaml_error(exc, file):
     problem = getattr(exc, "problem", None) or str(exc)
     context = getattr(exc, "context", None)
     message = f"invalid YAML: {problem}" + (f" ({context})" if context else "")
-    return NetlistError(Issue(message, file, line))
+    return NetlistError(Issue(message, file, line, code="yaml-syntax"))
 
 
 _constructor = yaml.SafeLoader("")
@@ -101,12 +101,13 @@ def _duplicate(key, first_line, line, path, file) -> Issue:
     where = f"(first given on line {first_line})"
     if len(path) == 1 and path[0] in _SECTIONS:  # two entries of one name
         kind = _SECTIONS[path[0]]
-        return Issue(f"duplicate {kind} name {key!r} {where}", file, line, f"{kind} '{key}'", key)
+        return Issue(f"duplicate {kind} name {key!r} {where}", file, line, f"{kind} '{key}'", key,
+                     code="duplicate-name")
     if len(path) == 2 and path[0] in _SECTIONS:  # one field given twice
         kind = _SECTIONS[path[0]]
         return Issue(f"duplicate field {key!r} {where}", file, line, f"{kind} '{path[1]}'",
-                     path[1], key)
-    return Issue(f"duplicate key {key!r} {where}", file, line)
+                     path[1], key, "duplicate-field")
+    return Issue(f"duplicate key {key!r} {where}", file, line, code="duplicate-key")
 
 
 def _convert(node, file, path, issues) -> Located:
@@ -116,7 +117,8 @@ def _convert(node, file, path, issues) -> Located:
         for key_node, value_node in node.value:
             key_line = key_node.start_mark.line + 1
             if not isinstance(key_node, yaml.ScalarNode):
-                issues.append(Issue("mapping keys must be plain names", file, key_line))
+                issues.append(Issue("mapping keys must be plain names", file, key_line,
+                                    code="bad-name"))
                 continue
             key = key_node.value  # the text as written: a key is a name, never a number or bool
             if key in result:
@@ -147,7 +149,7 @@ def read(text: str, file: str | None, issues: list[Issue] | None = None) -> Loca
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
         if root is None:
-            raise NetlistError(Issue("the netlist is empty", file, 1))
+            raise NetlistError(Issue("the netlist is empty", file, 1, code="empty-netlist"))
         result = _convert(root, file, (), issues)
     except yaml.YAMLError as exc:
         raise _yaml_error(exc, file) from None

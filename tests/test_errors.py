@@ -1,10 +1,12 @@
 """Every invalid netlist gets one clear error, from the library and from ``e2h-simulate``.
 
 The corpus is ``tests/invalid/`` (its README gives the format of the expectations). Each
-file must give a :class:`NetlistError` naming the file, the line and the culprit, with the
-expected words; the command line must print that as one message, without a traceback,
-exit with status 2 and write nothing. Then random garbage and random mutations of valid
-netlists are thrown at the library: nothing but a NetlistError may come out.
+file must give a :class:`NetlistError` whose issues carry the expected stable codes, each
+naming the file, the line and the culprit; the command line must print that as one message,
+without a traceback, exit with status 2 and write nothing. (The codes are what is compared,
+not the words, so that a message can be improved without touching the corpus.) Then random
+garbage and random mutations of valid netlists are thrown at the library: nothing but a
+NetlistError may come out.
 """
 from __future__ import annotations
 
@@ -35,7 +37,7 @@ MARKER = "# <-"
 @dataclass
 class Case:
     path: Path
-    expect: list[str] = field(default_factory=list)
+    codes: list[str] = field(default_factory=list)
     culprits: list[str | None] = field(default_factory=list)
     lines: list[int] = field(default_factory=list)
     t_end: float | None = None
@@ -52,12 +54,12 @@ def read_case(path: Path) -> Case:
     for number, text in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
         if text.rstrip().endswith(MARKER):
             marked.append(number)
-        m = re.match(r"#\s*(expect|culprit|line|t-end|set):\s*(.*?)\s*$", text)
+        m = re.match(r"#\s*(code|culprit|line|t-end|set):\s*(.*?)\s*$", text)
         if not m:
             continue
         key, value = m.groups()
-        if key == "expect":
-            case.expect.append(value)
+        if key == "code":
+            case.codes = value.split()
         elif key == "culprit":
             case.culprits = [None if v == "-" else v for v in value.split()]
         elif key == "line":
@@ -77,16 +79,24 @@ CASES = [read_case(p) for p in sorted(CORPUS.glob("*.yaml"))]
 def test_the_corpus_is_large_and_well_formed():
     assert len(CASES) >= 40
     for case in CASES:
-        assert case.expect, f"{case.path.name}: no '# expect:' line"
+        assert case.codes, f"{case.path.name}: no '# code:' line"
         assert case.culprits, f"{case.path.name}: no '# culprit:' line"
+        assert len(case.codes) == len(case.culprits), \
+            f"{case.path.name}: {len(case.codes)} codes for {len(case.culprits)} culprits"
         assert len(case.lines) == len(case.culprits), \
             f"{case.path.name}: {len(case.lines)} lines marked for {len(case.culprits)} culprits"
 
 
+def check_issues(case: Case, issues) -> None:
+    """One issue per expected problem: its code, its culprit and its line."""
+    assert Counter((i.element, i.code) for i in issues) == \
+        Counter(zip(case.culprits, case.codes)), f"{case.path.name}: {issues}"
+    assert Counter(i.line for i in issues) == Counter(case.lines)
+
+
 def check_message(case: Case, message: str):
-    """The words, the place (FILE:LINE:) and the culprit of every expected problem."""
-    for fragment in case.expect:
-        assert fragment in message, f"{case.path.name}: {fragment!r} not in:\n{message}"
+    """The place (FILE:LINE:) and the culprit of every expected problem, as a reader sees
+    them."""
     for line in case.lines:
         assert f"{case.path}:{line}:" in message, \
             f"{case.path.name}: line {line} not in:\n{message}"
@@ -117,9 +127,8 @@ def test_library_refuses_with_the_place_and_the_culprit(case, tmp_path, monkeypa
         run_library(case)
     elapsed = time.perf_counter() - start
     exc = info.value
+    check_issues(case, exc.issues)
     check_message(case, str(exc))
-    assert Counter(i.line for i in exc.issues) == Counter(case.lines)
-    assert Counter(i.element for i in exc.issues) == Counter(case.culprits)
     assert all(i.file == str(case.path) for i in exc.issues)
     # the attributes are those of the first problem
     first = exc.issues[0]
@@ -152,9 +161,8 @@ def test_runs_fail_alike_with_the_c_backend(case, c_cache):
         pytest.skip("the C backend cannot build here")
     with pytest.raises(e2h.NetlistError) as info:
         model.simulate(t_end=case.t_end, params=case.overrides or None)
+    check_issues(case, info.value.issues)
     check_message(case, str(info.value))
-    assert Counter(i.line for i in info.value.issues) == Counter(case.lines)
-    assert Counter(i.element for i in info.value.issues) == Counter(case.culprits)
 
 
 def simulate_command() -> list[str]:

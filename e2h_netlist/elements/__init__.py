@@ -1,16 +1,34 @@
-"""The element kinds, one module each, holding its fields and its constitutive law."""
-from .base import PARAMETERS, STATE, TIME, ElementKind, Field
-from .capacitor import Capacitor
-from .chamber import Chamber
-from .flow_source import FlowSource
-from .inductor import Inductor
-from .pressure_source import PressureSource
-from .resistor import Resistor
-from .valve import Valve
+"""The element kinds, one module each, found here by looking: a new kind is a new module.
 
-KINDS: dict[str, ElementKind] = {
-    kind.type: kind()
-    for kind in (Resistor, Capacitor, Inductor, Valve, Chamber, PressureSource, FlowSource)
-}
+Every module of this package that defines a concrete :class:`ElementKind` subclass with a
+``type`` registers it by being here; nothing else lists the kinds.
+"""
+from __future__ import annotations
 
-__all__ = ["KINDS", "ElementKind", "Field", "PARAMETERS", "TIME", "STATE", "Valve"]
+import importlib
+import inspect
+import pkgutil
+
+from .base import (DEPENDS_WORDS, INFINITY, PARAMETERS, STATE, TIME, Bound, ElementKind, Field,
+                   FieldProblem, Role)
+
+
+def _discover() -> dict[str, ElementKind]:
+    found: dict[str, ElementKind] = {}
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: i.name):
+        if info.name == "base":
+            continue
+        module = importlib.import_module(f"{__name__}.{info.name}")
+        for _, cls in inspect.getmembers(module, inspect.isclass):
+            if (issubclass(cls, ElementKind) and cls.__module__ == module.__name__
+                    and not inspect.isabstract(cls) and getattr(cls, "type", "")):
+                if cls.type in found:
+                    raise ImportError(f"two element kinds named {cls.type!r}")
+                found[cls.type] = cls()
+    return found
+
+
+ELEMENT_KINDS: dict[str, ElementKind] = _discover()  # type name -> the kind, alphabetically
+
+__all__ = ["DEPENDS_WORDS", "ELEMENT_KINDS", "INFINITY", "PARAMETERS", "STATE", "TIME", "Bound",
+           "ElementKind", "Field", "FieldProblem", "Role"]

@@ -1,62 +1,156 @@
-"""What every element kind declares: its fields, its role in the circuit and its law."""
+"""What every element kind declares, so that no other module needs to know the kinds.
+
+An element kind is one subclass of :class:`ElementKind` in one module of this package. It
+owns everything about the kind:
+
+- its fields (:class:`Field`: required or defaulted, what they may depend on, positive);
+- the checks of their values that need more than one field (:meth:`ElementKind.value_problems`,
+  run at load time and again for every set of overrides);
+- its :class:`Role` for the analyser: how it enters Kirchhoff's laws;
+- its constitutive law in sympy, through the methods of its role;
+- its run-time bounds (:class:`Bound`), checked on every result.
+
+The loader, the analyser, the derivation and the run-time checks ask the kind through this
+interface and never test a kind by its name; a new kind is a new module (it is found by
+``elements/__init__.py`` on import) and its tests.
+"""
 from __future__ import annotations
 
+from abc import ABC
+from collections.abc import Mapping
 from dataclasses import dataclass
+from enum import Enum
+from typing import ClassVar, Literal
 
 import sympy as sp
 
 # How much a field may depend on; each level allows everything of the levels before it.
 PARAMETERS, TIME, STATE = "parameters", "time", "state"
-DEPENDS_WORDS = {
+Depends = Literal["parameters", "time", "state"]
+DEPENDS_WORDS: dict[str, str] = {
     PARAMETERS: "parameters only",
     TIME: "t, signals and parameters",
     STATE: "t, signals, parameters and node pressures",
 }
 
+# What an element's state variable is, if it has one (the names the generated code shows).
+StateKind = Literal["pressure", "flow", "volume"]
+
+INFINITY = sp.oo
+
+
+class Role(Enum):
+    """How an element enters Kirchhoff's laws, which decides how the analyser treats it."""
+
+    PRESSURE = "pressure-fixing"  # fixes P(a) - P(b) (a state or a source): capacitor, chamber
+    FLOW = "flow-fixing"  # fixes the flow a -> b (a state or a source): inductor, flow source
+    RESISTIVE = "resistive"  # Q = (P(a) - P(b)) / R, one R both ways: chained in series
+    SWITCHING = "switching"  # like RESISTIVE, with one R forward and another backward: a valve
+    FLOW_LAW = "flow-law"  # Q = f(P(a), P(b), t, signals, parameters, pressures): explicit
+    IMPLICIT = "implicit"  # a law g(Q, P(a) - P(b)) = 0 that does not give Q explicitly
+
+    @property
+    def chains(self) -> bool:
+        """Whether series runs of such elements collapse into one edge (a resistance sum)."""
+        return self in (Role.RESISTIVE, Role.SWITCHING)
+
 
 @dataclass(frozen=True)
 class Field:
+    """One field of an element kind, as a netlist gives it."""
+
     required: bool = True
-    default: float | None = None  # None with required=False: infinite (an ideal valve)
-    depends: str = PARAMETERS
-    positive: bool = False  # checked on the parameter values before a run
+    default: float | None = None  # None with required=False: absent (e.g. an ideal valve)
+    depends: Depends = PARAMETERS
+    positive: bool = False  # checked on parameter values at load, per override, and in a run
 
 
-class ElementKind:
-    """One element kind: its fields and its constitutive law, in one place.
+@dataclass(frozen=True)
+class FieldProblem:
+    """A value of a field that the kind refuses: which field, a stable code and why."""
 
-    ``role`` says how the element enters Kirchhoff's laws:
+    field: str
+    code: str
+    message: str
 
-    - "pressure": it fixes the pressure across it (capacitor, chamber, pressure source);
-    - "flow": it fixes the flow through it (inductor, flow source);
-    - "resistive": its flow is a function of the pressure across it (resistor, valve).
+
+@dataclass(frozen=True)
+class Bound:
+    """A bound one of the element's outputs must keep during a run.
+
+    ``output`` is the letter of the output (``"V"`` for a volume, ``"Q"`` for a flow); the run
+    stops with ``message`` (formatted with ``value`` and ``t``) once it drops below ``minimum``.
     """
 
-    type: str = ""
-    role: str = ""
-    state: str | None = None  # "pressure", "flow" or "volume": what its state variable is
-    fields: dict[str, Field] = {}
-    initial_field: str | None = None
-    example: str = ""
+    output: str
+    minimum: float
+    code: str
+    message: str
 
-    # pressure role
-    def pressure_across(self, f: dict, x):
-        raise NotImplementedError
 
-    # flow role
-    def flow(self, f: dict, x):
-        raise NotImplementedError
+Values = Mapping[str, sp.Expr]  # the sympy value of each field, defaults filled in
 
-    # resistive role: the resistance when the pressure across is positive / negative
-    def resistance(self, f: dict, forward: bool):
-        raise NotImplementedError
 
-    # elements with a state: d(state)/dt from the element's flow and pressure across
-    def derivative(self, f: dict, x, flow, across):
-        raise NotImplementedError
+class ElementKind(ABC):
+    """One element kind: its fields, role, law and checks, in one place.
 
-    def volume(self, f: dict, x):
+    The law is given through the methods of the kind's role; the base class raises for the
+    methods of the other roles, so a kind overrides only those of its own.
+
+    - ``Role.PRESSURE``: :meth:`pressure_across`; with a state, :meth:`derivative`;
+    - ``Role.FLOW``: :meth:`flow`; with a state, :meth:`derivative`;
+    - ``Role.RESISTIVE`` and ``Role.SWITCHING``: :meth:`resistance` (forward and backward);
+      a switching kind that blocks backward flow altogether says so in :meth:`is_one_way`;
+    - ``Role.FLOW_LAW``: :meth:`flow_of_pressures`;
+    - ``Role.IMPLICIT``: :meth:`residual`.
+    """
+
+    type: ClassVar[str]  # the name a netlist gives in ``type:``
+    role: ClassVar[Role]
+    state: ClassVar[StateKind | None] = None
+    fields: ClassVar[dict[str, Field]] = {}
+    initial_field: ClassVar[str | None] = None  # the field holding the initial state
+    bounds: ClassVar[tuple[Bound, ...]] = ()
+    example: ClassVar[str] = ""  # one netlist line, for documentation
+
+    # --- values ------------------------------------------------------------------------
+    def value_problems(self, values: Mapping[str, float]) -> list[FieldProblem]:
+        """What these field values (those the parameters fix) break, beyond one field being
+        positive (``Field.positive``, checked by the loader for every kind)."""
+        return []
+
+    # --- the law, by role ----------------------------------------------------------------
+    def pressure_across(self, f: Values, x: sp.Expr | None) -> sp.Expr:
+        """P(a) - P(b), from the fields and the state ``x``."""
+        raise NotImplementedError(f"a {self.type} does not fix a pressure")
+
+    def flow(self, f: Values, x: sp.Expr | None) -> sp.Expr:
+        """The flow a -> b, from the fields and the state ``x``."""
+        raise NotImplementedError(f"a {self.type} does not fix a flow")
+
+    def resistance(self, f: Values, forward: bool) -> sp.Expr:
+        """The resistance when the pressure across is positive (forward) or not; ``INFINITY``
+        where no flow passes."""
+        raise NotImplementedError(f"a {self.type} is not resistive")
+
+    def is_one_way(self, given: Mapping[str, object]) -> bool:
+        """Whether, with these fields given, the backward resistance is infinite."""
+        return False
+
+    def flow_of_pressures(self, f: Values, across: sp.Expr) -> sp.Expr:
+        """The flow a -> b as an explicit function of the pressure across (and the fields,
+        which may use node pressures)."""
+        raise NotImplementedError(f"a {self.type} has no flow law")
+
+    def residual(self, f: Values, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
+        """A law that is zero for the element's flow and pressure across, not solved for
+        either."""
+        raise NotImplementedError(f"a {self.type} has no implicit law")
+
+    def derivative(self, f: Values, x: sp.Expr, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
+        """d(state)/dt from the element's flow and the pressure across it."""
+        raise NotImplementedError(f"a {self.type} has no state")
+
+    def volume(self, f: Values, x: sp.Expr | None) -> sp.Expr | None:
+        """The volume the element holds, for those that hold one."""
         return None
-
-
-INFINITY = sp.oo

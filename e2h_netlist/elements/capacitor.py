@@ -1,21 +1,26 @@
-from .base import ElementKind, Field
+"""The capacitor: a compliance whose state is the pressure across it."""
+from __future__ import annotations
+
+import sympy as sp
+
+from .base import ElementKind, Field, Role, Values
 
 
 class Capacitor(ElementKind):
     """C d(P(a) - P(b))/dt = Q. The state is the pressure across; volume = C (P(a) - P(b))."""
 
     type = "capacitor"
-    role = "pressure"
+    role = Role.PRESSURE
     state = "pressure"
     fields = {"C": Field(positive=True), "p0": Field(required=False, default=0.0)}
     initial_field = "p0"
     example = "C_aorta: {type: capacitor, nodes: [aorta, ground], C: C_aorta, p0: 90.1}"
 
-    def pressure_across(self, f, x):
+    def pressure_across(self, f: Values, x: sp.Expr | None) -> sp.Expr:
         return x
 
-    def derivative(self, f, x, flow, across):
+    def derivative(self, f: Values, x: sp.Expr, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
         return flow / f["C"]
 
-    def volume(self, f, x):
+    def volume(self, f: Values, x: sp.Expr | None) -> sp.Expr:
         return f["C"] * x

@@ -1,11 +1,18 @@
-from .base import TIME, ElementKind, Field
+"""The heart chamber: a time-varying elastance whose state is its volume."""
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import sympy as sp
+
+from .base import TIME, Bound, ElementKind, Field, FieldProblem, Role, Values
 
 
 class Chamber(ElementKind):
     """Time-varying elastance: P(a) - P(b) = E (V - V0) + U, dV/dt = Q. The state is V."""
 
     type = "chamber"
-    role = "pressure"
+    role = Role.PRESSURE
     state = "volume"
     fields = {
         "E": Field(depends=TIME),
@@ -14,14 +21,22 @@ class Chamber(ElementKind):
         "v0": Field(),
     }
     initial_field = "v0"
+    bounds = (Bound("V", 0.0, "negative-volume",
+                    "the chamber volume became negative ({value:.6g}) at t = {t:.6g}"),)
     example = ("LV: {type: chamber, nodes: [lv, ground], E: E_LD + E_LS*phi, U: U_L0*phi, "
                "v0: 112.76}")
 
-    def pressure_across(self, f, x):
+    def value_problems(self, values: Mapping[str, float]) -> list[FieldProblem]:
+        if values.get("v0", 0) < 0:
+            return [FieldProblem("v0", "negative-initial-volume", "v0 (the initial volume) must "
+                                 f"not be negative, got {values['v0']:g}")]
+        return []
+
+    def pressure_across(self, f: Values, x: sp.Expr | None) -> sp.Expr:
         return f["E"] * (x - f["V0"]) + f["U"]
 
-    def derivative(self, f, x, flow, across):
+    def derivative(self, f: Values, x: sp.Expr, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
         return flow
 
-    def volume(self, f, x):
+    def volume(self, f: Values, x: sp.Expr | None) -> sp.Expr:
         return x

@@ -1,13 +1,18 @@
-from .base import TIME, ElementKind, Field
+"""The flow source: a flow a -> b given as a function of time."""
+from __future__ import annotations
+
+import sympy as sp
+
+from .base import TIME, ElementKind, Field, Role, Values
 
 
 class FlowSource(ElementKind):
     """The flow from a to b through the source is Q, a function of t, signals and parameters."""
 
     type = "flow_source"
-    role = "flow"
+    role = Role.FLOW
     fields = {"Q": Field(depends=TIME)}
     example = "inflow: {type: flow_source, nodes: [ground, in], Q: q_in}"
 
-    def flow(self, f, x):
+    def flow(self, f: Values, x: sp.Expr | None) -> sp.Expr:
         return f["Q"]

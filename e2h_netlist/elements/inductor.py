@@ -1,18 +1,23 @@
-from .base import ElementKind, Field
+"""The inductor: the inertia of blood, whose state is the flow through it."""
+from __future__ import annotations
+
+import sympy as sp
+
+from .base import ElementKind, Field, Role, Values
 
 
 class Inductor(ElementKind):
     """L dQ/dt = P(a) - P(b). The state is the flow."""
 
     type = "inductor"
-    role = "flow"
+    role = Role.FLOW
     state = "flow"
     fields = {"L": Field(positive=True), "q0": Field(required=False, default=0.0)}
     initial_field = "q0"
     example = "L_aorta: {type: inductor, nodes: [aorta_L, body], L: L_aorta, q0: 8.89}"
 
-    def flow(self, f, x):
+    def flow(self, f: Values, x: sp.Expr | None) -> sp.Expr:
         return x
 
-    def derivative(self, f, x, flow, across):
+    def derivative(self, f: Values, x: sp.Expr, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
         return across / f["L"]

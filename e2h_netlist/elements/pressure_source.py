@@ -1,13 +1,18 @@
-from .base import TIME, ElementKind, Field
+"""The pressure source: a pressure across given as a function of time."""
+from __future__ import annotations
+
+import sympy as sp
+
+from .base import TIME, ElementKind, Field, Role, Values
 
 
 class PressureSource(ElementKind):
     """P(a) - P(b) = P, a function of t, signals and parameters."""
 
     type = "pressure_source"
-    role = "pressure"
+    role = Role.PRESSURE
     fields = {"P": Field(depends=TIME)}
     example = "IOP: {type: pressure_source, nodes: [iop, ground], P: IOP}"
 
-    def pressure_across(self, f, x):
+    def pressure_across(self, f: Values, x: sp.Expr | None) -> sp.Expr:
         return f["P"]

@@ -1,4 +1,9 @@
-from .base import STATE, ElementKind, Field
+"""The resistor: a linear loss, whose resistance may follow the pressures (tube laws)."""
+from __future__ import annotations
+
+import sympy as sp
+
+from .base import STATE, ElementKind, Field, Role, Values
 
 
 class Resistor(ElementKind):
@@ -9,9 +14,9 @@ class Resistor(ElementKind):
     """
 
     type = "resistor"
-    role = "resistive"
+    role = Role.RESISTIVE
     fields = {"R": Field(depends=STATE, positive=True)}
     example = "R_body: {type: resistor, nodes: [body, vc], R: R_body}"
 
-    def resistance(self, f, forward):
+    def resistance(self, f: Values, forward: bool) -> sp.Expr:
         return f["R"]

@@ -1,19 +1,33 @@
-from .base import INFINITY, ElementKind, Field
+"""The valve: a diode, one resistance forward and another (infinite by default) backward."""
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import sympy as sp
+
+from .base import INFINITY, ElementKind, Field, FieldProblem, Role, Values
 
 
 class Valve(ElementKind):
     """A diode: Q = dp/R when P(a) > P(b), else dp/R_closed (no flow at all by default)."""
 
     type = "valve"
-    role = "resistive"
+    role = Role.SWITCHING
     fields = {"R": Field(positive=True), "R_closed": Field(required=False, positive=True)}
     example = "mitral_valve: {type: valve, nodes: [pv, lv], R: R_pv}"
 
-    def resistance(self, f, forward):
+    def value_problems(self, values: Mapping[str, float]) -> list[FieldProblem]:
+        r, closed = values.get("R", 0), values.get("R_closed", 0)
+        if r > 0 and closed > 0 and not r < closed:
+            return [FieldProblem("R_closed", "valve-closed-below-open",
+                                 f"R_closed must be larger than R (R = {r:g}, R_closed = "
+                                 f"{closed:g})")]
+        return []
+
+    def resistance(self, f: Values, forward: bool) -> sp.Expr:
         if forward:
             return f["R"]
         return f.get("R_closed", INFINITY)
 
-    @staticmethod
-    def is_ideal(f):
-        return "R_closed" not in f
+    def is_one_way(self, given: Mapping[str, object]) -> bool:
+        return "R_closed" not in given

@@ -1,5 +1,5 @@
 # A netlist name must be a name: it names the generated code.
-# expect: netlist name '3-element windkessel' is not a valid name
+# code: bad-name
 # culprit: -
 name: 3-element windkessel  # <-
 elements:

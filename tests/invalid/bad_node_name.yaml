@@ -1,5 +1,5 @@
 # A node name with a space.
-# expect: node name 'left ventricle' is not a valid name
+# code: bad-name
 # culprit: LV
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # A pressure source across a capacitor fixes its pressure twice.
-# expect: a loop of capacitors, chambers and pressure sources fixes the same pressure twice: Cw, src
+# code: pressure-loop
 # culprit: Cw
 name: wk
 elements:

@@ -1,6 +1,5 @@
 # Two chambers in a loop with a capacitor.
-# expect: a loop of capacitors, chambers and pressure sources
-# expect: Cp, LV, RV
+# code: pressure-loop
 # culprit: Cp
 name: heart
 elements:

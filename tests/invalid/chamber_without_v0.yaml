@@ -1,5 +1,5 @@
 # A chamber needs its initial volume.
-# expect: missing field 'v0' for a chamber
+# code: missing-field
 # culprit: LV
 name: heart
 elements:

@@ -1,5 +1,5 @@
 # A comparison is only the first argument of where().
-# expect: a comparison may only be the first argument of where()
+# code: invalid-expression
 # culprit: inflow
 name: wk
 elements:

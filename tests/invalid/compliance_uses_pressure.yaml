@@ -1,5 +1,5 @@
 # A compliance depends on parameters only.
-# expect: C: may depend on parameters only, but uses P(p)
+# code: dependency-not-allowed
 # culprit: Cw
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # A constant part of an expression that divides by zero.
-# expect: division by zero
+# code: invalid-expression
 # culprit: Cw
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # t - t is 0: this resistance is the constant -1, refused by compile, not run.
-# expect: R must be positive, got -1
+# code: not-positive
 # culprit: Rd
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # A resistor to a node that nothing else touches carries no flow.
-# expect: node 'vein' is touched by this element only
+# code: dangling-node
 # culprit: Rv
 name: wk
 elements:

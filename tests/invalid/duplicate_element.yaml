@@ -1,6 +1,5 @@
 # Two elements with the same name: YAML would silently keep the last one.
-# expect: duplicate element name 'Rd'
-# expect: first given on line 10
+# code: duplicate-name
 # culprit: Rd
 name: wk
 parameters: {R: 1.0, C: 1.5}

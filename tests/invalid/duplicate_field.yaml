@@ -1,5 +1,5 @@
 # One field of an element given twice.
-# expect: duplicate field 'R'
+# code: duplicate-field
 # culprit: Rp
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # A parameter given twice.
-# expect: duplicate parameter name 'C'
+# code: duplicate-name
 # culprit: C
 name: wk
 parameters:

@@ -1,5 +1,5 @@
 # The elements are a mapping name -> element, not a list.
-# expect: 'elements' must be a mapping of names to entries
+# code: not-a-mapping
 # culprit: -
 name: wk
 elements:

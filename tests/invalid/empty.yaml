@@ -1,4 +1,4 @@
 # Nothing but a comment.
-# expect: the netlist is empty
+# code: empty-netlist
 # culprit: -
 # line: 1

@@ -1,5 +1,5 @@
 # A field is a number or an expression, not a list.
-# expect: R: expected a number or an expression, got a list
+# code: not-an-expression
 # culprit: Rd
 name: wk
 elements:

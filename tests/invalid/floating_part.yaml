@@ -1,5 +1,5 @@
 # Two elements that are joined to each other but to nothing with a path to ground.
-# expect: no path to ground ('ground') from the part made of Cx, Rx
+# code: floating-part
 # culprit: Cx
 name: wk
 elements:

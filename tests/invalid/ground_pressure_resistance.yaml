@@ -1,5 +1,5 @@
 # A resistance equal to the pressure of ground, which is 0 by definition.
-# expect: R must be positive, got 0
+# code: not-positive
 # culprit: Rd
 name: wk
 elements:

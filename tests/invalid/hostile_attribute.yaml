@@ -1,5 +1,5 @@
 # Attribute access, the first step of every Python sandbox escape.
-# expect: the expression language has no attribute access
+# code: invalid-expression
 # culprit: Rd
 name: wk
 parameters: {R: 1}

@@ -1,5 +1,5 @@
 # A call of something that is not a listed function.
-# expect: unknown function 'open'
+# code: invalid-expression
 # culprit: Rd
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # A comprehension.
-# expect: the expression language has no subscripts or lists
+# code: invalid-expression
 # culprit: Rd
 name: wk
 elements:

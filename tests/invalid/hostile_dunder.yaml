@@ -1,5 +1,5 @@
 # A name with a leading underscore.
-# expect: names may not start with an underscore: '__import__'
+# code: invalid-expression
 # culprit: Rd
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # A huge exponent on a pressure would make sympy build an enormous expression.
-# expect: exponent 1e+09 is too large
+# code: invalid-expression
 # culprit: Rd
 name: wk
 elements:

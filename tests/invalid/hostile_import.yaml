@@ -1,5 +1,5 @@
 # Python that would create a file if it were ever evaluated.
-# expect: the expression language has no strings
+# code: invalid-expression
 # culprit: Rd
 name: wk
 elements:

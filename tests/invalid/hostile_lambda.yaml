@@ -1,5 +1,5 @@
 # A lambda.
-# expect: the expression language has no lambdas or slices
+# code: invalid-expression
 # culprit: Rd
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # An expression of 60000 characters.
-# expect: expression longer than 10000 characters
+# code: invalid-expression
 # culprit: inflow
 name: wk
 elements:

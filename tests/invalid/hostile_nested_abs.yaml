@@ -1,6 +1,6 @@
 # Non-smooth functions nested inside one another: sympy would spell out every case of
 # every comparison and solve its inequalities, for minutes. Refused at once.
-# expect: non-smooth functions (abs, min, max, where, starling_tube) nested too deeply
+# code: invalid-expression
 # culprit: Rd
 name: wk
 elements:

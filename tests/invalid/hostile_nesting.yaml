@@ -1,6 +1,6 @@
 # Four thousand nested parentheses (8001 characters, within the length limit): refused
 # by depth before the parser recurses into them.
-# expect: expression nested deeper than 100 levels
+# code: invalid-expression
 # culprit: Rd
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # 9**9**9 has 370 million digits: refused at once, not computed.
-# expect: a constant part of the expression overflows
+# code: invalid-expression
 # culprit: Rd
 name: wk
 elements:

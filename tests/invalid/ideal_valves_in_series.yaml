@@ -1,5 +1,5 @@
 # Two ideal valves in series through a node without compliance.
-# expect: ideal valves in series through compliance-free nodes
+# code: ideal-valves-in-series
 # culprit: MV
 name: v
 elements:

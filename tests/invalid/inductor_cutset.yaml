@@ -1,6 +1,5 @@
 # Node m is reached only through an inductor and a flow source: their flows are not free.
-# expect: a cut set of inductors and flow sources
-# expect: Lx, inflow
+# code: flow-cut-set
 # culprit: Lx
 name: rl
 elements:

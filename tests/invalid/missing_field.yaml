@@ -1,5 +1,5 @@
 # A capacitor without its capacitance.
-# expect: missing field 'C' for a capacitor
+# code: missing-field
 # culprit: Cw
 name: wk
 elements:

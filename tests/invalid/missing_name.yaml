@@ -1,5 +1,5 @@
 # Every netlist needs a name.
-# expect: the netlist needs a 'name'
+# code: missing-name
 # culprit: -
 parameters: {R: 1.0}  # <-
 elements:

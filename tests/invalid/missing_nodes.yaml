@@ -1,5 +1,5 @@
 # An element without nodes.
-# expect: missing 'nodes: [a, b]'
+# code: missing-nodes
 # culprit: Rd
 name: wk
 elements:

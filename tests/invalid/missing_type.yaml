@@ -1,5 +1,5 @@
 # An element without a type.
-# expect: missing 'type'
+# code: missing-type
 # culprit: Rd
 name: wk
 elements:

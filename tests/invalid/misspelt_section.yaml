@@ -1,6 +1,5 @@
 # A misspelt section: two problems, both reported (the unknown key, the missing elements).
-# expect: unknown top-level key 'elemnts'
-# expect: 'elements' is missing: the netlist needs a mapping of its elements
+# code: unknown-key missing-section
 # culprit: - -
 name: wk  # <-
 elemnts:  # <-

@@ -1,5 +1,5 @@
 # An inertance that a derived parameter makes negative.
-# expect: L must be positive, got -0.5
+# code: not-positive
 # culprit: Lx
 name: rl
 parameters:

@@ -1,5 +1,5 @@
 # A chamber cannot start with a negative volume.
-# expect: v0 (the initial volume) must not be negative, got -20
+# code: negative-initial-volume
 # culprit: LV
 name: heart
 elements:

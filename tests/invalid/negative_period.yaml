@@ -1,5 +1,5 @@
 # A period is a positive time.
-# expect: period must be positive, got -0.8
+# code: not-positive
 # culprit: -
 name: wk
 period: -0.8  # <-

@@ -1,5 +1,5 @@
 # The example of the issue: a resistance of -3.
-# expect: R must be positive, got -3
+# code: not-positive
 # culprit: Rd
 name: wk
 parameters:

@@ -1,5 +1,5 @@
 # No element touches the ground node, so no pressure is known: the first floating element is named.
-# expect: no element touches the ground node 'ground': no path to ground from Cw, Rd
+# code: no-ground
 # culprit: Cw
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # A netlist is a mapping, not a list.
-# expect: a netlist is a YAML mapping
+# code: not-a-mapping
 # culprit: -
 - name: wk  # <-
 - elements: {}

@@ -1,5 +1,5 @@
 # One name for a parameter and a signal: which one would 'q' mean?
-# expect: 'q' is both a parameter and a signal
+# code: name-clash
 # culprit: q
 name: wk
 parameters:

@@ -1,5 +1,5 @@
 # Parameters that are defined through each other.
-# expect: parameters depend on each other in a cycle: HR -> Tc -> HR
+# code: dependency-cycle
 # culprit: HR
 name: wk
 parameters:

@@ -1,5 +1,5 @@
 # A derived parameter that overflows.
-# expect: cannot be evaluated: a constant part of the expression overflows
+# code: cannot-evaluate
 # culprit: big2
 name: wk
 parameters:

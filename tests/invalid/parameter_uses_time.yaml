@@ -1,5 +1,5 @@
 # A parameter is a number for the whole run: it cannot depend on t.
-# expect: a parameter may depend on other parameters only
+# code: dependency-not-allowed
 # culprit: R
 name: wk
 parameters:

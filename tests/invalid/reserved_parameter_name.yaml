@@ -1,5 +1,5 @@
 # 't' is time: it cannot be a parameter.
-# expect: parameter name 't' is a reserved name
+# code: reserved-name
 # culprit: t
 name: wk
 parameters:

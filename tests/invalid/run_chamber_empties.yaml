@@ -1,7 +1,6 @@
 # A pump draws 20 ml/s out of a chamber holding 10 ml: the chamber runs dry at
 # t = ln(1.5) = 0.405 s, and its volume turns negative right after.
-# expect: the chamber volume became negative
-# expect: at t = 0.4
+# code: negative-volume
 # culprit: LV
 # t-end: 2
 name: heart

@@ -1,6 +1,5 @@
 # An inflow 1/(1 - t) that becomes infinite at t = 1: the solver cannot pass it.
-# expect: the solver failed at t = 1
-# expect: the largest flow there is this element's
+# code: solver-failed
 # culprit: inflow
 # t-end: 2
 name: wk

@@ -1,5 +1,5 @@
 # An inflow log(1 - t): no value at all after t = 1.
-# expect: its flow became nan at t = 1
+# code: not-finite
 # culprit: inflow
 # t-end: 2
 name: wk

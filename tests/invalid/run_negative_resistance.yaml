@@ -1,6 +1,5 @@
 # A pressure-dependent resistance that turns negative when the pressure falls below 60.
-# expect: R must stay positive, but is
-# expect: at t = 0.47
+# code: not-positive
 # culprit: Rp
 # t-end: 5
 name: wk

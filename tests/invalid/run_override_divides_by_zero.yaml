@@ -1,5 +1,5 @@
 # A valid netlist run with an override for which a derived resistance divides by zero.
-# expect: R cannot be evaluated with k = 2: division by zero
+# code: cannot-evaluate
 # culprit: Rd
 # set: k=2
 # t-end: 1

@@ -1,5 +1,5 @@
 # A valid netlist run with an override that makes its resistance negative.
-# expect: R must be positive, got -2
+# code: not-positive
 # culprit: Rd
 # set: R=-2
 # t-end: 1

@@ -1,6 +1,5 @@
 # A resistance that falls linearly and passes zero at t = 1.
-# expect: R must stay positive, but is
-# expect: at t = 1.0
+# code: not-positive
 # culprit: Rd
 # t-end: 2
 name: wk

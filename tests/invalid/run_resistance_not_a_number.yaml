@@ -1,5 +1,5 @@
 # A resistance whose square root has no value once the pressure falls below 60.
-# expect: R is nan (not a finite number) at t = 0.47
+# code: not-finite
 # culprit: Rp
 # t-end: 5
 name: wk

@@ -1,5 +1,5 @@
 # An element from a node to itself.
-# expect: both nodes are 'p': an element must join two different nodes
+# code: same-nodes
 # culprit: Rx
 name: wk
 elements:

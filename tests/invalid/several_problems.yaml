@@ -1,7 +1,5 @@
 # Three independent problems in three elements: all three are reported at once.
-# expect: unknown type 'capacitr'
-# expect: R must be positive, got -1
-# expect: unknown name 'Rz'
+# code: unknown-type not-positive unknown-name
 # culprit: Cw Rp Rd
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # Signals that are defined through each other.
-# expect: signals depend on each other in a cycle: a -> b -> a
+# code: dependency-cycle
 # culprit: a
 name: wk
 signals:

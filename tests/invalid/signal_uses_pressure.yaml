@@ -1,5 +1,5 @@
 # Signals are functions of time and parameters: the pressures are the unknowns.
-# expect: a signal may not depend on pressures P(...)
+# code: dependency-not-allowed
 # culprit: drive
 name: wk
 signals:

@@ -1,5 +1,5 @@
 # A flow source is a function of t, signals and parameters, not of pressures.
-# expect: Q: may depend on t, signals and parameters, but uses P(p)
+# code: dependency-not-allowed
 # culprit: inflow
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # A table entry that is not a number.
-# expect: table value entries must be finite numbers, got 'high'
+# code: bad-table
 # culprit: p_meas
 name: wk
 signals:

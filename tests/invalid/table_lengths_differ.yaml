@@ -1,5 +1,5 @@
 # A table needs as many values as times.
-# expect: table t has 3 entries but value has 2
+# code: bad-table
 # culprit: p_meas
 name: wk
 signals:

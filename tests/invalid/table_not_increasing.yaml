@@ -1,5 +1,5 @@
 # Table times must be strictly increasing.
-# expect: table times must be strictly increasing
+# code: bad-table
 # culprit: p_meas
 name: wk
 signals:

@@ -1,5 +1,5 @@
 # Every element joins exactly two nodes.
-# expect: nodes must be a list of two node names
+# code: bad-nodes
 # culprit: Rd
 name: wk
 elements:

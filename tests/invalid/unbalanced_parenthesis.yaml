@@ -1,5 +1,5 @@
 # An expression that never closes its parenthesis.
-# expect: expected ')', found the end
+# code: invalid-expression
 # culprit: Rd
 name: wk
 parameters: {R: 1}

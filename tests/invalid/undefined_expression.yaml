@@ -1,5 +1,5 @@
 # t - t is zero whatever t is: this flow is undefined at every time.
-# expect: is undefined: it divides by zero
+# code: undefined-expression
 # culprit: inflow
 name: wk
 elements:

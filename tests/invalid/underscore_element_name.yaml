@@ -1,5 +1,5 @@
 # Names may not start with an underscore.
-# expect: element name '_Rp' is not a valid name
+# code: bad-name
 # culprit: _Rp
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # A field that a resistor does not have.
-# expect: unknown field 'C' for a resistor
+# code: unknown-field
 # culprit: Rd
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # Only the listed functions can be called.
-# expect: unknown function 'cosh'
+# code: invalid-expression
 # culprit: Rd
 name: wk
 elements:

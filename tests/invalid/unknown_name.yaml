@@ -1,5 +1,5 @@
 # A resistance that names a parameter nobody defined.
-# expect: R: unknown name 'R_distal'
+# code: unknown-name
 # culprit: Rd
 name: wk
 parameters: {R_dist: 1.0}

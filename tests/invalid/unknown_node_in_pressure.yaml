@@ -1,5 +1,5 @@
 # A pressure-dependent resistance that reads the pressure of a node that does not exist.
-# expect: P(aorta) names no node of the circuit
+# code: unknown-node
 # culprit: Rd
 name: wk
 elements:

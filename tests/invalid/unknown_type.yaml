@@ -1,6 +1,5 @@
 # A misspelt element type.
-# expect: unknown type 'resistr'
-# expect: one of: resistor, capacitor
+# code: unknown-type
 # culprit: Rd
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # A leaky valve whose closed resistance is below its open one is no valve.
-# expect: R_closed must be larger than R (R = 2, R_closed = 0.5)
+# code: valve-closed-below-open
 # culprit: AV
 name: v
 elements:

@@ -1,6 +1,6 @@
 # A node without compliance between an ideal valve and a flow source: when the valve
 # closes, nothing decides its pressure.
-# expect: compliance-free node 'm' is joined only through valves and flow sources (AV)
+# code: valve-only-node
 # culprit: AV
 name: v
 elements:

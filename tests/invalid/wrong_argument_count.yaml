@@ -1,5 +1,5 @@
 # where() takes three arguments.
-# expect: where() takes 3 arguments, got 2
+# code: invalid-expression
 # culprit: inflow
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # Anchors and aliases are refused (they hide what a value is, and can explode in size).
-# expect: YAML anchors and aliases are not allowed
+# code: yaml-anchor
 # culprit: -
 name: wk
 parameters:

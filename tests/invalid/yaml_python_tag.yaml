@@ -1,6 +1,5 @@
 # A YAML tag that would run a command if the file were loaded with an unsafe loader.
-# expect: YAML tags
-# expect: are not allowed in a netlist
+# code: yaml-tag
 # culprit: -
 name: wk
 parameters:

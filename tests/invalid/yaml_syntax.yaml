@@ -1,5 +1,5 @@
 # A flow mapping that is never closed.
-# expect: invalid YAML
+# code: yaml-syntax
 # culprit: -
 name: wk
 elements:

@@ -1,5 +1,5 @@
 # A compliance of zero.
-# expect: C must be positive, got 0
+# code: not-positive
 # culprit: Cw
 name: wk
 elements:

@@ -358,7 +358,7 @@ class _Derivation:
         injections = {r: sp.Add(*self.injected.get(r, ())) for r in cluster}
         piecewise = any(gf != gr for _, _, _, gf, gr in edges)
         if piecewise:
-            assert len(cluster) == 1  # the analyser refuses valves in larger clusters
+            assert len(cluster) == 1  # a valid verdict has no switching element in a larger one
             self.solve_piecewise_node(cluster[0], edges, injections[cluster[0]])
         else:
             self.solve_linear(cluster, edges, injections)

@@ -256,6 +256,8 @@ class _Translator:
         self.internal_names: dict[str, tuple] = {}
         self.has_chamber = False
         self.coronaries = []
+        self.chamber_blocks = []
+        self.alias = {}
         self._factor_cache = {}
         self.period = None
 
@@ -506,7 +508,7 @@ class _Translator:
         self.blocks[name] = _Block(name, type_, values, where, kind=kind, extra=extra or {})
 
     def read_blocks(self, cfg):
-        vessel_ids = {}
+        vessel_ids, links, valve_links = {}, [], []
         for i, v in enumerate(cfg.get("vessels") or []):
             name = v.get("vessel_name")
             self.add_block(name, v.get("zero_d_element_type"), v.get("zero_d_element_values",
@@ -542,9 +544,7 @@ class _Translator:
             else:
                 _fail(self.source, f"junction '{name}': needs inlet_vessels and "
                                    "outlet_vessels, or inlet_blocks and outlet_blocks")
-            self._junction_links = getattr(self, "_junction_links", [])
-            self._junction_links += [(u, name) for u in ins] + [(name, d) for d in outs]
-        self.chamber_blocks = []
+            links += [(u, name) for u in ins] + [(name, d) for d in outs]
         for i, c in enumerate(cfg.get("chambers") or []):
             extra = {"activation_function": c.get("activation_function")}
             self.add_block(c.get("name"), c.get("type"), c.get("values", {}), "chamber",
@@ -553,9 +553,8 @@ class _Translator:
             params = dict(v.get("params") or {})
             up, down = params.pop("upstream_block", None), params.pop("downstream_block", None)
             self.add_block(v.get("name"), v.get("type"), params, "valve", f"valves[{i}]")
-            self._valve_links = getattr(self, "_valve_links", [])
-            self._valve_links += [(up, v.get("name")), (v.get("name"), down)]
-        for a, b in getattr(self, "_junction_links", []) + getattr(self, "_valve_links", []):
+            valve_links += [(up, v.get("name")), (v.get("name"), down)]
+        for a, b in links + valve_links:  # in svZeroDSolver's order: junctions, valves
             self.connect(a, b, f"block '{a if b in self.blocks else b}'")
 
     def connect(self, a, b, where):
@@ -589,62 +588,56 @@ class _Translator:
                       f"{n_out if n_out is not None else 'any number of'} outlet(s), found "
                       f"{len(b.ins)} and {len(b.outs)}", b)
 
-    def vessel(self, b: _Block):
-        self.ports(b, 1, 1)
-        a, z = b.ins[0], b.outs[0]
+    def vessel_values(self, b: _Block):
         R = self.number(b, "R_poiseuille", RESISTANCE)
         C = self.number(b, "C", COMPLIANCE, 0.0)
         L = self.number(b, "L", INERTANCE, 0.0)
         S = self.number(b, "stenosis_coefficient", STENOSIS, 0.0)
         if C < 0 or L < 0:
             self.fail("C and L must not be negative", b)
+        return R, C, L, S
+
+    def capacitor(self, b: _Block, node, C, initial):
+        """A capacitor from ``node`` to ground; ``initial`` says how its p0 is found."""
+        el = self.element(_ident(f"{b.name}_C"), "capacitor", node, GROUND, b,
+                          C=self.parameter(b, "C", C))
+        self.initial.append((el, "p0") + initial)
+        return {el: 1.0}
+
+    def inductor(self, b: _Block, tag, a, z, L, pname):
+        """An inductor from key a to the svZeroDSolver node z, which carries its flow;
+        none (a and z one node) when L is 0."""
+        if L <= 0:
+            self.merge(a, z)
+            return
+        el = self.element(_ident(f"{b.name}_{tag}"), "inductor", a, z, b,
+                          L=self.parameter(b, pname, L))
+        self.carry(z, el)
+        self.initial.append((el, "q0", "flow", z))
+        self.dc.append(("SH", el, a, z))
+
+    def vessel(self, b: _Block):
+        self.ports(b, 1, 1)
+        a, z = b.ins[0], b.outs[0]
+        R, C, L, S = self.vessel_values(b)
         mid = f"{b.name}#c"
         el_r = self.series(b, "R", a, mid, R, S, "R_poiseuille", "stenosis_coefficient")
         if el_r:
             self.carry(a, el_r)
-        extra = {}
-        if C > 0:
-            el_c = self.element(_ident(f"{b.name}_C"), "capacitor", mid, GROUND, b,
-                                C=self.parameter(b, "C", C))
-            self.initial.append((el_c, "p0", "vessel_c", (a, R, S)))
-            extra[el_c] = 1.0
-        if L > 0:
-            el_l = self.element(_ident(f"{b.name}_L"), "inductor", mid, z, b,
-                                L=self.parameter(b, "L", L))
-            self.carry(z, el_l)
-            self.initial.append((el_l, "q0", "flow", z))
-            self.dc.append(("SH", el_l, mid, z))
-        else:
-            self.merge(mid, z)
+        extra = self.capacitor(b, mid, C, ("vessel_c", (a, R, S))) if C > 0 else {}
+        self.inductor(b, "L", mid, z, L, "L")
         self.balances.append(([a], [z], extra))
 
     def vessel_crl(self, b: _Block):
         self.ports(b, 1, 1)
         a, z = b.ins[0], b.outs[0]
-        R = self.number(b, "R_poiseuille", RESISTANCE)
-        C = self.number(b, "C", COMPLIANCE, 0.0)
-        L = self.number(b, "L", INERTANCE, 0.0)
-        S = self.number(b, "stenosis_coefficient", STENOSIS, 0.0)
-        if C < 0 or L < 0:
-            self.fail("C and L must not be negative", b)
-        extra = {}
-        if C > 0:
-            el_c = self.element(_ident(f"{b.name}_C"), "capacitor", a, GROUND, b,
-                                C=self.parameter(b, "C", C))
-            self.initial.append((el_c, "p0", "pressure", a))
-            extra[el_c] = 1.0
+        R, C, L, S = self.vessel_values(b)
+        extra = self.capacitor(b, a, C, ("pressure", a)) if C > 0 else {}
         mid = f"{b.name}#c"
         el_r = self.series(b, "R", a, mid, R, S, "R_poiseuille", "stenosis_coefficient")
         if el_r:
             self.carry(z, el_r)
-        if L > 0:
-            el_l = self.element(_ident(f"{b.name}_L"), "inductor", mid, z, b,
-                                L=self.parameter(b, "L", L))
-            self.carry(z, el_l)
-            self.initial.append((el_l, "q0", "flow", z))
-            self.dc.append(("SH", el_l, mid, z))
-        else:
-            self.merge(mid, z)
+        self.inductor(b, "L", mid, z, L, "L")
         self.balances.append(([a], [z], extra))
 
     def normal_junction(self, b: _Block):
@@ -690,14 +683,7 @@ class _Translator:
                                f"stenosis_coefficient_{i}")
             if el_r:
                 self.carry(z, el_r)
-            if L > 0:
-                el_l = self.element(_ident(f"{b.name}_L{tag}"), "inductor", mid, z, b,
-                                    L=self.parameter(b, f"L_{i}", L))
-                self.carry(z, el_l)
-                self.initial.append((el_l, "q0", "flow", z))
-                self.dc.append(("SH", el_l, mid, z))
-            else:
-                self.merge(mid, z)
+            self.inductor(b, f"L{tag}", mid, z, L, f"L_{i}")
         self.balances.append(([a], list(b.outs), {}))
 
     def resistive_junction(self, b: _Block):
@@ -843,15 +829,9 @@ class _Translator:
         else:  # ChamberElastanceInductor: the inductor leads from the chamber to its outlet
             self.ports(b, None, 1)
             L = self.number(b, "Impedance", INERTANCE)
-            z = b.outs[0]
-            if L > 0:
-                el_l = self.element(_ident(f"{b.name}_L"), "inductor", node, z, b,
-                                    L=self.parameter(b, "Impedance", L))
-                self.carry(z, el_l)
-                self.initial.append((el_l, "q0", "flow", z))
-                self.dc.append(("SH", el_l, node, z))
-            else:
-                self.merge(node, z)
+            if L < 0:
+                self.fail("Impedance (its inductance) must not be negative", b)
+            self.inductor(b, "L", node, b.outs[0], L, "Impedance")
         el = _ident(f"{b.name}")
         self.element(el, "chamber", node, GROUND, b)  # E, V0 once the period is known
         self.initial.append((el, "v0", "internal", f"Vc:{b.name}"))
@@ -1218,7 +1198,7 @@ class _Translator:
     def resolve_flows(self) -> dict:
         """Each svZeroDSolver node's flow as a signed sum of element flows."""
         flows = {n: dict(t) for n, t in self.carriers.items()}
-        alias = getattr(self, "alias", {})
+        alias = self.alias
         balances = []
         for ins, outs, extra in self.balances:
             fixed: dict[str, float] = {}

@@ -3,7 +3,7 @@
 Each configuration in tests/svzerod_cases/ is run through svZeroDSolver (the ``svzerod``
 package) at three step sizes, each half the last, and through the import on the default
 path. svZeroDSolver's remaining error at the finest step is estimated from the three
-(generalised-alpha is second order: the differences fall four-fold per halving, where a
+(generalised-alpha is second order: the differences fall four-fold per halving; where a
 switch costs an order two-fold), and our result must lie within twice that estimate (plus
 100 × our own rtol of the peak) of its finest run, quantity by quantity, over the last cycle
 (the largest difference; for the closed loop with valves its root mean square).
@@ -35,7 +35,7 @@ def case(name):
     return os.path.join(CASES, name + ".json")
 
 
-def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max"):
+def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max", fast=True):
     """Our run against svZeroDSolver's finest of ``levels`` (step divisors)."""
     path = case(name)
     with open(path) as fh:
@@ -43,7 +43,10 @@ def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max"):
     imp = import_svzerod(path)
     runs = [run_svzerod(cfg, imp, k) for k in levels]
     ref = runs[-1]
-    ours, _, _, _ = run_ours(imp, ref.t, rtol=RTOL, atol=atol)
+    # the compiled CVODE path: the same equations as the default path, fast enough to run
+    # the whole of svZeroDSolver's run at rtol 1e-10 in a test
+    options = {"backend": "c", "method": "CVODE"} if fast else {}
+    ours, _, _, _ = run_ours(imp, ref.t, rtol=RTOL, atol=atol, **options)
     last = ref.t >= imp.t_end - imp.period - 1e-9
     checked = 0
     for n, finest in ref.values.items():
@@ -63,6 +66,7 @@ LIVE = [
     ("steadyFlow_RLC_R", (1, 2, 4)),             # svZeroDSolver's own test cases
     ("steadyFlow_bifurcationR_R1", (1, 2, 4)),
     ("pulsatileFlow_R_RCR", (1, 2, 4)),
+    ("pulsatileFlow_R_coronary", (1, 2, 4)),
     ("closed_loop_two_hill", (4, 8, 16)),        # valves: its asymptotic range starts finer
     ("vessel_rcl_rcr", (1, 2, 4)),               # ours, a block or two each
     ("bifurcation_vessel_junction", (1, 2, 4)),
@@ -81,6 +85,8 @@ def test_matches_svzerodsolver(name, levels):
         # cycle, since at a sample just after an activation onset or a valve switch its fixed
         # step is first order and locally erratic, which a maximum would single out
         compare_live(name, levels, atol=1e-14, kind="rms")
+    elif name == "steadyFlow_bifurcationR_R1":  # no state at all: CVODE has nothing to do
+        compare_live(name, levels, fast=False)
     else:
         compare_live(name, levels)
 
@@ -94,6 +100,8 @@ PENDING = [pytest.param(name, marks=pytest.mark.xfail(strict=True, raises=Netlis
                ("chamber_tanh_implicit", "a tanh valve into a compliance-free node is "
                                          "implicit algebra, refused by the core"),
                ("pressure_crl", "a capacitor across a pressure source is refused by the core"),
+               ("pulsatileFlow_CStenosis_steadyPressure", "a stenosis (R = 0) whose capacitor "
+                                                           "sits across a pressure source"),
            ]]
 
 
@@ -117,14 +125,15 @@ def test_tanh_valve_law_as_a_pressure_dependent_resistance():
                  "tanh(aortic_Steepness*(P(aortic__vessel) - P(ventricle)))")
 
 
-def test_steady_initial_state_is_the_operating_point():
-    """steadyFlow_RLC_R: Q = 5, R = 100 (vessel) and 100 (outlet), Pd = 100: the capacitor
-    after the vessel's resistance holds 600 and the inductor carries 5 from t = 0."""
+def test_steady_initialisation_tends_to_the_operating_point():
+    """steadyFlow_RLC_R: Q = 5, R = 100 (vessel) and 100 (outlet), Pd = 100. svZeroDSolver's
+    31 damped steps bring the capacitor after the vessel's resistance close to 600 and the
+    inductor to 5 (not exactly: 3.1 s of its fastest modes); the run then holds them."""
     imp = import_svzerod(case("steadyFlow_RLC_R"))
     els = imp.mapping["elements"]
-    assert els["branch0_seg0_C"]["p0"] == pytest.approx(600.0, rel=1e-12)
-    assert els["branch0_seg0_L"]["q0"] == pytest.approx(5.0, rel=1e-12)
-    res = e2h.compile(imp.netlist).simulate(t_end=1.0, t_eval=[0.0, 0.5, 1.0])
+    assert els["branch0_seg0_C"]["p0"] == pytest.approx(600.0, rel=1e-6)
+    assert els["branch0_seg0_L"]["q0"] == pytest.approx(5.0, rel=1e-6)
+    res = e2h.compile(imp.netlist).simulate(t_end=5.0, t_eval=[4.0, 5.0])
     names = imp.names
     assert np.allclose(names.values(res, "pressure:INFLOW:branch0_seg0"), 1100.0, rtol=1e-9)
     assert np.allclose(names.values(res, "pressure:branch0_seg0:OUT"), 600.0, rtol=1e-9)
@@ -132,14 +141,18 @@ def test_steady_initial_state_is_the_operating_point():
 
 def test_steady_initial_with_a_tabulated_inflow_uses_the_sample_mean():
     """svZeroDSolver's steady value of a table is the mean of its samples (not of the
-    interpolant): vessel_rcl_rcr's seven samples average 23.5/7."""
-    imp = import_svzerod(case("vessel_rcl_rcr"))
+    interpolant): vessel_rcl_rcr's seven samples average 23.5/7. With the vessel's C and L
+    made small, its steady iteration reaches the operating point."""
+    with open(case("vessel_rcl_rcr")) as fh:
+        cfg = json.load(fh)
+    cfg["vessels"][0]["zero_d_element_values"].update(C=1e-7, L=1e-3)
+    imp = import_svzerod(cfg)
     q = 23.5 / 7
     els = imp.mapping["elements"]
-    assert els["v0_L"]["q0"] == pytest.approx(q, rel=1e-12)
+    assert els["v0_L"]["q0"] == pytest.approx(q, rel=1e-9)
     # RCR: Pd + Rd*q at its capacitor; the vessel's capacitor adds Rp*q
-    assert els["OUT_C"]["p0"] == pytest.approx(500 + 1500 * q, rel=1e-12)
-    assert els["v0_C"]["p0"] == pytest.approx(500 + 1700 * q, rel=1e-12)
+    assert els["OUT_C"]["p0"] == pytest.approx(500 + 1500 * q, rel=1e-9)
+    assert els["v0_C"]["p0"] == pytest.approx(500 + 1700 * q, rel=1e-9)
 
 
 def test_resistive_junction_against_its_steady_solution():
@@ -285,3 +298,21 @@ def test_cli_error_is_one_message(tmp_path):
     assert "Traceback" not in run.stderr
     assert "block 'X' (WEIRD): block type 'WEIRD' is not supported" in run.stderr
     assert len(run.stderr.strip().splitlines()) == 1
+
+
+def test_steady_initial_state_matches_svzerodsolvers_own():
+    """svZeroDSolver's output at t = 0 is the state its steady initialisation reached: the
+    differential variables (capacitor pressures, inductor flows) must be ours. Here that
+    iteration is far from converged (vessel capacitors behind the outlets' resistances), so
+    only the same iteration gives the same numbers."""
+    path = case("bifurcation_vessel_junction")
+    with open(path) as fh:
+        cfg = json.load(fh)
+    imp = import_svzerod(path)
+    run = run_svzerod(cfg, imp)
+    assert run.t[0] == 0.0
+    els = imp.mapping["elements"]
+    checks = {"pressure_c:OUT1": els["OUT1_C"]["p0"], "pressure_c:OUT2": els["OUT2_C"]["p0"],
+              "flow:J0:v1": els["J0_L0"]["q0"], "flow:J0:v2": els["J0_L1"]["q0"]}
+    for name, ours in checks.items():
+        assert run.values[name][0] == pytest.approx(ours, rel=1e-9), name

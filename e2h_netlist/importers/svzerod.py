@@ -16,9 +16,9 @@ semantics: linear interpolation, periodic with period ``t[-1] - t[0]``, evaluate
 ``fmod(t, period)`` (for a table whose first time is not 0 this extrapolates the first
 segment before ``t[0]``, as svZeroDSolver does; the netlist table then starts at 0).
 The initial state is the config's ``initial_condition`` or, when ``steady_initial`` is on
-(svZeroDSolver's default), the state its steady initialisation converges to: the operating
-point with every time-varying input at the mean of its samples, capacitors open and
-inductors shorted, solved here directly.
+(svZeroDSolver's default), the end of its steady initialisation, repeated here step for step:
+31 generalised-alpha steps of a tenth of the period with every time-varying input at the
+mean of its samples and the outlets' capacitances removed.
 
 Elements the core may not run yet are written as the contract has them (CONTRACT.md
 section 4): a stenosis coefficient gives a ``stenosis`` element, a tanh valve a resistor
@@ -602,6 +602,7 @@ class _Translator:
         el = self.element(_ident(f"{b.name}_C"), "capacitor", node, GROUND, b,
                           C=self.parameter(b, "C", C))
         self.initial.append((el, "p0") + initial)
+        self.dc.append(("C", el, node, GROUND, C))  # kept by the steady initialisation
         return {el: 1.0}
 
     def inductor(self, b: _Block, tag, a, z, L, pname):
@@ -614,7 +615,7 @@ class _Translator:
                           L=self.parameter(b, pname, L))
         self.carry(z, el)
         self.initial.append((el, "q0", "flow", z))
-        self.dc.append(("SH", el, a, z))
+        self.dc.append(("L", el, a, z, L))
 
     def vessel(self, b: _Block):
         self.ports(b, 1, 1)
@@ -998,20 +999,22 @@ class _Translator:
         ic = self.config.get("initial_condition") or {}
         if not isinstance(ic, dict):
             self.fail("initial_condition must be an object")
-        if sim["steady_initial"]:
-            if self.has_chamber:
-                self.fail("steady_initial (svZeroDSolver's default) with a chamber is not "
-                          "supported: its steady iteration runs the chambers' activation; set "
-                          "\"steady_initial\": false and give an initial_condition")
-            state = self.steady_state(nodes)
-            for el, fname, _, _ in self.initial:
-                self.elements[el][fname] = float(state[el])
-            return
-        if self.coronaries:
-            b = self.coronaries[0]
+        if sim["steady_initial"] and self.has_chamber:
+            self.fail("steady_initial (svZeroDSolver's default) with a chamber is not "
+                      "supported: its steady iteration runs the chambers' activation; set "
+                      "\"steady_initial\": false and give an initial_condition")
+        if not sim["steady_initial"] and self.coronaries:
             self.fail("without steady_initial, its initial state is not reproducible: "
                       "svZeroDSolver measures its volume_im from an offset taken at the "
-                      "initial state", b)
+                      "initial state", self.coronaries[0])
+        state = self.given_state(ic)
+        if sim["steady_initial"]:
+            state = self.steady_initialisation(nodes, state, sim)
+        for el, fname, _, _ in self.initial:
+            self.elements[el][fname] = float(state[el])
+
+    def given_state(self, ic) -> dict:
+        """Every state's value in ``initial_condition`` (0 where it gives none)."""
         p_all, q_all = ic.get("pressure_all"), ic.get("flow_all")
 
         def get(name):
@@ -1027,7 +1030,8 @@ class _Translator:
                 self.fail(f"initial_condition {name!r} must be a number")
             return float(v)
 
-        fp, fq, fv = self.factor(PRESSURE), self.factor(FLOW), self.factor(VOLUME)
+        fp, fq = self.factor(PRESSURE), self.factor(FLOW)
+        state = {}
         for el, fname, kind, data in self.initial:
             if kind == "pressure":
                 value = get(f"pressure:{data}") * fp
@@ -1037,79 +1041,135 @@ class _Translator:
                 node, R, S = data
                 q = get(f"flow:{node}") * fq
                 value = get(f"pressure:{node}") * fp - (R + S * abs(q)) * q
+            elif kind == "coronary":  # only with steady_initial, which starts from it open
+                value = 0.0
             else:  # an internal variable: pressure or volume
                 dim = VOLUME if data.startswith("Vc:") else PRESSURE
                 value = get(data) * self.factor(dim)
-            self.elements[el][fname] = value
+            state[el] = value
+        return state
 
-    def steady_state(self, nodes) -> dict:
-        """The operating point svZeroDSolver's steady initialisation converges to."""
-        from scipy.optimize import root
+    def steady_initialisation(self, nodes, start: dict, sim) -> dict:
+        """svZeroDSolver's steady initialisation (``Solver::setup_initial``), repeated: every
+        time-varying input at the mean of its samples, the RCR, ClosedLoopRCR and CORONARY
+        capacitances removed (``Model::to_steady``; the coronary's steady assembly is its
+        three resistances in series), then 31 generalised-alpha steps of a tenth of the period
+        from the given state with zero time derivatives. Written on the circuit's own nodal
+        equations: node pressures and the flows of sources, inductors and stenoses."""
+        import scipy.sparse as sps
+        from scipy.sparse.linalg import spsolve
 
-        node_list = sorted({nodes[k] for e in self.dc for k in e[2:4]} - {GROUND})
-        idx = {n: i for i, n in enumerate(node_list)}
-        extra = [e for e in self.dc if e[0] in ("PS", "SH", "ST")]
-        xidx = {e[1]: len(node_list) + i for i, e in enumerate(extra)}
-        n = len(node_list) + len(extra)
+        names = sorted({nodes[k] for e in self.dc for k in e[2:4]} - {GROUND})
+        idx = {n: i for i, n in enumerate(names)}
+        flow_vars = [e[1] for e in self.dc if e[0] in ("PS", "L", "ST")]
+        xi = {el: len(names) + i for i, el in enumerate(flow_vars)}
+        n = len(names) + len(flow_vars)
 
-        def pr(x, key):
+        def node(key):
             name = nodes[key]
-            return 0.0 if name == GROUND else x[idx[name]]
+            return None if name == GROUND else idx[name]
 
-        def flows(x):
-            out = {}
-            for e in self.dc:
-                kind, el, a, b = e[:4]
-                dp = pr(x, a) - pr(x, b)
-                if kind == "R":
-                    out[el] = dp / e[4]
-                elif kind == "VA":
-                    out[el] = dp / (e[4] if dp > 0 else e[5])
-                elif kind == "TV":
-                    R = 0.5 * (e[5] + e[4]) + 0.5 * (e[5] - e[4]) * math.tanh(e[6] * -dp)
-                    out[el] = dp / R
-                elif kind == "QS":
-                    out[el] = e[4]
-                else:
-                    out[el] = x[xidx[el]]
-            return out
-
-        def residual(x):
+        def assemble(yd, y):
+            """Residual (KCL at every node, then each flow variable's own law) and its
+            derivatives with respect to y and to y'."""
             r = np.zeros(n)
-            q = flows(x)
+            jy, jd = [], []  # (row, col, value)
+
+            def pressure(i):
+                return 0.0 if i is None else y[i]
+
+            def kcl(i_a, i_b, q, dq):  # q leaves a, enters b; dq: [(col, dq/dcol)]
+                for row, sign in ((i_a, 1.0), (i_b, -1.0)):
+                    if row is not None:
+                        r[row] += sign * q
+                        jy.extend((row, c, sign * v) for c, v in dq)
+
             for e in self.dc:
                 kind, el, a, b = e[:4]
-                for key, sign in ((a, 1.0), (b, -1.0)):
-                    name = nodes[key]
-                    if name != GROUND:
-                        r[idx[name]] += sign * q[el]
-                if kind in ("PS", "SH", "ST"):
-                    dp = pr(x, a) - pr(x, b)
-                    i = xidx[el]
+                ia, ib = node(a), node(b)
+                dp = pressure(ia) - pressure(ib)
+                ddp = [(c, v) for c, v in ((ia, 1.0), (ib, -1.0)) if c is not None]
+                if kind in ("R", "VA", "TV"):
+                    if kind == "R":
+                        R, dR = e[4], 0.0
+                    elif kind == "VA":  # Rmin when the outlet pressure is below the inlet's
+                        R, dR = (e[4] if dp > 0 else e[5]), 0.0
+                    else:
+                        th = math.tanh(e[6] * -dp)
+                        R = 0.5 * (e[5] + e[4]) + 0.5 * (e[5] - e[4]) * th
+                        dR = 0.5 * (e[5] - e[4]) * (1 - th * th) * -e[6]
+                    g = 1.0 / R - dp * dR / (R * R)
+                    kcl(ia, ib, dp / R, [(c, v * g) for c, v in ddp])
+                elif kind == "QS":
+                    kcl(ia, ib, e[4], [])
+                elif kind == "C":
+                    q = e[4] * ((0.0 if ia is None else yd[ia]) - (0.0 if ib is None else yd[ib]))
+                    for row, sign in ((ia, 1.0), (ib, -1.0)):
+                        if row is not None:
+                            r[row] += sign * q
+                            jd.extend((row, c, sign * e[4] * v) for c, v in ddp)
+                else:
+                    i = xi[el]
+                    kcl(ia, ib, y[i], [(i, 1.0)])
+                    jy.extend((i, c, v) for c, v in ddp)
                     if kind == "PS":
                         r[i] = dp - e[4]
-                    elif kind == "SH":
-                        r[i] = dp
-                    else:
-                        r[i] = dp - (e[4] + e[5] * abs(x[i])) * x[i]
-            return r
+                    elif kind == "L":
+                        r[i] = dp - e[4] * yd[i]
+                        jd.append((i, i, -e[4]))
+                    else:  # stenosis
+                        q = y[i]
+                        r[i] = dp - (e[4] + e[5] * abs(q)) * q
+                        jy.append((i, i, -(e[4] + 2 * e[5] * abs(q))))
 
-        scale = max([1.0] + [abs(e[4]) for e in self.dc if e[0] in ("PS",)])
-        sol = root(residual, np.zeros(n), method="hybr", options={"xtol": 1e-13})
-        res = residual(sol.x) if n else np.zeros(0)
-        if n and not (np.all(np.isfinite(res)) and np.max(np.abs(res)) <= 1e-8 * scale):
-            self.fail("svZeroDSolver's steady initial state could not be found (a part of "
-                      "the model without a path for steady flow?): set \"steady_initial\": "
-                      "false and give an initial_condition")
-        x = sol.x
-        q = flows(x)
+            def matrix(entries):
+                if not entries:
+                    return sps.csc_matrix((n, n))
+                rows, cols, vals = zip(*entries)
+                return sps.csc_matrix((vals, (rows, cols)), shape=(n, n))
+            return r, matrix(jy), matrix(jd)
+
+        y, yd = np.zeros(n), np.zeros(n)
+        for e in self.dc:  # the given state of what stays differential
+            if e[0] == "C":
+                i = node(e[2])
+                if i is not None:
+                    y[i] = start[e[1]] + (0.0 if node(e[3]) is None else y[node(e[3])])
+            elif e[0] == "L":
+                y[xi[e[1]]] = start[e[1]]
+        rho = sim["rho_infty"]
+        am = 0.5 * (3.0 - rho) / (1.0 + rho)
+        af = 1.0 / (1.0 + rho)
+        gamma = 0.5 + am - af
+        dt = self.period / 10.0
+        scale = max([1.0] + [abs(e[4]) for e in self.dc if e[0] in ("PS", "QS")])
+        for _ in range(31):
+            yd1 = yd * (1.0 - 1.0 / gamma)  # svZeroDSolver's predictor: y kept, y' consistent
+            y1 = y.copy()
+            for _it in range(50):
+                r, jy, jd = assemble(yd + am * (yd1 - yd), y + af * (y1 - y))
+                if n == 0 or np.max(np.abs(r)) <= 1e-13 * scale:
+                    break
+                with np.errstate(all="ignore"):
+                    step = np.atleast_1d(spsolve((am * jd + af * gamma * dt * jy).tocsc(), -r))
+                if not np.all(np.isfinite(step)):
+                    break
+                yd1 = yd1 + step
+                y1 = y1 + gamma * dt * step
+            if n and not np.max(np.abs(r)) <= 1e-9 * scale:
+                self.fail("svZeroDSolver's steady initialisation does not converge here (a part "
+                          "of the model without a path for steady flow?): set "
+                          "\"steady_initial\": false and give an initial_condition")
+            y, yd = y1, yd1
         state = {}
         for el, fname, kind, data in self.initial:
             if fname == "q0":
-                state[el] = q[el]
+                state[el] = float(y[xi[el]])
             else:
                 a, b = self.el_nodes[el]
-                state[el] = pr(x, a) - pr(x, b)
+                ia, ib = node(a), node(b)
+                state[el] = (0.0 if ia is None else float(y[ia])) - \
+                    (0.0 if ib is None else float(y[ib]))
         return state
 
     def fuse_capacitors(self, nodes):

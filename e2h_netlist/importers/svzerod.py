@@ -154,8 +154,7 @@ class SvZeroDImport:
     def yaml(self) -> str:
         """The netlist as YAML text (CONTRACT.md section 1)."""
         head = f"# imported from svZeroDSolver configuration {self.source or '<mapping>'}\n"
-        return head + yaml.safe_dump(self.mapping, sort_keys=False, default_flow_style=None,
-                                     width=100)
+        return head + yaml.dump(self.mapping, Dumper=_Dumper, sort_keys=False, width=100)
 
     @property
     def netlist(self):
@@ -897,8 +896,10 @@ class _Translator:
             rs = self.parameter(b, "relax_start", num("relax_start"))
             cd = self.parameter(b, "contract_duration", num("contract_duration"))
             rd = self.parameter(b, "relax_duration", num("relax_duration"))
-            relax = (f"where(t >= {rs}, where((t - {rs}) % {period} < {rd}, "
-                     f"0.5*(1 + cos(pi*((t - {rs}) % {period})/{rd})), 0), 0)")
+            relax = self.pname(b, "relax")
+            self.signals[relax] = {"expr": f"where(t >= {rs}, where((t - {rs}) % {period} < "
+                                           f"{rd}, 0.5*(1 + cos(pi*((t - {rs}) % {period})/{rd}))"
+                                           f", 0), 0)"}
             expr = (f"where(t >= {cs}, where((t - {cs}) % {period} < {cd}, "
                     f"0.5*(1 - cos(pi*((t - {cs}) % {period})/{cd})), {relax}), {relax})")
         else:  # two_hill, normalised by its sampled peak as svZeroDSolver does
@@ -1219,11 +1220,11 @@ class _Translator:
                                                           "periodic": True}
         params = {"svzerod_period": self.period}
         params.update(self.values)
-        units = "mmHg, ml, s" if self.units == "mmHg" else "svZeroDSolver's CGS: dyn/cm^2, " \
-            "cm^3, s"
+        units = "mmHg, ml, s" if self.units == "mmHg" else "dyn/cm^2, cm^3, s as in the " \
+            "configuration"
         out = {"name": _ident(os.path.splitext(os.path.basename(self.source))[0]
                               if self.source != "<config>" else "svzerod_model"),
-               "description": f"imported from svZeroDSolver ({units}); "
+               "description": f"imported from svZeroDSolver; units {units}; "
                               f"{sim['cycles']} cycles of {sim['points_per_cycle']} points",
                "period": "svzerod_period",
                "parameters": params}
@@ -1367,6 +1368,13 @@ def _ident(text: str) -> str:
 def _num(x: float) -> str:
     return repr(float(x))
 
+
+class _Dumper(yaml.SafeDumper):
+    """Mappings as blocks, lists (nodes, table columns) on one line."""
+
+
+_Dumper.add_representer(list, lambda dumper, data: dumper.represent_sequence(
+    "tag:yaml.org,2002:seq", data, flow_style=True))
 
 _UREG = None
 

@@ -28,12 +28,13 @@ from pathlib import Path
 import numpy as np
 
 import e2h_netlist as e2h
-from e2h_netlist import eye2heart, metrics
+from e2h_netlist import metrics
+from e2h_netlist.studies.eye2heart import model as eye2heart
 from e2h_netlist.integrators import cvode
 from e2h_netlist.steady import relative_change
 
 HERE = Path(__file__).resolve().parent
-NETLIST = HERE.parent / "circuits" / "eye2heart.yaml"
+NETLIST = eye2heart.NETLIST
 BEATS = 60  # the yardstick's run
 
 

@@ -8,8 +8,9 @@
 from .compiler import compile  # noqa: A004
 from .errors import Issue, NetlistError, SimulationError
 from .netlist import Netlist, load
-from .solve import Model, Result
+from .results import Result
+from .solve import Model
+from .version import __version__
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",
-           "Issue"]
-__version__ = "0.1.0"
+           "Issue", "__version__"]

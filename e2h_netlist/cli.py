@@ -10,10 +10,17 @@ import csv
 import os
 import sys
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING, TextIO
+
 from .errors import NetlistError
 
+if TYPE_CHECKING:  # annotations only
+    from .netlist import Netlist
+    from .results import Result
 
-def run_guarded(main):
+
+def run_guarded(main: Callable[[], int | None]) -> int:
     """Run ``main()``, turning every expected failure into a message and exit status 2."""
     try:
         return main() or 0
@@ -41,7 +48,8 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(2)
 
 
-def write_csv(result, path_or_file):
+def write_csv(result: Result, path_or_file: str | TextIO) -> None:
+    """Every pressure, flow and volume of ``result`` as CSV, one row per time."""
     header = ["t"] + [f"P[{n}]" for n in result.P] + [f"Q[{e}]" for e in result.Q] + \
         [f"V[{e}]" for e in result.V]
     columns = [result.t] + list(result.P.values()) + list(result.Q.values()) + \
@@ -58,7 +66,8 @@ def write_csv(result, path_or_file):
             fh.close()
 
 
-def simulate_main(argv=None):
+def simulate_main(argv: list[str] | None = None) -> int:
+    """e2h-simulate."""
     parser = _Parser(prog="e2h-simulate",
                      description="Simulate a netlist and write every pressure, flow and volume "
                                  "as CSV.")
@@ -117,7 +126,8 @@ def simulate_main(argv=None):
     return run_guarded(main)
 
 
-def variant_parameters(net, variant):
+def variant_parameters(net: Netlist, variant: str | None) -> dict[str, float]:
+    """The overrides of the named variant of ``net`` (none for None), or a clear error."""
     if variant is None:
         return {}
     if variant not in net.variants:
@@ -126,7 +136,8 @@ def variant_parameters(net, variant):
     return dict(net.variants[variant].parameters)
 
 
-def compile_main(argv=None):
+def compile_main(argv: list[str] | None = None) -> int:
+    """e2h-compile."""
     parser = _Parser(prog="e2h-compile",
                      description="Generate the solver for a netlist: C source and header, a "
                                  "standalone numpy module and the sheet of its equations.")

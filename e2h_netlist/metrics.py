@@ -3,7 +3,7 @@
 Works for any circuit with chambers: the caller names the chamber, its valves and the
 nodes and elements to measure (MODEL.md section 6 gives the definitions). A whole set of
 metrics is described as data by a :class:`MetricSet` (Eye2Heart's is
-``e2h_netlist.eye2heart.METRICS``) and computed in one call with :func:`compute`.
+``e2h_netlist.studies.eye2heart.model.METRICS``) and computed in one call with :func:`compute`.
 
 Conventions:
 
@@ -20,19 +20,21 @@ Conventions:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.integrate import trapezoid
 
+from .elements import Valve
 from .errors import NetlistError
 
 UL_PER_MIN = 60000.0  # ml/s -> µl/min
-KINDS = {"P": "node", "Q": "element", "V": "element"}
+TABLE_INDEX = {"P": "node", "Q": "element", "V": "element"}  # what each result table is by
 
 
 # --- one beat, one quantity ------------------------------------------------------------------
 
-def beat_mean(beat, values) -> float:
+def beat_mean(beat: Any, values: np.ndarray) -> float:
     """Mean of ``values`` (sampled at ``beat.t``) over the whole beat."""
     t = np.asarray(beat.t)
     span = t[-1] - t[0]
@@ -41,38 +43,38 @@ def beat_mean(beat, values) -> float:
     return float(trapezoid(values, t) / span)
 
 
-def quantity(beat, kind: str, name: str) -> np.ndarray:
+def quantity(beat: Any, kind: str, name: str) -> np.ndarray:
     """``beat.P[name]``, ``beat.Q[name]`` or ``beat.V[name]``, with a clear error if absent."""
     table = getattr(beat, kind)
     if name not in table:
         known = ", ".join(sorted(table))
-        raise NetlistError(f"no {KINDS[kind]} {name!r} in the results ({kind}: {known})")
+        raise NetlistError(f"no {TABLE_INDEX[kind]} {name!r} in the results ({kind}: {known})")
     return np.asarray(table[name])
 
 
-def mean_pressure(beat, node: str) -> float:
+def mean_pressure(beat: Any, node: str) -> float:
     """Mean pressure of a node over the beat, mmHg."""
     return beat_mean(beat, quantity(beat, "P", node))
 
 
-def mean_flow(beat, element: str, scale: float = 1.0) -> float:
+def mean_flow(beat: Any, element: str, scale: float = 1.0) -> float:
     """Mean flow through an element over the beat (ml/s; ``scale=UL_PER_MIN`` for µl/min)."""
     return beat_mean(beat, quantity(beat, "Q", element)) * scale
 
 
-def pressure_extremes(beat, node: str) -> tuple[float, float]:
+def pressure_extremes(beat: Any, node: str) -> tuple[float, float]:
     """(max, min) pressure of a node over the beat: SP and DP for the aorta."""
     p = quantity(beat, "P", node)
     return float(p.max()), float(p.min())
 
 
-def flow_statistics(beat, element: str, scale: float = 1.0) -> dict[str, float]:
+def flow_statistics(beat: Any, element: str, scale: float = 1.0) -> dict[str, float]:
     """Mean, peak (max) and minimum flow through an element over the beat."""
     q = quantity(beat, "Q", element) * scale
     return {"mean": beat_mean(beat, q), "peak": float(q.max()), "min": float(q.min())}
 
 
-def total_volume(result) -> np.ndarray:
+def total_volume(result: Any) -> np.ndarray:
     """Sum of the volumes of every capacitor and chamber at every time (ml).
 
     In a closed loop this is the stressed blood volume, which the circuit conserves.
@@ -82,22 +84,31 @@ def total_volume(result) -> np.ndarray:
 
 # --- valves -----------------------------------------------------------------------------------
 
-def _element(model, name, kind):
+def _element(model, name, wanted, fits):
+    """The element ``name``, which must be what ``fits`` (a question to its kind) asks for."""
     el = model.netlist.elements.get(name)
     if el is None:
         raise NetlistError(f"{model.name}: no element {name!r}")
-    if el.type != kind:
-        raise NetlistError(f"{model.name}: element {name!r} is a {el.type}, not a {kind}")
+    if not fits(el.kind):
+        raise NetlistError(f"{model.name}: element {name!r} is a {el.type}, not a {wanted}")
     return el
 
 
-def valve_drop(beat, model, valve: str) -> np.ndarray:
+def _valve(model, name):
+    return _element(model, name, "valve", lambda kind: isinstance(kind, Valve))
+
+
+def _chamber(model, name):  # a volume that is a state: the chamber's law is P = E (V - V0) + U
+    return _element(model, name, "chamber", lambda kind: kind.state == "volume")
+
+
+def valve_drop(beat: Any, model: Any, valve: str) -> np.ndarray:
     """Pressure across a valve, P(a) - P(b): positive while it is open."""
-    a, b = _element(model, valve, "valve").nodes
+    a, b = _valve(model, valve).nodes
     return quantity(beat, "P", a) - quantity(beat, "P", b)
 
 
-def valve_transitions(t, drop) -> list[tuple[float, bool, int, float]]:
+def valve_transitions(t: np.ndarray, drop: np.ndarray) -> list[tuple[float, bool, int, float]]:
     """Every opening and closing of a valve whose pressure drop ``drop`` is sampled at ``t``.
 
     Each is ``(time, opens, i, w)``: the zero crossing of the drop, linearly interpolated
@@ -112,14 +123,14 @@ def valve_transitions(t, drop) -> list[tuple[float, bool, int, float]]:
     return out
 
 
-def last_closing(t, drop):
+def last_closing(t: np.ndarray, drop: np.ndarray) -> tuple[float, int, float] | None:
     """The last instant in the beat a valve is open: ``(time, i, w)`` of its last closing
     (see :func:`valve_transitions`), or None if it never closes within the beat."""
     closings = [(time, i, w) for time, opens, i, w in valve_transitions(t, drop) if not opens]
     return closings[-1] if closings else None
 
 
-def open_duration(t, drop) -> float:
+def open_duration(t: np.ndarray, drop: np.ndarray) -> float:
     """How long the valve is open within the sampled span (crossings interpolated)."""
     t, d = np.asarray(t, dtype=float), np.asarray(drop, dtype=float)
     dt = np.diff(t)
@@ -141,7 +152,8 @@ def _outputs_at(model, beat, t, y):
     return dict(zip(model.program.output_names, values))
 
 
-def chamber_state(model, beat, chamber, t, i, w):
+def chamber_state(model: Any, beat: Any, chamber: str, t: float, i: int, w: float
+                  ) -> tuple[float, float, float]:
     """Elastance (mmHg/ml), pressure across (mmHg) and volume (ml) of a chamber at time t,
     the state interpolated between samples i and i + 1 of the beat at weight w.
 
@@ -149,7 +161,7 @@ def chamber_state(model, beat, chamber, t, i, w):
     the change of the pressure across per unit change of V, evaluated by the compiled model
     itself (whatever E is made of: signals, tables, parameters).
     """
-    el = _element(model, chamber, "chamber")
+    el = _chamber(model, chamber)
     k = model.states.index(chamber)
     y = beat.y[:, i] + w * (beat.y[:, i + 1] - beat.y[:, i])
     dv = max(1.0, abs(y[k]))
@@ -161,7 +173,7 @@ def chamber_state(model, beat, chamber, t, i, w):
     return float((across[1] - across[0]) / dv), float(across[0]), float(y[k])
 
 
-def ventricle_metrics(beat, model, chamber: str, outflow_valve: str,
+def ventricle_metrics(beat: Any, model: Any, chamber: str, outflow_valve: str,
                       inflow_valve: str | None = None) -> dict[str, float]:
     """Volumes, output and elastances of one ventricle over the beat (MODEL.md section 6).
 
@@ -171,7 +183,7 @@ def ventricle_metrics(beat, model, chamber: str, outflow_valve: str,
     and, with ``inflow_valve``, filling_time (inflow valve open), s.
     """
     volume = quantity(beat, "V", chamber)
-    _element(model, chamber, "chamber")
+    _chamber(model, chamber)
     period = float(beat.t[-1] - beat.t[0])
     edv, esv = float(volume.max()), float(volume.min())
     sv = edv - esv
@@ -203,7 +215,8 @@ class Quantity:
     name: str
     scale: float = 1.0
 
-    def of(self, beat) -> np.ndarray:
+    def of(self, beat: Any) -> np.ndarray:
+        """This quantity's samples over ``beat``, scaled."""
         return quantity(beat, self.kind, self.name) * self.scale
 
 
@@ -227,7 +240,7 @@ class MetricSet:
     minima: dict[str, Quantity] = field(default_factory=dict)
 
 
-def compute(beat, model, metric_set: MetricSet) -> dict[str, float]:
+def compute(beat: Any, model: Any, metric_set: MetricSet) -> dict[str, float]:
     """Every metric of ``metric_set`` over the beat, by name."""
     out: dict[str, float] = {}
     for v in metric_set.ventricles:

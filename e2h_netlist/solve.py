@@ -1,47 +1,31 @@
 """Simulation: a compiled model, scipy's stiff solvers, and the results by name."""
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sps
 from scipy.integrate import solve_ivp
 
 from . import expressions as ex
-from . import failures
+from . import failures, steady
 from .errors import NetlistError
+from .integrators import cvode
+from .results import METHODS, SPARSE_FROM, Result
 
-METHODS = ("BDF", "LSODA", "Radau", "CVODE")  # CVODE: integrators/cvode.py, backend "c"
-SPARSE_FROM = 60  # states; from here on the Jacobian is handed over as a sparse matrix
+if TYPE_CHECKING:  # annotations only: nothing is imported at run time
+    from .codegen.program import Program
+    from .equations import Equations
+    from .netlist import Netlist
 
-
-@dataclass
-class Result:
-    """A simulated trajectory: every node pressure, element flow and volume by name."""
-
-    t: np.ndarray
-    y: np.ndarray  # states x times
-    states: list[str]
-    P: dict[str, np.ndarray]
-    Q: dict[str, np.ndarray]
-    V: dict[str, np.ndarray]
-    params: dict[str, float]
-    stats: dict = field(default_factory=dict)
-
-    @property
-    def final_state(self) -> dict[str, float]:
-        """The state at the last time, ready to pass as ``y0`` to restart."""
-        return {name: float(v) for name, v in zip(self.states, self.y[:, -1])}
-
-    def state_at(self, index: int) -> dict[str, float]:
-        return {name: float(v) for name, v in zip(self.states, self.y[:, index])}
+__all__ = ["Model", "Result", "METHODS", "SPARSE_FROM", "parse_assignment"]
 
 
 class Model:
     """A compiled circuit. Parameters are run-time inputs: simulating never recompiles."""
 
-    def __init__(self, netlist, equations, program, functions):
+    def __init__(self, netlist: Netlist, equations: Equations, program: Program,
+                 functions: Any) -> None:
         self.netlist = netlist
         self.equations = equations
         self.program = program
@@ -52,15 +36,16 @@ class Model:
         self.resolve()  # the defaults must make a usable circuit: refused here, not at a run
 
     @property
-    def name(self):
+    def name(self) -> str:
         return self.netlist.name
 
     @property
-    def period(self):
+    def period(self) -> float | None:
         return self.netlist.period_value(self.parameters)
 
     # --- inputs ---------------------------------------------------------------------
-    def resolve(self, params=None):
+    def resolve(self, params: dict[str, float] | None = None
+                ) -> tuple[dict[str, float], np.ndarray]:
         """Parameter values for a run, derived ones following the overrides, checked."""
         values = self.netlist.resolve_parameters(params)
         if params:
@@ -77,11 +62,15 @@ class Model:
         failures.check_constant_fields(self, c, params)
         return values, c
 
-    def initial_state(self, params=None) -> dict[str, float]:
+    def initial_state(self, params: dict[str, float] | None = None) -> dict[str, float]:
+        """The netlist's initial state under ``params``, by state name."""
         _, c = self.resolve(params)
         return dict(zip(self.states, self.functions.initial(c.tolist())))
 
-    def _y0(self, y0, c):
+    def start_vector(self, y0: dict[str, float] | np.ndarray | None, c: np.ndarray
+                     ) -> np.ndarray:
+        """The start state as an array in the order of :attr:`states`: the netlist's initial
+        state under the constants ``c``, with ``y0`` (a dict by name, or a full array) over it."""
         base = self.functions.initial(c.tolist())
         if y0 is None:
             return base
@@ -101,8 +90,10 @@ class Model:
         return arr.copy()
 
     # --- the run ----------------------------------------------------------------------
-    def simulate(self, t_end=None, params=None, t_eval=None, rtol=1e-8, atol=1e-8, t0=0.0,
-                 y0=None, method="BDF", max_step=None, dense_output=False) -> Result:
+    def simulate(self, t_end: float | None = None, params: dict[str, float] | None = None,
+                 t_eval: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-8, t0: float = 0.0,
+                 y0: dict[str, float] | np.ndarray | None = None, method: str = "BDF",
+                 max_step: float | None = None, dense_output: bool = False) -> Result:
         """Integrate from ``t0`` to ``t_end``; see CONTRACT.md section 2."""
         if method not in METHODS:
             raise NetlistError(f"unknown method {method!r} (one of: {', '.join(METHODS)})")
@@ -114,23 +105,28 @@ class Model:
             t_end = t0 + 10 * period
         if not t_end > t0:
             raise NetlistError(f"t_end ({t_end:g}) must be after t0 ({t0:g})")
-        y_start = self._y0(y0, c)
-        sol = self._integrate(c, t0, t_end, y_start, t_eval, rtol, atol, method, max_step,
+        y_start = self.start_vector(y0, c)
+        sol = self.integrate(c, t0, t_end, y_start, t_eval, rtol, atol, method, max_step,
                               dense_output, values)
-        return self._result(sol, c, values)
+        return self.result_of(sol, c, values)
 
-    def periodic_steady_state(self, params=None, tol=1e-6, **options):
+    def periodic_steady_state(self, params: dict[str, float] | None = None,
+                              tol: float = 1e-6, **options) -> steady.Beat:
         """One whole cycle at the periodic steady state; see :mod:`e2h_netlist.steady`."""
-        from .steady import periodic_steady_state
-        return periodic_steady_state(self, params=params, tol=tol, **options)
+        return steady.periodic_steady_state(self, params=params, tol=tol, **options)
 
     def _default_max_step(self, values, t0, t_end):
         period = self.netlist.period_value(values)
         span = period if period is not None else (t_end - t0)
         return span / 100.0
 
-    def _integrate(self, c, t0, t_end, y_start, t_eval, rtol, atol, method, max_step,
-                   dense_output, values):
+    def integrate(self, c: np.ndarray, t0: float, t_end: float, y_start: np.ndarray,
+                  t_eval: np.ndarray | None, rtol: float, atol: float, method: str,
+                  max_step: float | None, dense_output: bool, values: dict[str, float]
+                  ) -> Any:
+        """One run under the constants ``c`` (:meth:`resolve`'s) from ``y_start``: the
+        solver's solution (solve_ivp's fields ``t``, ``y``, ``sol``, ``nfev`` ...), checked at
+        every solver step; :meth:`result_of` turns it into a :class:`Result`."""
         f = self.functions
         cl = c.tolist()
         n = len(y_start)
@@ -160,7 +156,6 @@ class Model:
                 raise NetlistError(f"t_eval must be increasing times from t0 = {t0:g} to "
                                    f"t_end = {t_end:g}")
         if method == "CVODE":
-            from .integrators import cvode
             sol = cvode.run(self, c, t0, t_end, y_start, t_eval, rtol, atol, max_step,
                             dense_output)
             if sol is not None:
@@ -188,7 +183,8 @@ class Model:
                 sol.sol = None
         return sol
 
-    def _result(self, sol, c, values) -> Result:
+    def result_of(self, sol: Any, c: np.ndarray, values: dict[str, float]) -> Result:
+        """The :class:`Result` of a solver run (``integrate``'s), checked, every quantity by name."""
         out = self.functions.outputs(sol.t, sol.y, c.tolist())
         names = self.program.output_names
         self._check(sol.t, sol.y, out, names)
@@ -213,7 +209,7 @@ class Model:
         failures.check_run(self, t, y, out)
 
 
-def parse_assignment(text: str):
+def parse_assignment(text: str) -> tuple[str, float]:
     """``NAME=VALUE`` from the command line; VALUE is a number or a constant expression."""
     name, sep, value = text.partition("=")
     name = name.strip()

@@ -2,8 +2,8 @@
 
 The beat map F takes the state at the start of a beat to the state one period later; the
 periodic steady state is its fixed point. Iterating F (brute force) converges only as fast
-as the circuit's slowest mode decays: Eye2Heart's P(crvout) shrinks by a factor 0.73 a beat,
-so brute force needs about 40 beats to reach 1e-6.
+as the circuit's slowest mode decays: Eye2Heart's (its retinal venous outlet) shrinks by a
+factor 0.73 a beat, so brute force needs about 40 beats to reach 1e-6.
 
 Anderson acceleration (Walker & Ni, SIAM J. Numer. Anal. 49, 2011) uses the last few beats
 instead: the changes of the residual F(y) - y from one beat to the next form a secant model
@@ -36,9 +36,13 @@ from collections import deque
 
 import numpy as np
 
+from typing import Any, Callable, Protocol
+
 from . import failures
 from .errors import NetlistError, SimulationError
-from .solve import Result
+from .integrators import cvode
+from .results import Result
+
 
 SAMPLES_PER_BEAT = 2000  # the returned beat is sampled at period / this
 HISTORY = 5  # secant pairs Anderson keeps (Eye2Heart: four slow modes)
@@ -56,6 +60,28 @@ SCALE_FLOOR = 1e-3  # a state's scale is at least this times the largest state
 NOISE_MARGIN = 30  # the beats are integrated at an rtol of at most tol / this
 
 
+class PeriodicModel(Protocol):
+    """What the search needs of a compiled model: public methods of :class:`solve.Model`
+    (named here rather than imported, since the model imports this module)."""
+
+    name: str
+    netlist: Any
+    functions: Any
+
+    def resolve(self, params: dict[str, float] | None = None
+                ) -> tuple[dict[str, float], np.ndarray]: ...
+
+    def start_vector(self, y0: dict[str, float] | np.ndarray | None, c: np.ndarray
+                     ) -> np.ndarray: ...
+
+    def integrate(self, c: np.ndarray, t0: float, t_end: float, y_start: np.ndarray,
+                  t_eval: np.ndarray | None, rtol: float, atol: float, method: str,
+                  max_step: float | None, dense_output: bool, values: dict[str, float]
+                  ) -> Any: ...
+
+    def result_of(self, sol: Any, c: np.ndarray, values: dict[str, float]) -> Result: ...
+
+
 class Beat(Result):
     """One whole cycle [t0, t0 + period] at the periodic steady state."""
 
@@ -70,15 +96,13 @@ def _scale(y):
     return np.maximum(np.abs(y), SCALE_FLOOR * np.max(np.abs(y)) + 1e-300)
 
 
-def relative_change(y_old, y_new):
+def relative_change(y_old: np.ndarray, y_new: np.ndarray) -> float:
     """Largest change of any state, relative to its size (floored by the largest state)."""
     return float(np.max(np.abs(y_new - y_old) / _scale(y_old)))
 
 
-def integrator(model, method: str) -> str:
+def integrator(model: PeriodicModel, method: str) -> str:
     """The integrator a run uses: ``"auto"`` is CVODE where it can run, else scipy's BDF."""
-    from .integrators import cvode
-
     if method == "auto":
         return "CVODE" if cvode.unavailable(model.functions) is None else "BDF"
     if method == "CVODE":
@@ -107,14 +131,12 @@ class _BeatMap:
         self.beats += 1
         if self.method == "CVODE":
             return self._cvode(y, t0, t1, t_eval, rtol, atol, sampled)
-        sol = self.model._integrate(self.c, t0, t1, y, t_eval, rtol, atol, self.method,
+        sol = self.model.integrate(self.c, t0, t1, y, t_eval, rtol, atol, self.method,
                                     self.period / 100.0, False, self.values)
         return sol.y[:, -1].copy(), sol
 
     def _cvode(self, y, t0, t1, t_eval, rtol, atol, sampled):
         # straight to the compiled solver: only the returned (sampled) beat is checked
-        from .integrators import cvode
-
         model, f, c = self.model, self.model.functions, self.c
         try:
             out, step_t, step_y, st = cvode.beat(f, c, t0, t1, y, rtol, atol,
@@ -162,8 +184,12 @@ def _anderson_step(y, f, g, pairs):
     return g + step
 
 
-def periodic_steady_state(model, params=None, tol=1e-6, max_beats=500, rtol=1e-8, atol=1e-8,
-                          method="auto", y0=None, progress=None, accelerate=True) -> Beat:
+def periodic_steady_state(model: PeriodicModel, params: dict[str, float] | None = None,
+                          tol: float = 1e-6, max_beats: int = 500, rtol: float = 1e-8,
+                          atol: float = 1e-8, method: str = "auto",
+                          y0: dict[str, float] | np.ndarray | None = None,
+                          progress: Callable[[int, float], None] | None = None,
+                          accelerate: bool = True) -> Beat:
     """One whole beat at the periodic steady state; see the module docstring.
 
     ``method``: ``"auto"`` (CVODE with the C backend when available, else BDF), ``"CVODE"``
@@ -181,11 +207,11 @@ def periodic_steady_state(model, params=None, tol=1e-6, max_beats=500, rtol=1e-8
     # beats integrated well below tol, so that the change measured is not integration noise
     tighten = min(1.0, tol / NOISE_MARGIN / rtol)
     beat_map = _BeatMap(model, c, values, period, method, rtol * tighten, atol * tighten)
-    y = model._y0(y0, c)
+    y = model.start_vector(y0, c)
     find = _accelerated if accelerate else _brute_force
     y, sol, change = find(model, beat_map, y, tol, max_beats, progress)
     beat_map.check(sol)
-    res = model._result(sol, c, values)
+    res = model.result_of(sol, c, values)
     beat = Beat(res.t, res.y, res.states, res.P, res.Q, res.V, res.params, res.stats)
     beat.beats, beat.period, beat.change = beat_map.beats, period, change
     beat.method, beat.accelerated = method, accelerate

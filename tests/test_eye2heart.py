@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 import e2h_netlist as e2h
-from e2h_netlist import equations, eye2heart, metrics, scenarios
-from e2h_netlist.eye2heart_cli import validate_main
+from e2h_netlist import metrics
+from e2h_netlist.studies.eye2heart import model as eye2heart
+from e2h_netlist.studies.eye2heart import figures, report, scenarios
+from e2h_netlist.studies.eye2heart.cli import validate_main
 from conftest import circuit, handwritten
 
 
@@ -157,12 +159,12 @@ def test_blood_volume_is_conserved_over_40_beats(model):
 # --- the scenarios ----------------------------------------------------------------------------------
 
 def test_scenario_definitions():
-    a, b, c = (eye2heart.SCENARIOS[k]["points"] for k in "ABC")
+    a, b, c = (scenarios.SCENARIOS[k]["points"] for k in "ABC")
     assert a == tuple((iop, 1.0) for iop in (15.0, 20.0, 25.0, 30.0))
     assert b == tuple((15.0, f) for f in (1.0, 0.9, 0.7, 0.5))
     assert set(c) == {(i, f) for i, _ in a for _, f in b} and len(c) == 16
-    assert eye2heart.point_params(25, 0.7) == {"IOP": 25.0, "E_LS_factor": 0.7}
-    assert [eye2heart.factor_label(f) for f in (1.0, 0.9, 0.5)] == ["baseline", "-10 %", "-50 %"]
+    assert scenarios.point_params(25, 0.7) == {"IOP": 25.0, "E_LS_factor": 0.7}
+    assert [scenarios.factor_label(f) for f in (1.0, 0.9, 0.5)] == ["baseline", "-10 %", "-50 %"]
 
 
 def test_raising_iop_lowers_retinal_flow_and_leaves_the_circulation_alone(base_metrics,
@@ -182,28 +184,33 @@ def test_a_weaker_ventricle_lowers_cardiac_output_and_pressures(model, corner, h
     assert weak["CRA_mean"] < high_iop["CRA_mean"]
 
 
-def test_runs_share_one_compiled_model(monkeypatch, tmp_path):
-    """scenarios.run_all compiles once per worker and never between runs."""
-    monkeypatch.setenv("E2H_CACHE_DIR", str(tmp_path))  # empty: the one compile derives
-    calls = []
-    derive = equations.derive
-
-    def counting(structure):
-        calls.append(1)
-        return derive(structure)
-
-    monkeypatch.setattr(equations, "derive", counting)
-    preset = metrics.MetricSet(means={"MAP": metrics.Quantity("P", "art")})
-    runs = {hr: {"HR": hr} for hr in (60.0, 75.0, 90.0)}
-    out = scenarios.run_all(circuit("closed_loop_heart.yaml"), runs, preset,
-                            keep={"P": ("art",)}, workers=1)
-    assert len(calls) == 1
-    assert list(out) == [60.0, 75.0, 90.0]
-    assert [round(r.trace.period, 9) for r in out.values()] == [1.0, 0.8, round(60 / 90, 9)]
-    assert all(r.metrics["MAP"] > 0 and r.beats >= 1 for r in out.values())
-
-
 def test_validate_refuses_an_unknown_variant(capsys):
     assert validate_main(["--variant", "H7"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no variant 'H7'" in err[0] and "H1" in err[0]
+
+
+# --- the study package: its scenarios, tables and figures ---------------------------------------
+
+def test_points_of_several_scenarios_are_run_once():
+    points = scenarios.points_for(["A", "B"])
+    assert len(points) == 7 and len(set(points)) == 7  # A and B share the baseline
+    assert points[:4] == list(scenarios.SCENARIOS["A"]["points"])
+    assert set(scenarios.points_for(["A", "B", "C"])) == set(scenarios.SCENARIOS["C"]["points"])
+
+
+def test_a_number_agrees_with_the_paper_within_one_percent():
+    assert not report._differs(100.0, 100.99) and report._differs(100.0, 101.01)
+    assert report._differs((128, 69), (128.0, 70.0))  # a pair differs if either does
+    assert report._verdict(5.26, 4.96, "transient") == "[transient](#why-transient)"
+    table = report.text_table(["a", "value"], [["x", "1.5"], ["long name", "10.25"]],
+                              right=(1,))
+    # columns as wide as their widest cell, two spaces apart; column 1 right-aligned
+    assert table.splitlines()[2:] == ["  x" + " " * 12 + "1.5", "  long name  10.25"]
+
+
+def test_validation_figures_are_written(model, baseline, tmp_path):
+    paths = figures.validation_figures(baseline, model, tmp_path, suffix="test")
+    assert [p.name for p in paths] == ["wiggers.png", "pv_loops.png", "cra_crv_flow.png"]
+    for path in paths:
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 20000

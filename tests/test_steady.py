@@ -115,10 +115,10 @@ def test_scipy_path_finds_the_same_state():
     assert beat.method == "BDF"  # "auto" without compiled functions
     assert beat.change < 1e-7
     counted = []
-    real = model._integrate
-    model._integrate = lambda *a: counted.append(1) or real(*a)
+    real = model.integrate
+    model.integrate = lambda *a: counted.append(1) or real(*a)
     brute = model.periodic_steady_state(tol=1e-7, accelerate=False)
-    del model._integrate
+    del model.integrate
     assert brute.beats == len(counted)
     assert relative_change(brute.y[:, 0], beat.y[:, 0]) < 1e-6
     assert beat.beats < brute.beats

@@ -5,7 +5,7 @@ Jacobian) runs inside a small C driver (``cvode_driver.c``) that calls the circu
 compiled ``rhs`` and ``jac`` through function pointers: no Python call per solver step, only
 one per run. The linear solver follows the Jacobian's sparsity (:func:`linear_solver`):
 band LU on the states reordered by reverse Cuthill-McKee where that band is narrow (Eye2Heart:
-5 + 5 of 23), dense LU otherwise, SuperLU_MT from ``solve.SPARSE_FROM`` states on.
+5 + 5 of 23), dense LU otherwise, SuperLU_MT from ``results.SPARSE_FROM`` states on.
 
 SUNDIALS comes from the ``scikit-sundae`` wheel (the ``fast`` extra), which ships the
 SUNDIALS 7 shared libraries but no headers, so the driver declares the few prototypes it
@@ -26,10 +26,12 @@ import warnings
 import weakref
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from .. import cache
+from .. import cache, failures
+from ..results import SPARSE_FROM
 
 DRIVER_SOURCE = Path(__file__).with_name("cvode_driver.c")
 LIBRARIES = ("core", "nvecserial", "sunmatrixdense", "sunlinsoldense", "sunmatrixband",
@@ -145,7 +147,7 @@ class _Runtime:
     directory: Path
     sparse_loaded: bool = False
 
-    def load_sparse(self, threads: int):
+    def load_sparse(self, threads: int) -> None:
         """Load SuperLU_MT, and give its OpenMP runtime ``threads`` threads in this thread.
 
         Left at its default (one thread per core), SuperLU_MT's OpenMP threads wait for
@@ -209,7 +211,7 @@ def runtime() -> _Runtime:
     return _runtime
 
 
-def unavailable(functions) -> str | None:
+def unavailable(functions: Any) -> str | None:
     """Why CVODE cannot run the model with these compiled functions, or None if it can."""
     if getattr(functions, "rhs_pointer", None) is None:
         return (f"the {getattr(functions, 'backend', '?')} backend has no compiled "
@@ -253,10 +255,9 @@ def _band_order(n: int, rows: np.ndarray, cols: np.ndarray):
         int(max(0, np.max(r - c, initial=0))), r, c
 
 
-def linear_solver(n: int, rows, cols) -> int:
+def linear_solver(n: int, rows: np.ndarray, cols: np.ndarray) -> int:
     """The linear solver for a circuit: sparse from SPARSE_FROM states; else band where its
     LU solves take clearly fewer operations than dense ones."""
-    from ..solve import SPARSE_FROM
     if n >= SPARSE_FROM:
         return SPARSE
     _, mu, ml, _, _ = _band_order(n, np.asarray(rows), np.asarray(cols))
@@ -271,7 +272,7 @@ class Solver:
     then returns the state at given times and, if asked, at the solver's own steps.
     """
 
-    def __init__(self, functions, kind: int, threads: int = 1):
+    def __init__(self, functions: Any, kind: int, threads: int = 1) -> None:
         rt = runtime()
         if kind == SPARSE:
             rt.load_sparse(threads)
@@ -318,7 +319,8 @@ class Solver:
         what = FLAG_NAMES.get(flag, f"CVODE flag {flag}")
         return CvodeError(what + (f" [{detail}]" if detail else ""), t, y)
 
-    def start(self, c, t0: float, y0, t_stop: float, rtol: float, atol: float,
+    def start(self, c: np.ndarray, t0: float, y0: np.ndarray, t_stop: float, rtol: float,
+              atol: float,
               max_step: float | None, max_steps: int = MAX_STEPS) -> None:
         c = np.ascontiguousarray(c, dtype=float)
         y0 = np.ascontiguousarray(y0, dtype=float)
@@ -332,7 +334,8 @@ class Solver:
             raise self._fail(flag, t0, y0)
         self.t0, self._y0 = float(t0), y0
 
-    def advance(self, t_end: float, times=None, steps: bool = False):
+    def advance(self, t_end: float, times: np.ndarray | None = None, steps: bool = False
+                ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         """Run to t_end (the stop time given to :meth:`start`).
 
         Returns the state at each of ``times`` (increasing, within the run; shape
@@ -377,7 +380,7 @@ class Solver:
 class CvodeError(RuntimeError):
     """CVODE stopped at time ``t`` (state ``y`` there, when known); the message says why."""
 
-    def __init__(self, reason: str, t: float, y=None):
+    def __init__(self, reason: str, t: float, y: np.ndarray | None = None) -> None:
         super().__init__(f"CVODE failed at t = {t:.6g}: {reason}")
         self.reason, self.t, self.y = reason, t, y
 
@@ -385,7 +388,7 @@ class CvodeError(RuntimeError):
 _local = threading.local()  # a CVODE memory serves one run at a time: one per thread
 
 
-def solver(functions, kind: int | None = None) -> Solver:
+def solver(functions: Any, kind: int | None = None) -> Solver:
     """The solver of these compiled functions in this thread (made once, reused by every
     run); ``kind``: the linear solver, by default :func:`linear_solver`'s choice."""
     solvers = getattr(_local, "solvers", None)
@@ -403,7 +406,7 @@ def solver(functions, kind: int | None = None) -> Solver:
 
 @dataclass
 class Solution:
-    """What :meth:`Model._result` reads from a solver run (solve_ivp's names)."""
+    """What :meth:`Model.result_of` reads from a solver run (solve_ivp's names)."""
 
     t: np.ndarray
     y: np.ndarray  # states x times
@@ -427,7 +430,10 @@ def tolerances(rtol: float, atol: float) -> tuple[float, float]:
     return rtol * TOLERANCE_FACTOR, atol * TOLERANCE_FACTOR
 
 
-def beat(functions, c, t0, t1, y0, rtol, atol, max_step, times=None, steps=False):
+def beat(functions: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: float,
+         atol: float, max_step: float | None, times: np.ndarray | None = None,
+         steps: bool = False
+         ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, dict[str, int]]:
     """One run without checks (the periodic-steady-state iterations): the state at
     ``times`` (default: t1 alone) and, with ``steps``, the solver steps; and the stats."""
     s = solver(functions)
@@ -436,10 +442,9 @@ def beat(functions, c, t0, t1, y0, rtol, atol, max_step, times=None, steps=False
     return out, step_t, step_y, s.stats()
 
 
-def failure(model, c, t0, y_start, exc: CvodeError):
+def failure(model: Any, c: np.ndarray, t0: float, y_start: np.ndarray,
+            exc: CvodeError) -> Exception:
     """The :class:`SimulationError` of a failed run, in the netlist's terms."""
-    from .. import failures
-
     t, y = [t0], [y_start]
     if exc.y is not None and exc.t != t0:
         t, y = [t0, exc.t], [y_start, exc.y]
@@ -448,11 +453,11 @@ def failure(model, c, t0, y_start, exc: CvodeError):
     return failures.solver_error(model, c, guard, failed, str(exc))
 
 
-def run(model, c, t0, t_end, y_start, t_eval, rtol, atol, max_step, dense_output):
-    """:meth:`Model._integrate` on CVODE: a solve_ivp-like result, checked at every solver
+def run(model: Any, c: np.ndarray, t0: float, t_end: float, y_start: np.ndarray,
+        t_eval: np.ndarray | None, rtol: float, atol: float, max_step: float | None,
+        dense_output: bool) -> Solution | None:
+    """:meth:`Model.integrate` on CVODE: a solve_ivp-like result, checked at every solver
     step like scipy's runs. None (after a warning) when CVODE cannot run this model."""
-    from .. import failures
-
     reason = unavailable(model.functions)
     if reason is None and dense_output:
         reason = "it gives no dense output"

@@ -3,18 +3,29 @@
 Each worker process compiles the netlist once, when it starts, and then runs any number of
 parameter sets with it: parameters are run-time inputs, so nothing is recompiled between
 runs. A run returns its metrics and a light copy of the quantities the figures need.
+
+How many processes run at once is the caller's choice; by default one per processor the
+machine has (:func:`default_workers`).
 """
 from __future__ import annotations
 
+import os
 import time
+from collections.abc import Callable, Hashable, Mapping
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from .compiler import compile as compile_model
 from .metrics import MetricSet, compute
+from .netlist import load
 
-WORKERS = 2  # this machine has two cores
+
+def default_workers() -> int:
+    """One worker per processor of this machine (``os.cpu_count()``; 1 if it cannot tell)."""
+    return os.cpu_count() or 1
 
 
 @dataclass
@@ -28,7 +39,9 @@ class Trace:
     period: float = 0.0
 
     @classmethod
-    def of(cls, beat, keep: dict[str, tuple[str, ...]]):
+    def of(cls, beat: Any, keep: Mapping[str, tuple[str, ...]]) -> Trace:
+        """The quantities ``keep`` names ({"P": nodes, "Q": elements, "V": elements}) of
+        ``beat``, copied, with times from the beat's start."""
         t = np.asarray(beat.t)
         tables = {kind: {name: np.asarray(getattr(beat, kind)[name]).copy()
                          for name in keep.get(kind, ())} for kind in ("P", "Q", "V")}
@@ -51,9 +64,6 @@ _worker: dict = {}
 
 
 def _start_worker(netlist, backend, metric_set, keep, tol):
-    from .compiler import compile as compile_model
-    from .netlist import load
-
     net = load(str(netlist))
     _worker.update(model=compile_model(net, backend=backend), metric_set=metric_set, keep=keep,
                    tol=tol)
@@ -68,17 +78,19 @@ def _run(key, params) -> Run:
                time.perf_counter() - start)
 
 
-def run_all(netlist, runs: dict, metric_set: MetricSet, keep: dict | None = None,
-            workers: int = WORKERS, tol: float = 1e-6, backend: str = "numpy",
-            progress=None) -> dict:
+def run_all(netlist: str | os.PathLike, runs: Mapping[Hashable, dict[str, float]],
+            metric_set: MetricSet, keep: Mapping[str, tuple[str, ...]] | None = None,
+            workers: int | None = None, tol: float = 1e-6, backend: str = "numpy",
+            progress: Callable[[int, int, Run], None] | None = None) -> dict[Hashable, Run]:
     """Run every parameter set of ``runs`` (key -> overrides) to its periodic steady state.
 
     ``keep`` names what each run keeps of its beat ({"P": nodes, "Q": elements, "V":
     elements}); ``progress(done, total, run)`` is called as each run finishes. Returns
-    key -> :class:`Run`, in the order of ``runs``. With ``workers=1`` everything runs in
-    this process.
+    key -> :class:`Run`, in the order of ``runs``. ``workers``: processes at once, by default
+    :func:`default_workers`; with ``workers=1`` everything runs in this process.
     """
     keep = keep or {}
+    workers = default_workers() if workers is None else workers
     init = (netlist, backend, metric_set, keep, tol)
     done: dict = {}
     total = len(runs)

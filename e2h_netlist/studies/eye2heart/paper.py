@@ -1,52 +1,14 @@
-"""Eye2Heart as data: the metric preset, the paper's numbers and the clinical ranges it cites,
-the scenarios of MODEL.md section 9, and why the paper's numbers differ from this model.
+"""The Eye2Heart paper as data: its validation tables with the clinical ranges it cites,
+its scenario tables as printed, and why its numbers differ from this model's (MODEL.md
+section 8).
 
-Everything here is a value; the commands that use it are in :mod:`e2h_netlist.eye2heart_cli`.
-Sources: ``shared/eye2heart/paper.tex`` (tables "tab:Heart_Values", "tab:data:global",
-"tab:res:A", "tab:res:B", "tab:res:C:*") and ``shared/eye2heart/MODEL.md``.
+Everything here is a value; :mod:`.report` lays it out. Sources: ``shared/eye2heart/paper.tex``
+(tables "tab:Heart_Values", "tab:data:global", "tab:res:A", "tab:res:B", "tab:res:C:*") and
+``shared/eye2heart/MODEL.md``.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
-
-from .metrics import UL_PER_MIN, MetricSet, Quantity, Ventricle
-
-NETLIST = Path(__file__).resolve().parent.parent / "circuits" / "eye2heart.yaml"
-
-CRA, CRV = "R_cra1a", "R_crv2b"  # the elements whose flows are the CRA and CRV flows
-
-# --- the metrics (MODEL.md section 6) --------------------------------------------------------
-
-METRICS = MetricSet(
-    ventricles=(Ventricle("", "LV", "mitral_valve", "aortic_valve"),
-                Ventricle("RV_", "RV", "tricuspid_valve", "pulmonary_valve")),
-    means={
-        "P_ra": Quantity("P", "vc"),
-        "CRA_mean": Quantity("Q", CRA, UL_PER_MIN),
-        "CRV_mean": Quantity("Q", CRV, UL_PER_MIN),
-        "P_cra1": Quantity("P", "cra1"),
-        "P_art": Quantity("P", "art"),
-        "P_ven": Quantity("P", "ven"),
-        "P_crv2": Quantity("P", "crv2"),
-        "P_aorta": Quantity("P", "aorta"),
-    },
-    maxima={"SP": Quantity("P", "aorta"), "CRA_peak": Quantity("Q", CRA, UL_PER_MIN)},
-    minima={"DP": Quantity("P", "aorta"), "CRA_min": Quantity("Q", CRA, UL_PER_MIN)},
-)
-
-# MODEL.md section 7: the baseline at the periodic steady state, from an independent
-# implementation (E_es and E_a to 1 %, the rest to 0.5 %).
-REFERENCE = {
-    "SP": 126.51, "DP": 72.14, "EDV": 109.23, "ESV": 43.09, "SV": 66.15, "CO": 4.961,
-    "EF": 60.56, "P_ra": 3.887, "CRA_mean": 34.78, "CRA_peak": 49.56, "CRA_min": 22.60,
-    "P_cra1": 55.68, "P_art": 49.10, "P_ven": 38.43, "P_crv2": 36.86, "CRV_mean": 34.78,
-    "RV_EDV": 113.75, "RV_ESV": 47.60, "RV_SV": 66.15, "E_es": 1.354, "E_a": 1.571,
-}
-REFERENCE_TOLERANCE = {"E_es": 0.01, "E_a": 0.01}  # the rest: 0.005
-
-TOTAL_STRESSED_VOLUME = 967.19  # ml, MODEL.md section 7
-
 
 # --- why the paper's numbers differ (MODEL.md section 8) -------------------------------------
 
@@ -167,33 +129,7 @@ VALIDATION_TABLES = (
 )
 
 
-# --- the scenarios (MODEL.md section 9) -------------------------------------------------------
-
-IOP_VALUES = (15.0, 20.0, 25.0, 30.0)  # mmHg, scenario A
-E_LS_FACTORS = (1.0, 0.9, 0.7, 0.5)  # E_LS multiplied by (1 - x), x = 0, 10, 30, 50 %; B
-
-
-def point_params(iop: float, factor: float) -> dict[str, float]:
-    """The parameter overrides of one scenario point."""
-    return {"IOP": float(iop), "E_LS_factor": float(factor)}
-
-
-SCENARIOS = {
-    "A": {"title": "Scenario A: IOP raised from 15 to 30 mmHg (E_LS as baseline)",
-          "points": tuple((iop, 1.0) for iop in IOP_VALUES)},
-    "B": {"title": "Scenario B: LV compliance reduced by 0, 10, 30, 50 % "
-                   "(E_LS x 1, 0.9, 0.7, 0.5; IOP 15 mmHg)",
-          "points": tuple((15.0, f) for f in E_LS_FACTORS)},
-    "C": {"title": "Scenario C: the 16 combinations of A and B",
-          "points": tuple((iop, f) for f in E_LS_FACTORS for iop in IOP_VALUES)},
-}
-
-
-def factor_label(factor: float) -> str:
-    """"baseline" or "-10 %": the paper's name for an E_LS factor."""
-    x = round((1.0 - factor) * 100)
-    return "baseline" if x == 0 else f"-{x} %"
-
+# --- the paper's scenario tables (MODEL.md section 9) ----------------------------------------
 
 # The paper's scenario tables as printed: outputs -> one value per point, in the order of
 # SCENARIOS[...]["points"]. "SP/DP" and "EDV/ESV" are pairs.
@@ -233,6 +169,3 @@ SCENARIO_OUTPUTS = {
     "CRA_mean": ("µl/min", ("CRA_mean",), 1, "retina"),
     "CRV_mean": ("µl/min", ("CRV_mean",), 1, "retina"),
 }
-
-# What a scenario run keeps of its beat for the figures.
-TRACE = {"P": ("lv", "rv", "aorta", "pv", "vc"), "Q": (CRA, CRV), "V": ("LV", "RV")}

@@ -9,9 +9,8 @@ import argparse
 import csv
 import os
 import sys
-
 from collections.abc import Callable
-from typing import TYPE_CHECKING, TextIO
+from typing import TYPE_CHECKING, NoReturn, TextIO
 
 from .errors import NetlistError
 
@@ -41,8 +40,10 @@ def run_guarded(main: Callable[[], int | None]) -> int:
         return 2
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # argparse's own errors: exit 2 with a short usage
+class Parser(argparse.ArgumentParser):
+    """argparse's parser, its own errors ending as every command's do: exit status 2."""
+
+    def error(self, message: str) -> NoReturn:  # a short usage, then exit 2
         self.print_usage(sys.stderr)
         print(f"{self.prog}: error: {message}", file=sys.stderr)
         sys.exit(2)
@@ -68,9 +69,9 @@ def write_csv(result: Result, path_or_file: str | TextIO) -> None:
 
 def simulate_main(argv: list[str] | None = None) -> int:
     """e2h-simulate."""
-    parser = _Parser(prog="e2h-simulate",
-                     description="Simulate a netlist and write every pressure, flow and volume "
-                                 "as CSV.")
+    parser = Parser(prog="e2h-simulate",
+                    description="Simulate a netlist and write every pressure, flow and volume "
+                                "as CSV.")
     parser.add_argument("netlist", help="the netlist YAML file")
     parser.add_argument("--t-end", type=float, help="end time, s (default: ten periods)")
     parser.add_argument("--t0", type=float, default=0.0, help="start time, s (default 0)")
@@ -138,9 +139,9 @@ def variant_parameters(net: Netlist, variant: str | None) -> dict[str, float]:
 
 def compile_main(argv: list[str] | None = None) -> int:
     """e2h-compile."""
-    parser = _Parser(prog="e2h-compile",
-                     description="Generate the solver for a netlist: C source and header, a "
-                                 "standalone numpy module and the sheet of its equations.")
+    parser = Parser(prog="e2h-compile",
+                    description="Generate the solver for a netlist: C source and header, a "
+                                "standalone numpy module and the sheet of its equations.")
     parser.add_argument("netlist", help="the netlist YAML file")
     parser.add_argument("--backend", choices=("numpy", "c"), default="c",
                         help="the backend to build and check (default c)")

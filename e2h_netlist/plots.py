@@ -211,12 +211,14 @@ def sweep(series: Mapping[str, tuple[Sequence[float], Mapping[str, Sequence[floa
           path: PathLike,
           xlabel: str, panels: Mapping[str, str], title: str,
           reference: Mapping[str, tuple[Sequence[float], Mapping[str, Sequence[float]]]]
-          | None = None, reference_label: str = "reference", label_prefix: str = "") -> Figure:
+          | None = None, label_prefix: str = "", reference_prefix: str = "reference: "
+          ) -> Figure:
     """Outputs against a swept input, one panel per output and one line per series.
 
     ``series``: label -> (x values, {output: y values}); ``panels``: output -> its axis
     label, in panel order; ``reference`` (e.g. published values): the same shape, drawn as
-    open markers on dotted lines in the series' colour.
+    open markers on dotted lines in the series' colour. Legend entries are the labels after
+    ``label_prefix`` or ``reference_prefix``.
     """
     fig, axes = _figure(5.0 * len(panels), 4.4, cols=len(panels), sharey=True)
     for j, (output, ylabel) in enumerate(panels.items()):
@@ -228,7 +230,7 @@ def sweep(series: Mapping[str, tuple[Sequence[float], Mapping[str, Sequence[floa
             if reference and label in reference:
                 rx, rys = reference[label]
                 ax.plot(rx, rys[output], "o:", mfc="none", color=color, lw=1.0, ms=6,
-                        label=f"{reference_label}, {label}")
+                        label=f"{reference_prefix}{label}")
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
         ax.set_title(ylabel)

@@ -91,9 +91,10 @@ class Model:
 
     # --- the run ----------------------------------------------------------------------
     def simulate(self, t_end: float | None = None, params: dict[str, float] | None = None,
-                 t_eval: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-8, t0: float = 0.0,
-                 y0: dict[str, float] | np.ndarray | None = None, method: str = "BDF",
-                 max_step: float | None = None, dense_output: bool = False) -> Result:
+                 t_eval: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-8,
+                 t0: float = 0.0, y0: dict[str, float] | np.ndarray | None = None,
+                 method: str = "BDF", max_step: float | None = None,
+                 dense_output: bool = False) -> Result:
         """Integrate from ``t0`` to ``t_end``; see CONTRACT.md section 2."""
         if method not in METHODS:
             raise NetlistError(f"unknown method {method!r} (one of: {', '.join(METHODS)})")
@@ -184,7 +185,8 @@ class Model:
         return sol
 
     def result_of(self, sol: Any, c: np.ndarray, values: dict[str, float]) -> Result:
-        """The :class:`Result` of a solver run (``integrate``'s), checked, every quantity by name."""
+        """The :class:`Result` of a solver run (:meth:`integrate`'s), checked, every quantity
+        by name."""
         out = self.functions.outputs(sol.t, sol.y, c.tolist())
         names = self.program.output_names
         self._check(sol.t, sol.y, out, names)

@@ -130,7 +130,7 @@ def test_figures_of_several_runs_and_of_a_sweep(heart, tmp_path):
                                                 runs.values()]})}
     reference = {"model": ([60.0, 90.0], {"MAP": [90.0, 95.0]})}
     fig = plots.sweep(series, tmp_path / "sweep.png", "HR (1/min)", {"MAP": "MAP (mmHg)"},
-                      title="sweep", reference=reference, reference_label="measured")
+                      title="sweep", reference=reference, reference_prefix="measured, ")
     _written(tmp_path / "sweep.png", fig)
     lines = _lines(fig.axes[0])
     assert list(lines["model"].get_ydata()) == series["model"][1]["MAP"]

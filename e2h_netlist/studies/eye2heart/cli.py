@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from ...cli import _Parser, run_guarded, variant_parameters
+from ...cli import Parser, run_guarded, variant_parameters
 from ...compiler import compile as compile_model
 from ...metrics import compute
 from ...netlist import load
@@ -86,6 +86,13 @@ def _positive_int(text):
     return value
 
 
+def _list(paths, started):
+    print("\nFigures:")
+    for p in paths:
+        print(f"  {p}")
+    _say(f"done in {time.perf_counter() - started:.1f} s")
+
+
 def _describe(net, variant):
     if variant is None:
         return f"default parameters of {net.file or net.name}"
@@ -96,10 +103,10 @@ def _describe(net, variant):
 
 def validate_main(argv: list[str] | None = None) -> int:
     """e2h-validate."""
-    parser = _Parser(prog="e2h-validate",
-                     description="Eye2Heart validation: the paper's cardiovascular and ocular "
-                                 "tables (paper, this model, clinical range) at the periodic "
-                                 "steady state, and its figures.")
+    parser = Parser(prog="e2h-validate",
+                    description="Eye2Heart validation: the paper's cardiovascular and ocular "
+                                "tables (paper, this model, clinical range) at the periodic "
+                                "steady state, and its figures.")
     _common_options(parser)
     parser.add_argument("-o", "--output-dir", default="out/validation",
                         help="where the figures go (default %(default)s)")
@@ -126,11 +133,8 @@ def validate_main(argv: list[str] | None = None) -> int:
               "docs/reproduction.md gives the reason for every difference.\n")
         print(validation_text(metrics))
         _say("drawing the figures")
-        paths = validation_figures(beat, model, args.output_dir, suffix=args.variant or "")
-        print("\nFigures:")
-        for p in paths:
-            print(f"  {p}")
-        _say(f"done in {time.perf_counter() - started:.1f} s")
+        _list(validation_figures(beat, model, args.output_dir, suffix=args.variant or ""),
+              started)
 
     return run_guarded(main)
 
@@ -139,9 +143,9 @@ def validate_main(argv: list[str] | None = None) -> int:
 
 def scenarios_main(argv: list[str] | None = None) -> int:
     """e2h-scenarios."""
-    parser = _Parser(prog="e2h-scenarios",
-                     description="Eye2Heart scenarios A (IOP), B (E_LS) and C (both): the "
-                                 "paper's tables beside this model's, and the figures.")
+    parser = Parser(prog="e2h-scenarios",
+                    description="Eye2Heart scenarios A (IOP), B (E_LS) and C (both): the "
+                                "paper's tables beside this model's, and the figures.")
     parser.add_argument("--scenario", choices=("A", "B", "C", "all"), default="all",
                         help="which scenario to run (default all; C contains A and B)")
     _common_options(parser)
@@ -162,11 +166,7 @@ def scenarios_main(argv: list[str] | None = None) -> int:
               "transient (MODEL.md section 8).\n")
         print("\n\n".join(scenario_text(name, runs) for name in names))
         _say("drawing the figures")
-        paths = scenario_figures(runs, args.output_dir, suffix=args.variant or "")
-        print("\nFigures:")
-        for p in paths:
-            print(f"  {p}")
-        _say(f"done in {time.perf_counter() - started:.1f} s")
+        _list(scenario_figures(runs, args.output_dir, suffix=args.variant or ""), started)
 
     return run_guarded(main)
 
@@ -175,10 +175,10 @@ def scenarios_main(argv: list[str] | None = None) -> int:
 
 def reproduction_main(argv: list[str] | None = None) -> int:
     """e2h-reproduction."""
-    parser = _Parser(prog="e2h-reproduction",
-                     description="Write docs/reproduction.md: the paper's numbers against "
-                                 "this model's for the default and the H1 parameter sets, "
-                                 "with the reason for every difference.")
+    parser = Parser(prog="e2h-reproduction",
+                    description="Write docs/reproduction.md: the paper's numbers against "
+                                "this model's for the default and the H1 parameter sets, "
+                                "with the reason for every difference.")
     parser.add_argument("--netlist", default=str(study.NETLIST),
                         help="the Eye2Heart netlist (default: %(default)s)")
     parser.add_argument("--tol", type=float, default=1e-6,

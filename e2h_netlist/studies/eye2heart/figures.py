@@ -24,7 +24,7 @@ WIGGERS_PRESSURES = {
 }
 WIGGERS_VOLUMES = {"LV volume, V(LV)": "V[LV]"}
 LOOPS = {"Left ventricle": ("V[LV]", "P[lv]"), "Right ventricle": ("V[RV]", "P[rv]")}
-RETINAL_FLOWS = {f"CRA flow, Q({CRA})": f"Q[{CRA}]", f"CRV flow, Q({CRV})": f"Q[{CRV}]"}
+RETINAL_FLOWS = {f"CRV flow, Q({CRV})": f"Q[{CRV}]", f"CRA flow, Q({CRA})": f"Q[{CRA}]"}
 
 
 def validation_figures(beat: Any, model: Any, outdir: str | Path, suffix: str = ""
@@ -69,8 +69,8 @@ def scenario_figures(runs: Mapping[Point, Run], outdir: str | Path, suffix: str 
     plots.sweep(series, paths[0], "intraocular pressure, IOP (mmHg)",
                 {"CRA": "CRA mean blood flow (µl/min)", "CRV": "CRV mean blood flow (µl/min)"},
                 title=f"Mean CRA and CRV blood flow against IOP, for each E_LS factor{what}",
-                reference=published, reference_label="paper, E_LS",
-                label_prefix="this model, E_LS ")
+                reference=published, label_prefix="this model, E_LS ",
+                reference_prefix="paper, E_LS ")
     iop_pv = 15.0 if any(k[0] == 15.0 for k in runs) else iops[0]
     loops = {f"E_LS x {f:g} (LVc {factor_label(f)})": runs[(iop_pv, f)].trace
              for f in factors if (iop_pv, f) in runs}

@@ -2,8 +2,8 @@
 
 The beat map F takes the state at the start of a beat to the state one period later; the
 periodic steady state is its fixed point. Iterating F (brute force) converges only as fast
-as the circuit's slowest mode decays: Eye2Heart's (its retinal venous outlet) shrinks by a
-factor 0.73 a beat, so brute force needs about 40 beats to reach 1e-6.
+as the circuit's slowest mode decays: Eye2Heart's slowest, its retinal venous outlet,
+shrinks by a factor 0.73 a beat, so brute force needs about 40 beats to reach 1e-6.
 
 Anderson acceleration (Walker & Ni, SIAM J. Numer. Anal. 49, 2011) uses the last few beats
 instead: the changes of the residual F(y) - y from one beat to the next form a secant model

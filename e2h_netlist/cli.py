@@ -9,11 +9,17 @@ import argparse
 import csv
 import os
 import sys
+from collections.abc import Callable
+from typing import TYPE_CHECKING, NoReturn, TextIO
 
 from .errors import NetlistError
 
+if TYPE_CHECKING:  # annotations only
+    from .netlist import Netlist
+    from .results import Result
 
-def run_guarded(main):
+
+def run_guarded(main: Callable[[], int | None]) -> int:
     """Run ``main()``, turning every expected failure into a message and exit status 2."""
     try:
         return main() or 0
@@ -34,14 +40,17 @@ def run_guarded(main):
         return 2
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # argparse's own errors: exit 2 with a short usage
+class Parser(argparse.ArgumentParser):
+    """argparse's parser, its own errors ending as every command's do: exit status 2."""
+
+    def error(self, message: str) -> NoReturn:  # a short usage, then exit 2
         self.print_usage(sys.stderr)
         print(f"{self.prog}: error: {message}", file=sys.stderr)
         sys.exit(2)
 
 
-def write_csv(result, path_or_file):
+def write_csv(result: Result, path_or_file: str | TextIO) -> None:
+    """Every pressure, flow and volume of ``result`` as CSV, one row per time."""
     header = ["t"] + [f"P[{n}]" for n in result.P] + [f"Q[{e}]" for e in result.Q] + \
         [f"V[{e}]" for e in result.V]
     columns = [result.t] + list(result.P.values()) + list(result.Q.values()) + \
@@ -58,10 +67,11 @@ def write_csv(result, path_or_file):
             fh.close()
 
 
-def simulate_main(argv=None):
-    parser = _Parser(prog="e2h-simulate",
-                     description="Simulate a netlist and write every pressure, flow and volume "
-                                 "as CSV.")
+def simulate_main(argv: list[str] | None = None) -> int:
+    """e2h-simulate."""
+    parser = Parser(prog="e2h-simulate",
+                    description="Simulate a netlist and write every pressure, flow and volume "
+                                "as CSV.")
     parser.add_argument("netlist", help="the netlist YAML file")
     parser.add_argument("--t-end", type=float, help="end time, s (default: ten periods)")
     parser.add_argument("--t0", type=float, default=0.0, help="start time, s (default 0)")
@@ -117,7 +127,8 @@ def simulate_main(argv=None):
     return run_guarded(main)
 
 
-def variant_parameters(net, variant):
+def variant_parameters(net: Netlist, variant: str | None) -> dict[str, float]:
+    """The overrides of the named variant of ``net`` (none for None), or a clear error."""
     if variant is None:
         return {}
     if variant not in net.variants:
@@ -126,10 +137,11 @@ def variant_parameters(net, variant):
     return dict(net.variants[variant].parameters)
 
 
-def compile_main(argv=None):
-    parser = _Parser(prog="e2h-compile",
-                     description="Generate the solver for a netlist: C source and header, a "
-                                 "standalone numpy module and the sheet of its equations.")
+def compile_main(argv: list[str] | None = None) -> int:
+    """e2h-compile."""
+    parser = Parser(prog="e2h-compile",
+                    description="Generate the solver for a netlist: C source and header, a "
+                                "standalone numpy module and the sheet of its equations.")
     parser.add_argument("netlist", help="the netlist YAML file")
     parser.add_argument("--backend", choices=("numpy", "c"), default="c",
                         help="the backend to build and check (default c)")

@@ -14,7 +14,7 @@ class Inductor(ElementKind):
     state = "flow"
     fields = {"L": Field(positive=True), "q0": Field(required=False, default=0.0)}
     initial_field = "q0"
-    example = "L_aorta: {type: inductor, nodes: [aorta_L, body], L: L_aorta, q0: 8.89}"
+    example = "Lp: {type: inductor, nodes: [p, q], L: L, q0: 0}"
 
     def flow(self, f: Values, x: sp.Expr | None) -> sp.Expr:
         return x

@@ -19,7 +19,7 @@ class Orifice(ElementKind):
     type = "orifice"
     role = Role.FLOW_LAW
     fields = {"CQ": Field(positive=True, depends=TIME)}
-    example = "AV: {type: orifice, nodes: [lv, aorta], CQ: CQ_av}"
+    example = "outlet: {type: orifice, nodes: [tank, outflow], CQ: CQ}"
 
     def flow_of_pressures(self, f: Values, across: sp.Expr) -> sp.Expr:
         opened = sp.Gt(across, 0)

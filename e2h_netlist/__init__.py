@@ -8,9 +8,10 @@
 from .compiler import compile  # noqa: A004
 from .errors import Issue, NetlistError, SimulationError
 from .netlist import Netlist, load
-from .solve import Model, Result
+from .results import Result
+from .solve import Model
 from .importers import import_svzerod
 from .version import __version__
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",
-           "Issue", "import_svzerod"]
+           "Issue", "__version__", "import_svzerod"]

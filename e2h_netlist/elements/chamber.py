@@ -23,8 +23,8 @@ class Chamber(ElementKind):
     initial_field = "v0"
     bounds = (Bound("V", 0.0, "negative-volume",
                     "the chamber volume became negative ({value:.6g}) at t = {t:.6g}"),)
-    example = ("LV: {type: chamber, nodes: [lv, ground], E: E_LD + E_LS*phi, U: U_L0*phi, "
-               "v0: 112.76}")
+    example = ("ventricle: {type: chamber, nodes: [ventricle, ground], E: E_min + (E_max - E_min)*act, "
+               "v0: 120}")
 
     def value_problems(self, values: Mapping[str, float]) -> list[FieldProblem]:
         if values.get("v0", 0) < 0:

@@ -9,12 +9,12 @@ from __future__ import annotations
 import csv
 import sys
 
-from ..cli import _Parser, run_guarded
+from ..cli import Parser, run_guarded
 from ..errors import NetlistError
 
 
 def main(argv=None):
-    parser = _Parser(prog="e2h-import",
+    parser = Parser(prog="e2h-import",
                      description="Translate a model of another 0D tool into a netlist.")
     sub = parser.add_subparsers(dest="tool", required=True)
     svz = sub.add_parser("svzerod", help="an svZeroDSolver configuration (JSON)")

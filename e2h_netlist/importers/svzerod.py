@@ -88,7 +88,7 @@ class NameEntry:
 
 @dataclass
 class NameMap:
-    """svZeroDSolver's result names (``pressure:A:B``, ``flow:A:B``, ``Vc:LV``, ...) and ours."""
+    """svZeroDSolver's result names (``pressure:A:B``, ``flow:A:B``, ``Vc:chamber``, ...) and ours."""
 
     entries: dict[str, NameEntry] = field(default_factory=dict)
     missing: dict[str, str] = field(default_factory=dict)  # svZeroDSolver name -> why
@@ -788,8 +788,8 @@ class _Translator:
                               C=self.parameter(b, "Cc", Cim))
         self.initial.append((el_cim, "p0", "coronary", None))
         self.coronaries.append(b)
-        pv = self.pd_node(b, "P_v")
-        self.series(b, "Rv1", m, pv, Rv, rname="Rv1")
+        venous = self.pd_node(b, "P_v")
+        self.series(b, "Rv1", m, venous, Rv, rname="Rv1")
 
     def closed_loop_rcr(self, b: _Block):
         self.ports(b, 1, 1)

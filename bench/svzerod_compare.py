@@ -36,7 +36,11 @@ def main(argv=None):
     parser.add_argument("--refine", type=int, default=16,
                         help="step divisor of the reference run (default 16)")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--backend", choices=("numpy", "c"),
+                        help="instead of the default path's backend")
+    parser.add_argument("--method", help="instead of the default path's method (e.g. CVODE)")
     args = parser.parse_args(argv)
+    options = {k: v for k, v in (("backend", args.backend), ("method", args.method)) if v}
     rows = []
     for path in args.configs:
         with open(path) as fh:
@@ -44,7 +48,7 @@ def main(argv=None):
         imp = import_svzerod(path)
         base = run_svzerod(cfg, imp, 1, repeat=args.repeat)
         ref = run_svzerod(cfg, imp, args.refine, repeat=1)
-        ours, res, t_compile, t_ours = run_ours(imp, base.t, repeat=args.repeat)
+        ours, res, t_compile, t_ours = run_ours(imp, base.t, repeat=args.repeat, **options)
         last = base.t >= imp.t_end - imp.period - 1e-9
         row = {"case": os.path.basename(path), "states": len(res.states),
                "steps": (base.points_per_cycle - 1) * imp.simulation["cycles"],
@@ -55,13 +59,14 @@ def main(argv=None):
             row[f"ours_{kind}"], row[f"ours_{kind}_q"] = worst(ours, ref.values, last, kind)
         rows.append(row)
     print(f"reference: svZeroDSolver at its step / {args.refine}; errors over the last cycle, "
-          "relative to each quantity's peak, worst quantity")
+          "relative to each quantity's peak, worst quantity; ours: "
+          f"{', '.join(f'{k}={v}' for k, v in options.items()) or 'the default path'}")
     print(f"{'case':34s} {'states':>6s} {'svZ steps':>9s} {'svZ s':>9s} {'ours s':>9s} "
           f"{'ours/svZ':>9s} {'svZ max':>9s} {'ours max':>9s} {'svZ rms':>9s} {'ours rms':>9s}"
           f" {'compile s':>9s} {'nfev':>7s}")
     for r in rows:
         print(f"{r['case']:34s} {r['states']:6d} {r['steps']:9d} {r['svz_wall']:9.4f} "
-              f"{r['ours_wall']:9.4f} {r['ours_wall'] / r['svz_wall']:9.1f} "
+              f"{r['ours_wall']:9.4f} {r['ours_wall'] / r['svz_wall']:9.3g} "
               f"{r['svz_max']:9.2e} {r['ours_max']:9.2e} {r['svz_rms']:9.2e} "
               f"{r['ours_rms']:9.2e} {r['compile']:9.3f} {str(r['nfev']):>7s}")
     for r in rows:

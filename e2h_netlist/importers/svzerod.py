@@ -185,7 +185,7 @@ class SvZeroDImport:
         return t[::s["output_interval"]] if s["output_all_cycles"] else t
 
 
-def import_svzerod(config, units: str | None = None) -> SvZeroDImport:
+def import_svzerod(config: str | os.PathLike | dict, units: str | None = None) -> SvZeroDImport:
     """Translate an svZeroDSolver configuration (a JSON path or a dict) into a netlist.
 
     ``units="mmHg"`` converts the model from svZeroDSolver's CGS units (dyn/cm², cm³, s) to
@@ -236,6 +236,11 @@ class _Block:
 
 
 class _Translator:
+    """One configuration's translation: its blocks read, each written as elements between
+    node keys (``A:B`` for svZeroDSolver's nodes, ``BLOCK#x`` for a block's own), the keys
+    that a block's law makes one pressure merged, then named; the initial state and the
+    result names follow from what each block recorded."""
+
     def __init__(self, config: dict, source: str, units: str):
         self.config = config
         self.source = source

@@ -102,6 +102,8 @@ PENDING = [pytest.param(name, marks=pytest.mark.xfail(strict=True, raises=Netlis
                ("pressure_crl", "a capacitor across a pressure source is refused by the core"),
                ("pulsatileFlow_CStenosis_steadyPressure", "a stenosis (R = 0) whose capacitor "
                                                            "sits across a pressure source"),
+               ("flow_inductor", "an inductor in series with a flow source is refused by the "
+                                 "core"),
            ]]
 
 

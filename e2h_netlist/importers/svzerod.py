@@ -1063,7 +1063,7 @@ class _Translator:
         from the given state with zero time derivatives. Written on the circuit's own nodal
         equations: node pressures and the flows of sources, inductors and stenoses."""
         import scipy.sparse as sps
-        from scipy.sparse.linalg import spsolve
+        from scipy.sparse.linalg import splu, spsolve
 
         names = sorted({nodes[k] for e in self.dc for k in e[2:4]} - {GROUND})
         idx = {n: i for i, n in enumerate(names)}
@@ -1075,9 +1075,9 @@ class _Translator:
             name = nodes[key]
             return None if name == GROUND else idx[name]
 
-        def assemble(yd, y):
-            """Residual (KCL at every node, then each flow variable's own law) and its
-            derivatives with respect to y and to y'."""
+        def assemble(yd, y, elements):
+            """Residual (KCL at every node, then each flow variable's own law) of these
+            elements, and its derivatives with respect to y and to y'."""
             r = np.zeros(n)
             jy, jd = [], []  # (row, col, value)
 
@@ -1090,7 +1090,7 @@ class _Translator:
                         r[row] += sign * q
                         jy.extend((row, c, sign * v) for c, v in dq)
 
-            for e in self.dc:
+            for e in elements:
                 kind, el, a, b = e[:4]
                 ia, ib = node(a), node(b)
                 dp = pressure(ia) - pressure(ib)
@@ -1149,19 +1149,35 @@ class _Translator:
         gamma = 0.5 + am - af
         dt = self.period / 10.0
         scale = max([1.0] + [abs(e[4]) for e in self.dc if e[0] in ("PS", "QS")])
+        # the linear laws once: their residual is r_lin + jy_lin y + jd_lin y'
+        nonlinear = [e for e in self.dc if e[0] in ("VA", "TV", "ST")]
+        r_lin, jy_lin, jd_lin = assemble(np.zeros(n), np.zeros(n),
+                                         [e for e in self.dc if e[0] not in ("VA", "TV", "ST")])
+        lu = None  # the iteration matrix, factorised once when every law is linear
         for _ in range(31):
             yd1 = yd * (1.0 - 1.0 / gamma)  # svZeroDSolver's predictor: y kept, y' consistent
             y1 = y.copy()
-            for _it in range(50):
-                r, jy, jd = assemble(yd + am * (yd1 - yd), y + af * (y1 - y))
-                if n == 0 or np.max(np.abs(r)) <= 1e-13 * scale:
-                    break
+            for it in range(50):
+                y_af, yd_am = y + af * (y1 - y), yd + am * (yd1 - yd)
+                r, jy, jd = assemble(yd_am, y_af, nonlinear)
+                r += jy_lin @ y_af + jd_lin @ yd_am + r_lin
+                if n == 0 or np.max(np.abs(r)) <= 1e-13 * scale or (it and not nonlinear):
+                    break  # linear laws: one Newton step is exact
                 with np.errstate(all="ignore"):
-                    step = np.atleast_1d(spsolve((am * jd + af * gamma * dt * jy).tocsc(), -r))
+                    if nonlinear:
+                        step = spsolve((am * (jd + jd_lin) + af * gamma * dt * (jy + jy_lin))
+                                       .tocsc(), -r)
+                    else:
+                        if lu is None:
+                            lu = splu((am * jd_lin + af * gamma * dt * jy_lin).tocsc())
+                        step = lu.solve(-r)
+                step = np.atleast_1d(step)
                 if not np.all(np.isfinite(step)):
                     break
                 yd1 = yd1 + step
                 y1 = y1 + gamma * dt * step
+                if np.max(np.abs(gamma * dt * step)) <= 1e-15 * max(1.0, np.max(np.abs(y1))):
+                    break
             if n and not np.max(np.abs(r)) <= 1e-9 * scale:
                 self.fail("svZeroDSolver's steady initialisation does not converge here (a part "
                           "of the model without a path for steady flow?): set "

@@ -240,6 +240,9 @@ def test_units_mmhg_converts_and_maps_back():
      "block 'v0' (BloodVesselRC): block type 'BloodVesselRC' is not supported"),
     (lambda c: c["boundary_conditions"][1].update(bc_type="SimplifiedRCR"),
      "block 'OUT' (SimplifiedRCR): block type 'SimplifiedRCR' is not supported"),
+    (lambda c: c["boundary_conditions"][1].update(bc_type="ClosedLoopCoronaryLeft"),
+     "block 'OUT' (ClosedLoopCoronaryLeft): block type 'ClosedLoopCoronaryLeft' is not "
+     "supported: its intramyocardial pressure is the left ventricle's"),
     (lambda c: c["vessels"][0]["zero_d_element_values"].update(R_poiseuille=[1.0, 2.0]),
      "block 'v0' (BloodVessel): 'R_poiseuille' varies in time"),
     (lambda c: c["vessels"][0]["zero_d_element_values"].update(foo=1.0),

@@ -571,6 +571,8 @@ class _Translator:
     # ---- the block laws ----
     def translate(self, b: _Block):
         handler = _HANDLERS.get((b.kind, b.type))
+        if b.type in _REFUSED:
+            self.fail(f"block type {b.type!r} is not supported: {_REFUSED[b.type]}", b)
         if handler is None:
             supported = sorted(t for k, t in _HANDLERS if k == b.kind)
             self.fail(f"block type {b.type!r} is not supported as a {b.kind} "
@@ -1313,6 +1315,13 @@ class _Translator:
                 changed = True
         return flows
 
+
+_REFUSED = {  # known to svZeroDSolver, refused with the reason
+    "ClosedLoopCoronaryLeft": "its intramyocardial pressure is the left ventricle's pressure of "
+                              "a ClosedLoopHeartAndPulmonary block, which is not supported",
+    "ClosedLoopCoronaryRight": "its intramyocardial pressure is the right ventricle's pressure "
+                               "of a ClosedLoopHeartAndPulmonary block, which is not supported",
+}
 
 _NAMES_INLET_NODE = {"NORMAL_JUNCTION", "BloodVesselJunction", "LinearElastanceChamber",
                      "ChamberElastanceInductor"}

@@ -284,6 +284,14 @@ def test_cli_writes_a_netlist_and_the_names(tmp_path):
     rows = names.read_text().splitlines()
     assert rows[0] == "svzerod,netlist"
     assert "flow:branch0_seg0:OUT,Q[OUT_Rp]" in rows
+    mm = tmp_path / "rcr_mmhg.yaml"
+    run = subprocess.run(cmd[:5] + ["-o", str(mm), "--units", "mmHg"], capture_output=True,
+                         text=True, cwd=os.path.dirname(HERE))
+    assert run.returncode == 0, run.stderr
+    a, b = e2h.load(str(out)), e2h.load(str(mm))
+    assert "mmHg, ml, s" in b.description
+    ra, rb = a.resolve_parameters(), b.resolve_parameters()
+    assert rb["OUT_Rd"] == pytest.approx(ra["OUT_Rd"] / 1333.22387415, rel=1e-9)
 
 
 def test_cli_error_is_one_message(tmp_path):

@@ -1,8 +1,8 @@
 """The svZeroDSolver import against svZeroDSolver itself, analytic solutions and its refusals.
 
 Each configuration in tests/svzerod_cases/ is run through svZeroDSolver (the ``svzerod``
-package) at three step sizes, each half the last, and through the import on the default
-path. svZeroDSolver's remaining error at the finest step is estimated from the three
+package) at three step sizes, each half the last, and through the import (compiled, with
+CVODE at rtol 1e-10; bench/svzerod_compare.py measures the default path). svZeroDSolver's remaining error at the finest step is estimated from the three
 (generalised-alpha is second order: the differences fall four-fold per halving; where a
 switch costs an order two-fold), and our result must lie within twice that estimate (plus
 100 × our own rtol of the peak) of its finest run, quantity by quantity, over the last cycle
@@ -49,7 +49,7 @@ def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max", fast=True):
     ours, _, _, _ = run_ours(imp, ref.t, rtol=RTOL, atol=atol, **options)
     last = ref.t >= imp.t_end - imp.period - 1e-9
     checked = 0
-    for n, finest in ref.values.items():
+    for n in ref.values:
         a, b, c = (r.values[n][last] for r in runs)
         est = refined_error_estimate(a, b, c, kind)
         err = norm(ours[n][last] - c, kind)

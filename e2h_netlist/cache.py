@@ -9,7 +9,9 @@ Directory: ``$E2H_CACHE_DIR``, default ``~/.cache/e2h-netlist``. Entries:
   are raised, never cached) and the package's own source, sympy's and numpy's versions:
   any change of the compiler itself invalidates every entry.
 - ``<library key>.so`` and its ``.sha256``: the library built from a C source (kept beside
-  it as ``<library key>.c``). The library key hashes the source, the compiler's path and
+  it as ``<library key>.c``). A source cut into translation units (the C of a big circuit,
+  :data:`UNIT_MARK`) is compiled unit by unit, as many at once as there are cores, then
+  linked: the same functions, the same flags, in a fraction of the time. The library key hashes the source, the compiler's path and
   version, the flags and the package version; ``compiler-<id>.version`` remembers the
   version of each compiler binary, so that a cached compile starts no program at all.
 
@@ -53,7 +55,18 @@ LARGE_FLAGS = ("-O1",) + FLAGS[1:]
 
 def flags_for(source: str) -> tuple[str, ...]:
     return LARGE_FLAGS if len(source) > LARGE_SOURCE else FLAGS
+
+
 COMPILE_TIMEOUT = 600  # s
+# the line a generated C source is cut at into translation units (codegen.straight writes
+# it); what comes before the first one starts every unit
+UNIT_MARK = "/* e2h: translation unit */"
+
+
+def translation_units(source: str) -> list[str]:
+    """The units of ``source``, each with the common head; the source itself if uncut."""
+    head, *units = source.split("\n" + UNIT_MARK + "\n")
+    return [head + "\n" + u for u in units] if units else [source]
 _MAGIC = b"e2h-cache-1 "
 
 
@@ -245,24 +258,83 @@ def shared_library(source: str, rebuild: bool = False) -> Path:
     # A fixed source name keeps the build reproducible (the name lands in the symbol table).
     source_file = directory / f"{key}.c"
     _write_atomic(source_file, source.encode())
+    units = translation_units(source)
     fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".so")
     os.close(fd)
+    objects: list[str] = []
     try:
-        try:
-            run = subprocess.run([*command, *flags_for(source), "-o", tmp, source_file.name,
-                                  "-lm"],
-                                 cwd=directory, capture_output=True, text=True,
-                                 timeout=COMPILE_TIMEOUT)
-        except (OSError, subprocess.SubprocessError) as exc:
-            raise CompilerError(f"cannot run the C compiler {command[0]}: {exc}") from None
-        if run.returncode != 0:
-            tail = "\n".join((run.stderr or run.stdout).strip().splitlines()[-15:])
-            raise CompilerError(f"{command[0]} failed (exit {run.returncode}) on "
-                                f"{source_file}:\n{tail}")
+        flags = flags_for(source)
+        if len(units) == 1:
+            try:
+                run = subprocess.run([*command, *flags, "-o", tmp, source_file.name, "-lm"],
+                                     cwd=directory, capture_output=True, text=True,
+                                     timeout=COMPILE_TIMEOUT)
+            except (OSError, subprocess.SubprocessError) as exc:
+                raise CompilerError(f"cannot run the C compiler {command[0]}: {exc}") from None
+            if run.returncode != 0:
+                tail = "\n".join((run.stderr or run.stdout).strip().splitlines()[-15:])
+                raise CompilerError(f"{command[0]} failed (exit {run.returncode}) on "
+                                    f"{source_file}:\n{tail}")
+        else:
+            compile_flags = [f for f in flags if f != "-shared"]
+            unit_files, jobs = [], []
+            for i, unit in enumerate(units):
+                unit_file = directory / f"{key}.{i}.c"
+                _write_atomic(unit_file, unit.encode())
+                fd, obj = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".o")
+                os.close(fd)
+                objects.append(obj)
+                unit_files.append(unit_file)
+                jobs.append([*command, *compile_flags, "-c", "-o", obj, unit_file.name])
+            try:
+                _run_compiler(jobs, directory, unit_files)
+            finally:
+                for unit_file in unit_files:
+                    _remove(unit_file)
+            _run_compiler([[*command, *flags, "-o", tmp, *objects, "-lm"]], directory,
+                          [source_file])
         digest = _sha256(Path(tmp).read_bytes())
         # library first, then its checksum: a reader in between sees a mismatch and rebuilds
         os.replace(tmp, library)
         _write_atomic(directory / f"{key}.so.sha256", digest.encode())
     finally:
         _remove(tmp)
+        for obj in objects:
+            _remove(obj)
     return library
+
+
+def _run_compiler(jobs: list[list[str]], directory: Path, sources: list[Path]) -> None:
+    """Run the compiler commands, as many at once as there are cores; raise on a failure."""
+    width = max(1, min(len(jobs), os.cpu_count() or 1))
+    pending = list(zip(jobs, sources))
+    running: list[tuple[subprocess.Popen, Path]] = []
+    failure = None
+    try:
+        while pending or running:
+            while pending and len(running) < width and failure is None:
+                job, src = pending.pop(0)
+                try:
+                    running.append((subprocess.Popen(job, cwd=directory, stdout=subprocess.PIPE,
+                                                     stderr=subprocess.PIPE, text=True), src))
+                except OSError as exc:
+                    raise CompilerError(f"cannot run the C compiler {job[0]}: {exc}") from None
+            if not running:
+                break
+            proc, src = running.pop(0)
+            try:
+                out, err = proc.communicate(timeout=COMPILE_TIMEOUT)
+            except subprocess.SubprocessError as exc:
+                proc.kill()
+                proc.communicate()
+                raise CompilerError(f"cannot run the C compiler {jobs[0][0]}: {exc}") from None
+            if proc.returncode != 0 and failure is None:
+                tail = "\n".join((err or out).strip().splitlines()[-15:])
+                failure = CompilerError(f"{jobs[0][0]} failed (exit {proc.returncode}) on "
+                                        f"{directory / src.name}:\n{tail}")
+    finally:
+        for proc, _ in running:
+            proc.kill()
+            proc.communicate()
+    if failure is not None:
+        raise failure

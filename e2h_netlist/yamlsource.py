@@ -68,7 +68,7 @@ def _check_flow_depth(text: str, file: str | None):
 def _check_events(text: str, file: str | None):
     """Refuse anchors, aliases and explicit tags before anything is constructed."""
     try:
-        for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        for event in yaml.parse(text, Loader=_LOADER):
             line = getattr(event, "start_mark", None)
             line = line.line + 1 if line is not None else None
             if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
@@ -91,6 +91,11 @@ def _yaml_error(exc, file):
 
 
 _constructor = yaml.SafeLoader("")
+
+# libyaml's parser when PyYAML was built with it: the same events, nodes and marks as the
+# pure-Python one at a small part of its cost (a netlist of a thousand vessels is parsed
+# in a fraction of a second rather than seconds)
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 _SECTIONS = {"elements": "element", "parameters": "parameter", "signals": "signal",
@@ -147,7 +152,7 @@ def read(text: str, file: str | None, issues: list[Issue] | None = None) -> Loca
     own = issues is None
     issues = [] if own else issues
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = yaml.compose(text, Loader=_LOADER)
         if root is None:
             raise NetlistError(Issue("the netlist is empty", file, 1, code="empty-netlist"))
         result = _convert(root, file, (), issues)

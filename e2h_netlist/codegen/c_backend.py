@@ -10,6 +10,10 @@ prints, it never builds or loads anything.
 
 No -ffast-math and no contraction of multiply-adds: the results must equal the numpy
 backend's to rounding, not merely to a tolerance.
+
+A big program (its straight line kept, :mod:`.program`) is printed by :mod:`.straight`
+instead: no common-subexpression elimination, every function in parts, the source in
+translation units that :mod:`e2h_netlist.cache` may compile apart.
 """
 from __future__ import annotations
 
@@ -20,6 +24,7 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter, get_math_macros
 
 from ..version import __version__
+from . import straight
 from .base import CodeGenerator, NamedSymbolPrinter, inlined_constants, is_boolean
 from .c_templates import (C_FILE_COMMENT, C_HEADER, C_HEADER_DEFAULTS, C_PRELUDE, C_TABLE,
                           C_TABLE_PERIODIC, c_number_list, c_string_list)
@@ -128,8 +133,51 @@ class CGenerator(CodeGenerator):
         return [f"for (int i = 0; i < {n}; ++i) c[i] = p[i];"] + self.assignments(
             list(inlined.values()), lambda k: f"c[{n + k}]", [s.name for s in inlined])
 
+    def straight_source(self) -> str:
+        """The source of a big program: its straight line in parts, in translation units."""
+        prog, eq, name = self.prog, self.prog.eq, self.prog.eq.name
+        ns, no, n = len(eq.x), len(prog.outputs), len(eq.p)
+        sizes = [ns, len(eq.p), len(prog.c), len(prog.jac_values), no]
+        at_time = "double t, const double *y, const double *c, double *{}"
+        declarations, definitions = [], []
+
+        def add(signature, arguments, call, lines, slots):
+            more, texts = straight.c_function(name, signature, arguments, call, lines, slots)
+            declarations.extend(more)
+            definitions.extend(texts)
+
+        add("constants(const double *p, double *c)", "const double *p, double *c", "p, c",
+            [f"for (int i = 0; i < {n}; ++i) c[i] = p[i];"]
+            + straight.constants_statements(prog, "c"), 0)
+        for fname, out, exprs in (("initial", "y0", prog.initial), ("rhs", "dydt", prog.rhs),
+                                  ("jac", "values", prog.jac_values),
+                                  ("outputs", "out", prog.outputs)):
+            lines, slots = straight.statements(prog, exprs, "c", f"{out}[{{}}]".format)
+            if fname == "initial":
+                add("initial(const double *c, double *y0)", "const double *c, double *y0",
+                    "c, y0", lines, slots)
+            else:
+                add(f"{fname}({at_time.format(out)})", at_time.format(out), f"t, y, c, {out}",
+                    lines, slots)
+        first = "\n".join(self.arrays() + [
+            self.function(f"void e2h_{name}_layout(int *sizes)", ["sizes"],
+                          ["; ".join(f"sizes[{i}] = {v}" for i, v in enumerate(sizes)) + ";"]),
+            self.function(f"void e2h_{name}_outputs_n(long n, const double *t, const double *y, "
+                          "const double *c, double *out)", ["n", "t", "y", "c", "out"],
+                          [f"for (long k = 0; k < n; ++k) e2h_{name}_outputs(t[k], y + k * {ns}, "
+                           f"c, out + k * {no});"])])
+        prelude = C_PRELUDE.format(math_macros=_math_macros()).replace(
+            "#include <math.h>\n", "#include <math.h>\n#include <stdlib.h>\n")
+        head = [self.comment(), prelude, *self.tables(),
+                f"void e2h_{name}_outputs(double t, const double *y, const double *c, "
+                "double *out);", *declarations, ""]
+        body = [first] + straight.units(definitions)
+        return "\n".join(head) + "".join(f"\n{straight.UNIT_MARK}\n{u}" for u in body)
+
     def source(self) -> str:
         prog, eq, name = self.prog, self.prog.eq, self.prog.eq.name
+        if prog.steps is not None:
+            return self.straight_source()
         ns, no = len(eq.x), len(prog.outputs)
         sizes = [ns, len(eq.p), len(prog.c), len(prog.jac_values), no]
         at_time = "(double t, const double *y, const double *c, double *{})"

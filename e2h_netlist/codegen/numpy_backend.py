@@ -4,6 +4,10 @@ The right-hand side and its Jacobian are called once per solver step with scalar
 they are printed for the ``math`` module (plain floats are several times faster than
 0-d numpy arrays); the outputs are evaluated once per run on whole arrays, so they are
 printed for numpy.
+
+A big program (its straight line kept, :mod:`.program`) is printed by :mod:`.straight`
+instead, as Python source with one statement a step: the same operations in the same
+order as the C backend's, without lambdify's common-subexpression elimination.
 """
 from __future__ import annotations
 
@@ -15,6 +19,7 @@ from numpy.typing import ArrayLike
 import sympy as sp
 from sympy.logic.boolalg import ITE
 
+from . import straight
 from .base import inlined_constants
 from .program import Program
 
@@ -69,6 +74,11 @@ class NumpyFunctions:
                          for i, tab in enumerate(eq.tables)}
         vector_tables = {f"table_{i}": table_function(*tab, vectorised=True)
                          for i, tab in enumerate(eq.tables)}
+        self.rows, self.cols = prog.jac_rows, prog.jac_cols
+        self.n = len(eq.x)
+        if prog.steps is not None:
+            self._straight(prog, scalar_tables, vector_tables)
+            return
         scalar = [scalar_tables, "math"]
         vector = [vector_tables, "numpy"]
         # constants may use earlier constants: inlined in order
@@ -82,8 +92,28 @@ class NumpyFunctions:
         self._initial = sp.lambdify([prog.c], prog.initial, modules=scalar, cse=True)
         self._outputs = sp.lambdify(args, [_plain_conditions(e) for e in prog.outputs],
                                     modules=vector, cse=True)
-        self.rows, self.cols = prog.jac_rows, prog.jac_cols
-        self.n = len(eq.x)
+
+    def _straight(self, prog: Program, scalar_tables: dict, vector_tables: dict) -> None:
+        """The functions of a big program from the Python text of its straight line."""
+        def define(source: str, name: str, namespace: dict) -> Callable:
+            code = compile(source, f"<e2h {prog.eq.name} {name}>", "exec")
+            exec(code, namespace)  # noqa: S102 - text printed by straight.py from sympy trees
+            return namespace[name]
+
+        scalar = {"math": math, **scalar_tables}
+        vector = {"math": math, "numpy": np, **vector_tables}
+        extra = straight.python_constants(prog)
+        constants = define(extra, "constants", dict(scalar))
+        self._constants = (lambda p: constants(p)[len(p):]) if prog.constants else None
+        self._rhs = define(straight.python_function(prog, "rhs", prog.rhs, "python"), "rhs",
+                           dict(scalar))
+        self._jac = define(straight.python_function(prog, "jac", prog.jac_values, "python"),
+                           "jac", dict(scalar)) if prog.jac_values else None
+        initial = define(straight.python_function(prog, "initial", prog.initial, "python"),
+                         "initial", dict(scalar))
+        self._initial = lambda c: initial(0.0, [], c)
+        self._outputs = define(straight.python_function(prog, "outputs", prog.outputs, "numpy"),
+                               "outputs", dict(vector))
 
     def constants(self, p: np.ndarray) -> np.ndarray:
         extra = self._constants(list(p)) if self._constants else []

@@ -1,0 +1,261 @@
+"""Big circuits: the derivation's straight line printed as it is, one statement a step.
+
+A circuit of thousands of elements is mostly sums of a few products (junction pressures,
+flows); the derivation already names every shared value, so common-subexpression
+elimination finds nothing worth its cost (it grows faster than the circuit), and sympy's
+printers spend most of their time ordering terms. Here each function of a big program
+(:attr:`Program.steps` set) is the steps it needs, in order, then its results, printed by
+:class:`FastPrinter`: a walk of the expression tree in sympy's argument order, fully
+parenthesised, the same walk for C and for Python, so that both backends perform the same
+operations in the same order and agree to the last bit. Numbers are printed as the
+shortest text that reads back as the same double (``repr``), in both languages.
+
+The C text of a big program is cut into parts of at most ``PART`` statements, each its own
+function writing the steps into a work array: a compiler's time grows faster than the
+length of one function, and the parts can be compiled as separate translation units
+(:data:`UNIT_MARK`, :func:`e2h_netlist.cache.shared_library`) on several cores.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import sympy as sp
+from sympy.logic.boolalg import BooleanFalse, BooleanTrue
+
+from .. import symbolic
+from ..cache import UNIT_MARK
+from ..functions import printer_functions
+from .program import Program
+
+PART = 400  # statements in one C function
+UNIT_STATEMENTS = 6000  # statements in one translation unit of the C source
+
+_RELATIONS = {"StrictGreaterThan": ">", "GreaterThan": ">=", "StrictLessThan": "<",
+              "LessThan": "<=", "Equality": "==", "Unequality": "!="}
+
+
+@dataclass(frozen=True)
+class Language:
+    """How one target spells what the walk meets."""
+
+    name: str  # "c", "python" or "numpy"
+    functions: dict[str, str]  # sympy function class name -> printed name
+
+    def conditional(self, cond: str, a: str, b: str) -> str:
+        if self.name == "c":
+            return f"(({cond}) ? ({a}) : ({b}))"
+        if self.name == "python":
+            return f"(({a}) if ({cond}) else ({b}))"
+        return f"numpy.where({cond}, {a}, {b})"
+
+    def logic(self, op: str, parts: list[str]) -> str:
+        word = {"c": {"and": " && ", "or": " || "}, "python": {"and": " and ", "or": " or "},
+                "numpy": {"and": " & ", "or": " | "}}[self.name][op]
+        return "(" + word.join(f"({p})" for p in parts) + ")"
+
+    def negation(self, a: str) -> str:
+        return {"c": f"(!({a}))", "python": f"(not ({a}))", "numpy": f"(~({a}))"}[self.name]
+
+    def power(self, base: str, exp: str) -> str:
+        return f"pow({base}, {exp})" if self.name == "c" else f"(({base})**({exp}))"
+
+    def sqrt(self, a: str) -> str:
+        return {"c": f"sqrt({a})", "python": f"math.sqrt({a})",
+                "numpy": f"numpy.sqrt({a})"}[self.name]
+
+    def constant(self, value: bool) -> str:
+        if self.name == "c":
+            return "1" if value else "0"
+        return "True" if value else "False"
+
+    def fmod(self, a: str, b: str) -> str:
+        return f"e2h_fmod_floor({a}, {b})" if self.name == "c" else f"(({a}) % ({b}))"
+
+    def table(self, k: int, x: str) -> str:
+        return f"e2h_table_{k}({x})" if self.name == "c" else f"table_{k}({x})"
+
+
+def language(name: str) -> Language:
+    attribute = {"c": "c_name", "python": "python_name", "numpy": "numpy_name"}[name]
+    return Language(name, printer_functions(attribute))
+
+
+def number(value: sp.Basic, lang: Language) -> str:
+    """A number as the same double in every language: ``repr`` of its float value."""
+    if value.is_Integer and abs(int(value)) < 2 ** 53:
+        text = str(int(value))
+    elif value.is_Rational and not value.is_Integer:
+        p, q = int(value.p), int(value.q)
+        if abs(p) < 2 ** 53 and q < 2 ** 53:
+            return f"({float(p)!r}/{float(q)!r})"  # the division rounds alike everywhere
+        text = repr(float(value))
+    else:
+        text = repr(float(value))
+    if text in ("inf", "-inf", "nan"):
+        raise AssertionError(f"not printable as a number: {value}")
+    return f"({text})" if text.startswith("-") else text
+
+
+class FastPrinter:
+    """Prints an expression by a walk in argument order, for one language.
+
+    ``names`` names every symbol (inputs, steps); anything the walk does not know is an
+    error, not a guess: the straight line of a circuit is made of a few kinds of nodes.
+    """
+
+    def __init__(self, names: dict[sp.Symbol, str], lang: Language):
+        self.names = names
+        self.lang = lang
+
+    def __call__(self, e: sp.Basic) -> str:
+        lang = self.lang
+        if e.is_Symbol:
+            return self.names[e]
+        if e.is_Number or isinstance(e, sp.NumberSymbol):
+            return number(e, lang)
+        if e.is_Add:
+            return "(" + " + ".join(self(a) for a in e.args) + ")"
+        if e.is_Mul:
+            return "(" + "*".join(self(a) for a in e.args) + ")"
+        if e.is_Pow:
+            base, exp = e.args
+            if exp == sp.S.Half:
+                return lang.sqrt(self(base))
+            if exp == -1:
+                return f"({number(sp.S.One, lang)}/{self(base)})"
+            if exp == -sp.S.Half:
+                return f"({number(sp.S.One, lang)}/{lang.sqrt(self(base))})"
+            return lang.power(self(base), self(exp))
+        if isinstance(e, sp.Piecewise):
+            *branches, (last, cond) = e.args
+            if cond == sp.true:
+                text = self(last)
+            else:  # no branch holds: not a number
+                text = {"c": "NAN", "python": "math.nan", "numpy": "numpy.nan"}[lang.name]
+                branches = list(e.args)
+            for value, condition in reversed(branches):
+                text = lang.conditional(self(condition), self(value), text)
+            return text
+        if isinstance(e, (BooleanTrue, BooleanFalse)):
+            return lang.constant(bool(e))
+        if e.is_Relational:
+            return f"({self(e.lhs)} {_RELATIONS[type(e).__name__]} {self(e.rhs)})"
+        if isinstance(e, sp.And):
+            return lang.logic("and", [self(a) for a in e.args])
+        if isinstance(e, sp.Or):
+            return lang.logic("or", [self(a) for a in e.args])
+        if isinstance(e, sp.Not):
+            return lang.negation(self(e.args[0]))
+        if isinstance(e, symbolic.FlooredMod):
+            return lang.fmod(self(e.args[0]), self(e.args[1]))
+        if isinstance(e, symbolic.Table):
+            return lang.table(int(e.args[0]), self(e.args[1]))
+        if isinstance(e, sp.Function) and type(e).__name__ in lang.functions:
+            return f"{lang.functions[type(e).__name__]}({', '.join(self(a) for a in e.args)})"
+        raise AssertionError(f"not printable by the straight-line printer: {type(e).__name__}")
+
+
+def needed(prog: Program, exprs: Sequence[sp.Basic]) -> list[tuple[sp.Symbol, sp.Expr]]:
+    """The steps ``exprs`` depend on, in program order."""
+    steps = prog.steps or []
+    at = {sym: k for k, (sym, _) in enumerate(steps)}
+    want: set[int] = set()
+    stack = [s for e in exprs for s in sp.sympify(e).free_symbols if s in at]
+    while stack:
+        k = at[stack.pop()]
+        if k in want:
+            continue
+        want.add(k)
+        stack.extend(s for s in steps[k][1].free_symbols if s in at)
+    return [steps[k] for k in sorted(want)]
+
+
+def input_names(prog: Program) -> dict[sp.Symbol, str]:
+    """t, y[i], c[i] as every backend names them, the same in both languages."""
+    names = {prog.eq.t: "t"}
+    names.update({x: f"y[{i}]" for i, x in enumerate(prog.eq.x)})
+    names.update({s: f"c[{i}]" for i, s in enumerate(prog.c)})
+    return names
+
+
+def statements(prog: Program, exprs: Sequence[sp.Basic], lang: str, target,
+               names: dict[sp.Symbol, str] | None = None) -> tuple[list[str], int]:
+    """(statements, work slots): the steps ``exprs`` need into the work slots, then
+    ``target(k) = exprs[k]``. C writes a work array ``w[j]``, Python locals ``wj``."""
+    names = dict(input_names(prog) if names is None else names)
+    steps = needed(prog, exprs)
+    spell = "w[{}]".format if lang == "c" else "w{}".format
+    for j, (sym, _) in enumerate(steps):
+        names[sym] = spell(j)
+    printer = FastPrinter(names, language(lang))
+    end = ";" if lang == "c" else ""
+    lines = [f"{spell(j)} = {printer(expr)}{end}" for j, (_, expr) in enumerate(steps)]
+    lines += [f"{target(k)} = {printer(sp.sympify(e))}{end}" for k, e in enumerate(exprs)]
+    return lines, len(steps)
+
+
+def constants_statements(prog: Program, lang: str) -> list[str]:
+    """c[n + k] = constant k, in terms of p and the earlier constants, as the same line in
+    both languages (the parameters are copied into c[0..n) first)."""
+    n = len(prog.eq.p)
+    names = {s: f"c[{i}]" for i, s in enumerate(prog.c)}
+    printer = FastPrinter(names, language(lang))
+    end = ";" if lang == "c" else ""
+    return [f"c[{n + k}] = {printer(expr)}{end}" for k, (_, expr) in enumerate(prog.constants)]
+
+
+# --- C ---------------------------------------------------------------------------------
+def c_function(name: str, signature: str, arguments: str, call: str, lines: list[str],
+               slots: int) -> tuple[list[str], list[tuple[str, int]]]:
+    """(declarations, [(definition, statements)]) of one C function of a big program:
+    parts of at most ``PART`` statements (into a work array of ``slots`` values when there
+    are steps), called in order by the function ``e2h_<name>_<signature>``."""
+    parts = [lines[i:i + PART] for i in range(0, len(lines), PART)]
+    base = signature.split("(")[0]
+    work = ", double *w" if slots else ""
+    declarations, definitions = [], []
+    for j, body in enumerate(parts):
+        head = f"void e2h_{name}_{base}_part_{j}({arguments}{work})"
+        declarations.append(head + ";")
+        definitions.append(("\n".join([head, "{"] + [f"    {b}" for b in body] + ["}", ""]),
+                            len(body)))
+    top = [f"void e2h_{name}_{signature}", "{"]
+    if slots:
+        top += [f"    double *w = malloc(sizeof(double) * {slots});",
+                "    if (w == NULL) abort();  /* no memory for the work array */"]
+    top += [f"    e2h_{name}_{base}_part_{j}({call}{', w' if slots else ''});"
+            for j in range(len(parts))]
+    if slots:
+        top.append("    free(w);")
+    definitions.append(("\n".join(top + ["}", ""]), len(parts)))
+    return declarations, definitions
+
+
+def units(definitions: list[tuple[str, int]]) -> list[str]:
+    """Definitions grouped into translation units of about ``UNIT_STATEMENTS`` statements."""
+    out, current, count = [], [], 0
+    for text, n in definitions:
+        if current and count + n > UNIT_STATEMENTS:
+            out.append("\n".join(current))
+            current, count = [], 0
+        current.append(text)
+        count += n
+    if current:
+        out.append("\n".join(current))
+    return out
+
+
+# --- Python ----------------------------------------------------------------------------
+def python_function(prog: Program, fname: str, exprs: Sequence[sp.Basic], lang: str,
+                    vector: bool = False) -> str:
+    """Python source of ``fname(t, y, c)`` returning the list of ``exprs``."""
+    lines, _ = statements(prog, exprs, lang, "out[{}]".format)
+    body = [f"out = [0.0] * {len(exprs)}"] + lines + ["return out"]
+    return "\n".join([f"def {fname}(t, y, c):"] + [f"    {b}" for b in body]) + "\n"
+
+
+def python_constants(prog: Program) -> str:
+    body = ["c = list(p) + [0.0] * " + str(len(prog.constants))]
+    body += constants_statements(prog, "python") + ["return c"]
+    return "\n".join(["def constants(p):"] + [f"    {b}" for b in body]) + "\n"

@@ -24,6 +24,7 @@ keep the cache directory private (it is created with mode 0700).
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 import pickle
@@ -36,6 +37,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeVar
 
+from . import symbolic
 from .version import __version__
 
 if TYPE_CHECKING:  # for annotations only: the cache needs nothing of them at run time
@@ -187,11 +189,22 @@ def _cached(name: str, make: Callable[[], _T], dump: Callable[[_T], bytes],
     return value
 
 
+class _Pickler(pickle.Pickler):
+    def reducer_override(self, obj: object):  # noqa: D102 - pickle's hook
+        return symbolic.reduce_unevaluated(obj)
+
+
+def _dumps(value: object) -> bytes:
+    """``pickle.dumps``, sympy trees stored unevaluated (:func:`symbolic.reduce_unevaluated`):
+    the program of a big circuit loads in a fraction of the time its evaluation took."""
+    out = io.BytesIO()
+    _Pickler(out, protocol=pickle.HIGHEST_PROTOCOL).dump(value)
+    return out.getvalue()
+
+
 def derived(key: str, derive: Callable[[], Program]) -> Program:
     """The program of the netlist with ``key`` (:func:`netlist_key`), derived once."""
-    return _cached(f"{key}.program", derive,
-                   lambda prog: pickle.dumps(prog, protocol=pickle.HIGHEST_PROTOCOL),
-                   pickle.loads)
+    return _cached(f"{key}.program", derive, _dumps, pickle.loads)
 
 
 def text(key: str, kind: str, generate: Callable[[], str]) -> str:

@@ -104,3 +104,27 @@ class Table(sp.Function):
 
 def depends_on(expr: sp.Basic, symbols: set) -> bool:
     return bool(expr.free_symbols & symbols)
+
+
+# --- fast pickling --------------------------------------------------------------------------
+# A pickled sympy expression is rebuilt by calling its class on its arguments, which
+# evaluates (flattens, sorts, asks assumptions) again: unpickling the program of a big
+# circuit cost as much as deriving it. The arguments of a stored expression are already in
+# canonical form, so it is rebuilt here without evaluation: the same tree, at the cost of
+# allocating it.
+def _rebuild_assoc(cls: type, args: tuple) -> sp.Basic:
+    return cls._from_args(args)
+
+
+def _rebuild_unevaluated(cls: type, args: tuple) -> sp.Basic:
+    return cls(*args, evaluate=False)
+
+
+def reduce_unevaluated(obj: object):
+    """A ``reducer_override`` for :class:`pickle.Pickler`: sympy trees stored as they are."""
+    if isinstance(obj, (sp.Add, sp.Mul)):
+        return _rebuild_assoc, (type(obj), obj.args)
+    if isinstance(obj, (sp.Pow, sp.Piecewise, sp.Function, sp.core.relational.Relational,
+                        sp.And, sp.Or, sp.Not)) and not isinstance(obj, sp.core.function.UndefinedFunction):
+        return _rebuild_unevaluated, (type(obj), obj.args)
+    return NotImplemented

@@ -59,6 +59,10 @@ if mode == "stages":
     path = stage("cc", lambda: cache.shared_library(source))
     stage("ctypes", lambda: c_runtime.load(prog, source))
     out["elements"], out["states"] = len(net.elements), len(eq.x)
+    # what e2h.compile keeps beside the library: the program and its source (not timed)
+    key = cache.netlist_key(net)
+    cache.derived(key, lambda: prog)
+    cache.text(key, "c-source", lambda: source)
     if run_for > 0:
         model = e2h.compile(net, backend="c")
         from e2h_netlist.integrators import cvode

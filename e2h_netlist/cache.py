@@ -8,6 +8,8 @@ Directory: ``$E2H_CACHE_DIR``, default ``~/.cache/e2h-netlist``. Entries:
   line numbers or variants: a program holds none of these, and the errors that name them
   are raised, never cached) and the package's own source, sympy's and numpy's versions:
   any change of the compiler itself invalidates every entry.
+- ``<text key>.netlist``: a big netlist as read and checked (pickled), by the hash of its
+  text, its file name and the package's source.
 - ``<library key>.so`` and its ``.sha256``: the library built from a C source (kept beside
   it as ``<library key>.c``). A source cut into translation units (the C of a big circuit,
   :data:`UNIT_MARK`) is compiled unit by unit, as many at once as there are cores, then
@@ -205,6 +207,13 @@ def _dumps(value: object) -> bytes:
 def derived(key: str, derive: Callable[[], Program]) -> Program:
     """The program of the netlist with ``key`` (:func:`netlist_key`), derived once."""
     return _cached(f"{key}.program", derive, _dumps, pickle.loads)
+
+
+def parsed(source: str, file: str | None, parse: Callable[[], Netlist]) -> Netlist:
+    """The netlist read from the YAML ``source`` (named ``file``), parsed once."""
+    key = _sha256(f"{package_digest()}\n{file}\n{source}".encode())
+    return _cached(f"{key}.netlist", parse,
+                   lambda net: pickle.dumps(net, protocol=pickle.HIGHEST_PROTOCOL), pickle.loads)
 
 
 def text(key: str, kind: str, generate: Callable[[], str]) -> str:

@@ -11,6 +11,7 @@ import os
 from collections.abc import Collection
 from dataclasses import dataclass, field
 
+from . import cache
 from . import expressions as ex
 from .elements import DEPENDS_WORDS, ELEMENT_KINDS, PARAMETERS, STATE, TIME, ElementKind
 from .errors import Issue, IssueCollector, NetlistError
@@ -258,6 +259,18 @@ def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
     else:
         raise NetlistError(Issue(f"expected a path or YAML text, got {type(source).__name__}",
                                  code="cannot-read"))
+    if len(text) >= CACHED_FROM:
+        return cache.parsed(text, file, lambda: _parse(text, file))
+    return _parse(text, file)
+
+
+# Netlists of this many characters or more (vessel trees of a few hundred vessels) are kept
+# in the compile cache once read: reading and checking a thousand-vessel tree takes a
+# second, loading what it made a twentieth of that. A refused netlist is never kept.
+CACHED_FROM = 100_000
+
+
+def _parse(text: str, file: str | None) -> Netlist:
     issues = IssueCollector(file)
     root = read(text, file, issues.issues)
     return _Builder(root, file, issues).build()

@@ -112,19 +112,27 @@ def depends_on(expr: sp.Basic, symbols: set) -> bool:
 # circuit cost as much as deriving it. The arguments of a stored expression are already in
 # canonical form, so it is rebuilt here without evaluation: the same tree, at the cost of
 # allocating it.
-def _rebuild_assoc(cls: type, args: tuple) -> sp.Basic:
-    return cls._from_args(args)
+def _rebuild_assoc(cls: type, args: tuple, commutative: bool | None) -> sp.Basic:
+    return cls._from_args(args, commutative)
 
 
 def _rebuild_unevaluated(cls: type, args: tuple) -> sp.Basic:
     return cls(*args, evaluate=False)
 
 
+def _rebuild_float(mpf: tuple, precision: int) -> sp.Float:
+    obj = sp.Expr.__new__(sp.Float)  # as Float._new does, the stored mpf already normal
+    obj._mpf_, obj._prec = mpf, precision
+    return obj
+
+
 def reduce_unevaluated(obj: object):
     """A ``reducer_override`` for :class:`pickle.Pickler`: sympy trees stored as they are."""
+    if isinstance(obj, sp.Float):
+        return _rebuild_float, (obj._mpf_, obj._prec)
     if isinstance(obj, (sp.Add, sp.Mul)):
-        return _rebuild_assoc, (type(obj), obj.args)
+        return _rebuild_assoc, (type(obj), obj.args, obj.is_commutative)
     if isinstance(obj, (sp.Pow, sp.Piecewise, sp.Function, sp.core.relational.Relational,
-                        sp.And, sp.Or, sp.Not)) and not isinstance(obj, sp.core.function.UndefinedFunction):
+                        sp.And, sp.Or, sp.Not)):
         return _rebuild_unevaluated, (type(obj), obj.args)
     return NotImplemented

@@ -6,6 +6,7 @@ mapping and scalar comes back as a :class:`Located` value that knows its 1-based
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -40,18 +41,21 @@ def _check_flow_depth(text: str, file: str | None):
     A quick scan, not a YAML parser: brackets in comments and in quoted scalars do not
     count; a quote opens a scalar only where one can start, and none outlives its line.
     """
-    depth, line, quote, comment, last = 0, 1, None, False, "\n"
-    for i, ch in enumerate(text):
+    depth, line, quote, comment, start = 0, 1, None, False, 0
+    for match in _FLOW_CHARACTERS.finditer(text):  # only these characters change anything
+        i, ch = match.start(), match.group()
         if ch == "\n":
-            line, quote, comment, last = line + 1, None, False, "\n"
+            line, quote, comment, start = line + 1, None, False, i + 1
             continue
         if comment:
             continue
         if quote:
             if ch == quote and not (quote == '"' and text[i - 1] == "\\"):
                 quote = None
-        elif ch in "'\"" and last in "\n:[{,-?":
-            quote = ch
+        elif ch in "'\"":
+            before = text[start:i].rstrip(" \t")  # the last character before it on its line
+            if (before[-1] if before else "\n") in "\n:[{,-?":
+                quote = ch
         elif ch == "#" and (i == 0 or text[i - 1] in " \t"):
             comment = True
         elif ch in "[{":
@@ -61,8 +65,9 @@ def _check_flow_depth(text: str, file: str | None):
                                          "[ and {", file, line, code="yaml-too-deep"))
         elif ch in "]}":
             depth = max(depth - 1, 0)
-        if ch not in " \t":
-            last = ch
+
+
+_FLOW_CHARACTERS = re.compile(r"[\n'\"#\[\]{}]")
 
 
 def _check_events(text: str, file: str | None):

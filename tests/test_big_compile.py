@@ -1,0 +1,163 @@
+"""The big-circuit path (the derivation's straight line printed as it is) on random trees.
+
+Seeded random vessel trees — any branching, vessels with and without inductors, valves,
+parameters and derived constants, a time signal with ``where`` and ``%`` — are compiled
+through the straight-line path and through the common-subexpression path the small
+circuits take. The straight line's C and numpy functions must agree to the last bit (they
+print the same operations in the same order); both paths must agree to rounding, the
+Jacobian included, since they are the same equations. A last test checks that compile
+time grows about linearly with the tree (a ratio, not an absolute time).
+"""
+import importlib.util
+import os
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import e2h_netlist as e2h
+from e2h_netlist import analysis, c_runtime, equations
+from e2h_netlist.codegen import program as programs
+from e2h_netlist.codegen.numpy_backend import NumpyFunctions
+from conftest import ROOT
+
+_spec = importlib.util.spec_from_file_location("vessel_tree",
+                                               os.path.join(ROOT, "bench", "vessel_tree.py"))
+vt = importlib.util.module_from_spec(_spec)
+sys.modules.setdefault("vessel_tree", vt)
+_spec.loader.exec_module(vt)
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("E2H_CACHE_DIR", str(tmp_path / "cache"))
+
+
+def random_tree(seed: int, n: int) -> str:
+    """A random tree netlist of n vessels: every kind of step the straight line meets."""
+    rng = np.random.default_rng(seed)
+    lines = [f"name: random_tree_{seed}", "period: T",
+             "parameters:", "  T: 0.8", "  Rs: 1.3", "  Cs: 0.7", "  Rv: 0.01",
+             "  Rfar: Rs * 2 + 0.5",
+             "signals:",
+             "  q_in: \"where(t % T < 0.3, 300*sin(pi*(t % T)/0.3), 0) + 5\"",
+             "elements:",
+             "  inflow: {type: flow_source, nodes: [ground, src], Q: q_in}",
+             "  Vin: {type: valve, nodes: [src, n1], R: Rv, R_closed: 1000}",
+             "  Csrc: {type: capacitor, nodes: [src, ground], C: 0.05, p0: 1}"]
+    children = {1: []}
+    for k in range(2, n + 1):
+        parent = int(rng.integers(1, k))
+        children.setdefault(parent, []).append(k)
+        children[k] = []
+    for k in range(1, n + 1):
+        a, m, b = f"n{k}", f"m{k}", f"j{k}"
+        r, c = rng.uniform(0.01, 0.2), rng.uniform(0.001, 0.05)
+        scaled = rng.random() < 0.3
+        lines.append(f"  R{k}: {{type: resistor, nodes: [{a}, {m}], "
+                     f"R: {f'Rs * {r!r}' if scaled else repr(r)}}}")
+        lines.append(f"  C{k}: {{type: capacitor, nodes: [{m}, ground], "
+                     f"C: {f'Cs * {c!r}' if scaled else repr(c)}, p0: {rng.uniform(0, 5)!r}}}")
+        if rng.random() < 0.7:
+            lines.append(f"  L{k}: {{type: inductor, nodes: [{m}, {b}], "
+                         f"L: {rng.uniform(1e-4, 1e-2)!r}, q0: {rng.uniform(-1, 1)!r}}}")
+        else:
+            lines.append(f"  S{k}: {{type: resistor, nodes: [{m}, {b}], R: {r / 3!r}}}")
+        for child in children[k]:
+            lines.append(f"  J{child}: {{type: resistor, nodes: [{b}, n{child}], "
+                         f"R: {rng.uniform(0.001, 0.01)!r}}}")
+        if not children[k]:
+            lines += [f"  Rp{k}: {{type: resistor, nodes: [{b}, w{k}], R: {rng.uniform(0.5, 2)!r}}}",
+                      f"  Cw{k}: {{type: capacitor, nodes: [w{k}, ground], "
+                      f"C: {rng.uniform(0.01, 0.1)!r}}}",
+                      f"  Rd{k}: {{type: resistor, nodes: [w{k}, ground], R: Rfar}}"]
+    return "\n".join(lines) + "\n"
+
+
+def both_paths(text):
+    net = e2h.load(text)
+    eq = equations.derive(analysis.analyse(net))
+    return net, eq, programs.build(eq, straight=True), programs.build(eq, straight=False)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_straight_line_is_bit_identical_between_backends_and_matches_cse(seed):
+    n = [3, 8, 15, 30, 45, 60][seed]
+    net, eq, fast, reference = both_paths(random_tree(seed, n))
+    assert fast.steps and reference.steps is None
+    numpy_fast, ref = NumpyFunctions(fast), NumpyFunctions(reference)
+    c_fast = c_runtime.functions_or_fallback(fast)
+    assert c_fast.backend == "c"
+    values = net.resolve_parameters()
+    p = np.array([values[name] for name in eq.parameters])
+    c = numpy_fast.constants(p)
+    assert np.array_equal(c, c_fast.constants(p))
+    np.testing.assert_allclose(c, ref.constants(p), rtol=1e-14)
+    c = c.tolist()
+    y0 = numpy_fast.initial(c)
+    assert np.array_equal(y0, c_fast.initial(c))
+    np.testing.assert_allclose(y0, ref.initial(c), rtol=1e-14)
+    rng = np.random.default_rng(100 + seed)
+    for t in (0.0, 0.17, 0.5, 1.31):
+        # pressures of either sign: the valve's both branches are taken
+        y = rng.normal(size=len(eq.x)) * 20
+        for name in ("rhs", "jac_values"):
+            a, b = getattr(numpy_fast, name)(t, y, c), getattr(c_fast, name)(t, y, c)
+            assert np.array_equal(a, b), name
+            r = getattr(ref, name)(t, y, c)
+            np.testing.assert_allclose(a, r, rtol=1e-11, atol=1e-11 * np.abs(r).max())
+    ts = np.linspace(0.0, 1.0, 5)
+    ys = rng.normal(size=(len(eq.x), ts.size)) * 20
+    a, b = numpy_fast.outputs(ts, ys, c), c_fast.outputs(ts, ys, c)
+    assert np.array_equal(a, b)
+    r = ref.outputs(ts, ys, c)
+    np.testing.assert_allclose(a, r, rtol=1e-11, atol=1e-11 * np.abs(r).max())
+
+
+def test_straight_line_jacobian_is_the_derivative():
+    """The analytic Jacobian of the straight line against central differences of its rhs."""
+    net, eq, fast, _ = both_paths(random_tree(7, 20))
+    f = NumpyFunctions(fast)
+    values = net.resolve_parameters()
+    c = f.constants(np.array([values[name] for name in eq.parameters])).tolist()
+    y = np.random.default_rng(7).normal(size=len(eq.x)) * 20
+    J = np.zeros((len(y), len(y)))
+    J[f.rows, f.cols] = f.jac_values(0.2, y, c)
+    for j in range(len(y)):
+        h = 1e-6 * max(1.0, abs(y[j]))
+        up, down = y.copy(), y.copy()
+        up[j] += h
+        down[j] -= h
+        column = (f.rhs(0.2, up, c) - f.rhs(0.2, down, c)) / (2 * h)
+        np.testing.assert_allclose(J[:, j], column, rtol=1e-5, atol=1e-5 * np.abs(J).max())
+
+
+def test_big_tree_takes_the_straight_path_and_simulates_alike():
+    """A tree above the threshold compiles to the straight line by default; numpy and C
+    simulate it to the same numbers."""
+    text = vt.tree_netlist(vt.make_tree(127))
+    model = e2h.compile(text)
+    assert model.program.steps is not None
+    c_model = e2h.compile(text, backend="c")
+    assert c_model.backend == "c"
+    a = model.simulate(t_end=0.05, rtol=1e-6, atol=1e-8)
+    b = c_model.simulate(t_end=0.05, rtol=1e-6, atol=1e-8, method="BDF")
+    assert np.array_equal(a.t, b.t) and np.array_equal(a.y, b.y)
+
+
+def _cold_compile_seconds(vessels, cache_dir, monkeypatch):
+    monkeypatch.setenv("E2H_CACHE_DIR", str(cache_dir))
+    text = vt.tree_netlist(vt.make_tree(vessels))
+    start = time.process_time()
+    e2h.compile(text)
+    return time.process_time() - start
+
+
+def test_compile_time_grows_about_linearly(tmp_path, monkeypatch):
+    """2047 vessels are 8 times 255: a cold compile (numpy backend, CPU seconds, empty
+    cache) may take at most 3 times as long again as linear growth would."""
+    small = min(_cold_compile_seconds(255, tmp_path / f"a{i}", monkeypatch) for i in range(2))
+    big = _cold_compile_seconds(2047, tmp_path / "b", monkeypatch)
+    ratio = big / small
+    assert ratio < 3 * 2047 / 255, f"2047 vessels: {big:.2f} s, 255: {small:.2f} s"

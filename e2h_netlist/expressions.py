@@ -16,9 +16,9 @@ from __future__ import annotations
 import math
 import operator
 import re
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import sympy as sp
 
@@ -123,6 +123,19 @@ class SympyNames(NamedTuple):
     t_symbol: sp.Basic
 
 
+class DimensionRules(Protocol):
+    """What :meth:`Node.dimension` asks (``units.Rules`` answers); dimensions are opaque here."""
+
+    def number(self) -> object: ...
+    def name(self, name: str) -> object: ...
+    def time(self) -> object: ...
+    def pressure(self) -> object: ...
+    def same(self, dims: Sequence[object], what: str, column: int | None = None) -> object: ...
+    def chain(self, first: object, rest: Sequence[tuple[str, object]]) -> object: ...
+    def power(self, base: object, exponent: Node, exponent_dim: object, column: int) -> object: ...
+    def call(self, function: Function, dims: Sequence[object], column: int) -> object: ...
+
+
 Worst = tuple[int, "str | None", "int | None"]  # (cases compared, what, column): Node.cases
 _NONE_COMPARED: Worst = (0, None, None)
 
@@ -148,6 +161,10 @@ class Node:
         raise ExpressionError("a parameter may not depend on t or on pressures")
 
     def to_sympy(self, names: SympyNames) -> sp.Basic:
+        raise NotImplementedError(type(self).__name__)
+
+    def dimension(self, rules: DimensionRules) -> object:
+        """This subtree's dimension, by the rules of :class:`e2h_netlist.units.Rules`."""
         raise NotImplementedError(type(self).__name__)
 
     def branching(self, counts: list[int]) -> tuple[int, Worst | None]:
@@ -180,6 +197,9 @@ class Number(Leaf):
     def evaluate(self, env: Env) -> float:
         return self.value
 
+    def dimension(self, rules: DimensionRules) -> object:
+        return rules.number()
+
     def to_sympy(self, names: SympyNames) -> sp.Basic:
         v = self.value
         if v.is_integer() and abs(v) < 2**31:
@@ -200,11 +220,17 @@ class Name(Leaf):
     def to_sympy(self, names: SympyNames) -> sp.Basic:
         return names.name_symbol(self.name)
 
+    def dimension(self, rules: DimensionRules) -> object:
+        return rules.name(self.name)
+
 
 @dataclass(frozen=True)
 class Time(Leaf):
     def to_sympy(self, names: SympyNames) -> sp.Basic:
         return names.t_symbol
+
+    def dimension(self, rules: DimensionRules) -> object:
+        return rules.time()
 
 
 @dataclass(frozen=True)
@@ -221,6 +247,9 @@ class Pressure(Leaf):
 
     def to_sympy(self, names: SympyNames) -> sp.Basic:
         return names.node_pressure(self.node)
+
+    def dimension(self, rules: DimensionRules) -> object:
+        return rules.pressure()
 
 
 @dataclass(frozen=True)
@@ -239,6 +268,9 @@ class Negate(Node):
 
     def to_sympy(self, names: SympyNames) -> sp.Basic:
         return -self.operand.to_sympy(names)
+
+    def dimension(self, rules: DimensionRules) -> object:
+        return self.operand.dimension(rules)
 
     def cases(self) -> tuple[int, Worst]:
         return self.operand.cases()
@@ -280,6 +312,10 @@ class Chain(Node):
             acc = OPERATORS[op].to_sympy(acc, operand.to_sympy(names))
         return acc
 
+    def dimension(self, rules: DimensionRules) -> object:
+        return rules.chain(self.first.dimension(rules),
+                           [(op, operand.dimension(rules)) for op, operand in self.rest])
+
 
 @dataclass(frozen=True)
 class Power(Node):
@@ -308,6 +344,10 @@ class Power(Node):
     def to_sympy(self, names: SympyNames) -> sp.Basic:
         return self.base.to_sympy(names) ** self.exponent.to_sympy(names)
 
+    def dimension(self, rules: DimensionRules) -> object:
+        return rules.power(self.base.dimension(rules), self.exponent,
+                           self.exponent.dimension(rules), self.column)
+
 
 @dataclass(frozen=True)
 class Comparison(Node):
@@ -331,6 +371,11 @@ class Comparison(Node):
     def to_sympy(self, names: SympyNames) -> sp.Basic:
         a, b = self.left.to_sympy(names), self.right.to_sympy(names)
         return COMPARISONS[self.op][1](a, b, evaluate=False)
+
+    def dimension(self, rules: DimensionRules) -> object:
+        rules.same([self.left.dimension(rules), self.right.dimension(rules)], f"'{self.op}'",
+                   self.column)
+        return rules.number()
 
     def branching(self, counts: list[int]) -> tuple[int, Worst | None]:
         cases = math.prod(counts)
@@ -360,6 +405,9 @@ class Call(Node):
     def to_sympy(self, names: SympyNames) -> sp.Basic:
         return self.function.to_sympy(*(a.to_sympy(names) for a in self.args))
 
+    def dimension(self, rules: DimensionRules) -> object:
+        return rules.call(self.function, [a.dimension(rules) for a in self.args], self.column)
+
     def branching(self, counts: list[int]) -> tuple[int, Worst | None]:
         cases, compared = self.function.cases(counts)
         return cases, None if compared is None else (compared, f"{self.function.name}()",
@@ -380,6 +428,11 @@ class Where(Call):
     def evaluate(self, env: Env) -> float:
         cond, then, otherwise = self.args
         return then.evaluate(env) if cond.holds(env) else otherwise.evaluate(env)
+
+    def dimension(self, rules: DimensionRules) -> object:
+        self.condition.dimension(rules)
+        return rules.call(self.function, [a.dimension(rules) for a in self.args[1:]],
+                          self.column)
 
 
 # --- the parser ------------------------------------------------------------------------

@@ -77,6 +77,10 @@ class Function:
     numpy_name: str | None = None  # and for numpy's
     cases: Callable[[Sequence[int]], tuple[int, int | None]] = _smooth
     smooth: bool = True
+    # what it takes and gives in dimensions (units.py): "dimensionless" (dimensionless
+    # arguments, a pure number), "same" (one dimension, kept), "root" (the square root of its
+    # argument's), or the dimension of each argument and of the result
+    dimensions: str | tuple[str, ...] = "dimensionless"
 
     def __repr__(self) -> str:
         return f"Function({self.name!r})"
@@ -95,10 +99,14 @@ class Function:
 
 
 def _math(name: str, f: Callable[[float], float], g: Callable[..., sp.Basic],
-          c_name: str | None = None) -> Function:
+          c_name: str | None = None, dimensions: str = "dimensionless") -> Function:
     """A function of one argument that C, math and numpy all have under one name."""
-    return Function(name, 1, 1, f, g, c_name or name, f"math.{name}", f"numpy.{name}")
+    return Function(name, 1, 1, f, g, c_name or name, f"math.{name}", f"numpy.{name}",
+                    dimensions=dimensions)
 
+
+# a tube law takes (dp, k0, Kp, Kl) and gives a resistance
+_TUBE_DIMENSIONS = ("pressure", "volume/(pressure*time)", "pressure", "1", "pressure*time/volume")
 
 REGISTRY: dict[str, Function] = {f.name: f for f in [
     _math("sin", math.sin, sp.sin),
@@ -106,15 +114,20 @@ REGISTRY: dict[str, Function] = {f.name: f for f in [
     _math("tan", math.tan, sp.tan),
     _math("exp", math.exp, sp.exp),
     _math("log", math.log, sp.log),
-    _math("sqrt", math.sqrt, sp.sqrt),  # sympy's is a power of 1/2: printed as sqrt()
+    _math("sqrt", math.sqrt, sp.sqrt, dimensions="root"),  # sympy's is a power of 1/2: printed as sqrt()
     _math("tanh", math.tanh, sp.tanh),
-    Function("abs", 1, 1, abs, symbolic.absolute, cases=_abs_cases, smooth=False),
-    Function("min", 2, None, min, symbolic.minimum, cases=_extreme_cases, smooth=False),
-    Function("max", 2, None, max, symbolic.maximum, cases=_extreme_cases, smooth=False),
-    Function("where", 3, 3, None, symbolic.where, cases=_where_cases, smooth=False),
-    Function("laplace_tube", 4, 4, laplace_tube, symbolic.laplace_tube),
+    Function("abs", 1, 1, abs, symbolic.absolute, cases=_abs_cases, smooth=False,
+             dimensions="same"),
+    Function("min", 2, None, min, symbolic.minimum, cases=_extreme_cases, smooth=False,
+             dimensions="same"),
+    Function("max", 2, None, max, symbolic.maximum, cases=_extreme_cases, smooth=False,
+             dimensions="same"),
+    Function("where", 3, 3, None, symbolic.where, cases=_where_cases, smooth=False,
+             dimensions="same"),  # of its two values; the condition compares its own sides
+    Function("laplace_tube", 4, 4, laplace_tube, symbolic.laplace_tube,
+             dimensions=_TUBE_DIMENSIONS),
     Function("starling_tube", 4, 4, starling_tube, symbolic.starling_tube,
-             cases=_starling_cases, smooth=False),
+             cases=_starling_cases, smooth=False, dimensions=_TUBE_DIMENSIONS),
     Function("P", 1, 1, None, None),
 ]}
 

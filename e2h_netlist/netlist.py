@@ -12,19 +12,23 @@ from collections.abc import Collection
 from dataclasses import dataclass, field
 
 from . import expressions as ex
+from . import units
 from .elements import DEPENDS_WORDS, ELEMENT_KINDS, PARAMETERS, STATE, TIME, ElementKind
 from .errors import Issue, IssueCollector, NetlistError
 from .yamlsource import Located, read
 
-TOP_LEVEL = ("name", "description", "ground", "period", "parameters", "signals", "elements",
-             "variants")
+TOP_LEVEL = ("name", "description", "ground", "period", "units", "parameters", "signals",
+             "elements", "variants")
+PARAMETER_KEYS = ("value", "unit")  # a parameter given as {value: ..., unit: ...}
 
 
 @dataclass
 class Parameter:
     name: str
-    expr: ex.Expression
+    expr: ex.Expression  # in the netlist's units (a value with a unit is converted on load)
     line: int
+    unit: str | None = None  # the unit the netlist declared for it
+    unit_line: int | None = None
 
 
 @dataclass
@@ -79,6 +83,7 @@ class Netlist:
     variants: dict[str, Variant] = field(default_factory=dict)
     file: str | None = None
     period_line: int | None = None
+    units: dict[str, str] | None = None  # the unit system, where the netlist uses units
 
     @property
     def nodes(self) -> list[str]:
@@ -237,6 +242,24 @@ def element_value_issues(file: str | None, ground: str, elements: dict[str, Elem
     return issues
 
 
+def parameter_entry(value: Located) -> tuple[Located | None, Located | None, str | None]:
+    """A parameter's entry, a value or ``{value: ..., unit: ...}``: (value, unit, problem).
+
+    The one place that reads the format (the loader and anything that builds parameters
+    from netlist text use it); ``problem`` says what is wrong with a malformed mapping.
+    """
+    if not isinstance(value.value, dict):
+        return value, None, None
+    spec = value.value
+    unknown = [k for k in spec if k not in PARAMETER_KEYS]
+    if unknown:
+        return None, None, (f"unknown key {unknown[0]!r} in a parameter (a value, or "
+                            "{value: ..., unit: ...})")
+    if "value" not in spec:
+        return None, None, "a parameter given as a mapping needs 'value' (and 'unit')"
+    return spec["value"], spec.get("unit"), None
+
+
 def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
     """Load a netlist from a path or from YAML text; raises :class:`NetlistError`."""
     if isinstance(source, os.PathLike) or (isinstance(source, str) and "\n" not in source
@@ -358,6 +381,7 @@ class _Builder:
                                 "period")
         elements = self.elements(parameters, signals)
         variants = self.variants(parameters)
+        system = self.apply_units(top, parameters, signals, elements, period, period_line)
         self.check_default_values(parameters, elements, period, period_line)
         nodes = {n for el in elements.values() for n in el.nodes}
         if elements and ground not in nodes:
@@ -369,13 +393,18 @@ class _Builder:
                      f"{shown}", first.line, "element", first.name)
         self.issues.raise_if_any()
         return Netlist(name, description, ground, period, parameters, signals, elements, variants,
-                       self.file, period_line)
+                       self.file, period_line, system.as_dict() if system else None)
 
     def parameters(self) -> dict[str, Parameter]:
         result = {}
         for pname, value in self.mapping("parameters").items():
             line = value.key_line or value.line
             if not self.check_name(pname, line, "parameter name", "parameter", pname):
+                continue
+            value, unit, problem = parameter_entry(value)
+            if problem:
+                self.add("bad-parameter", problem, line, "parameter", pname)
+                self.broken.add(pname)
                 continue
             expr = self.expression(value, "parameter", pname)
             if expr is None:
@@ -387,7 +416,9 @@ class _Builder:
                          value.line, "parameter", pname)
                 self.broken.add(pname)
                 continue
-            result[pname] = Parameter(pname, expr, value.line)
+            result[pname] = Parameter(pname, expr, value.line,
+                                      None if unit is None else unit.value,
+                                      None if unit is None else unit.line)
         for p in result.values():
             for used in sorted(p.expr.names - set(result) - self.broken):
                 self.add("unknown-name",
@@ -535,6 +566,126 @@ class _Builder:
                          field_name)
                 ok = False
         return ok
+
+    # --- units ------------------------------------------------------------------------
+    def unit_system(self, entry: Located | None) -> units.UnitSystem | None:
+        if entry is None:
+            return units.UnitSystem.of({})
+        if not isinstance(entry.value, dict):
+            self.add("bad-unit", "'units' must be a mapping {pressure: ..., volume: ..., time: "
+                     "...}", entry.line)
+            return None
+        spec = {}
+        for key, value in entry.value.items():
+            if key not in units.BASES:
+                self.add("unknown-key", f"unknown key {key!r} in 'units' (known: "
+                         f"{', '.join(units.BASES)})", value.key_line or value.line)
+                return None
+            spec[key] = value.value
+        try:
+            return units.UnitSystem.of(spec)
+        except units.UnitError as exc:
+            self.add("bad-unit", f"units: {exc}", entry.line)
+            return None
+
+    def apply_units(self, top, parameters, signals, elements, period, period_line):
+        """Convert every parameter that declares a unit to the netlist's system and check
+        the dimension of every parameter, signal, field and the period.
+
+        Only for a netlist that uses units (``units:``, or a parameter's ``unit:``, taken in
+        the convention's mmHg, ml and s); without, nothing here runs and pint is not
+        imported. A number (or a constant expression) with a unit is converted; an
+        expression of other parameters with a unit is checked against it (its operands are
+        in the netlist's system already). A parameter without a unit, and a table, have no
+        known dimension: they are taken as they are, and a field whose dimension cannot be
+        decided is not checked.
+        """
+        entry = top.get("units")
+        if entry is None and all(p.unit is None for p in parameters.values()):
+            return None
+        system = self.unit_system(entry)
+        if system is None:
+            return None
+        dims: dict[str, units.Dim] = {}
+
+        def dimension(expr, kind, owner, line, field_name=None):
+            try:
+                return units.dimension_of(expr, lambda n: dims.get(n))
+            except units.DimensionError as exc:
+                label = f"{field_name}: " if field_name else ""
+                self.add("inconsistent-dimensions", f"{label}{shown(expr.text)}: {exc}", line,
+                         kind, owner, field_name)
+                return None
+
+        for name in parameter_order(parameters):
+            p = parameters[name]
+            if not p.expr.names <= parameters.keys():
+                continue  # uses a broken parameter: reported
+            if p.unit is None:
+                dims[name] = dimension(p.expr, "parameter", name, p.line)
+                continue
+            try:
+                declared = units.unit_dimension(p.unit)
+            except units.UnitError as exc:
+                self.add("bad-unit", str(exc), p.unit_line, "parameter", name)
+                self.broken.add(name)
+                continue
+            dims[name] = declared
+            if p.expr.names:  # an expression of parameters already in the netlist's system
+                got = dimension(p.expr, "parameter", name, p.line)
+                if isinstance(got, units.Dimension) and got != declared:
+                    self.add("wrong-dimension",
+                             f"its unit {p.unit!r} is a {declared}, but {shown(p.expr.text)} "
+                             f"is a {got}{self.unit_names(p.expr, parameters)}", p.line,
+                             "parameter", name)
+                    dims[name] = None  # reported once, not again wherever it is used
+                continue
+            try:
+                value = ex.evaluate(p.expr, {})
+            except ex.ExpressionError:
+                continue  # reported with the default values
+            converted, _ = system.convert(value, p.unit)
+            p.expr = ex.parse(converted)
+
+        for name in signals:  # in dependency order: a signal's dimension is that of its value
+            self.signal_dimension(name, signals, dims, dimension)
+        if period is not None:
+            got = dimension(period, None, None, period_line, "period")
+            if isinstance(got, units.Dimension) and got != units.TIME:
+                self.add("wrong-dimension", f"period: must be a time, but {shown(period.text)} is "
+                         f"a {got}{self.unit_names(period, parameters)}", period_line)
+        for el in elements.values():
+            for fname, expr in el.fields.items():
+                want = el.kind.fields[fname].dimension
+                line = el.field_lines[fname]
+                got = dimension(expr, "element", el.name, line, fname)
+                if want is None or not isinstance(got, units.Dimension):
+                    continue
+                need = units.parse_dimension(want)
+                if got != need:
+                    self.add("wrong-dimension",
+                             f"{fname} of a {el.type} needs a {need}, but {shown(expr.text)} is a "
+                             f"{got}{self.unit_names(expr, parameters)}", line, "element",
+                             el.name, fname)
+        return system
+
+    def signal_dimension(self, name, signals, dims, dimension):
+        if name in dims or name not in signals:
+            return
+        dims[name] = None  # a table, or a cycle (reported): unknown
+        sig = signals[name]
+        if sig.is_table:
+            return
+        for dep in sorted(sig.names & signals.keys()):
+            self.signal_dimension(dep, signals, dims, dimension)
+        dims[name] = dimension(sig.expr, "signal", name, sig.line)
+
+    @staticmethod
+    def unit_names(expr, parameters) -> str:
+        """Which parameters of an expression gave it its dimension, for a message."""
+        named = [f"parameter {n!r} is in {parameters[n].unit}" for n in sorted(expr.names)
+                 if n in parameters and parameters[n].unit is not None]
+        return f" ({'; '.join(named)})" if named else ""
 
     def check_default_values(self, parameters, elements, period, period_line):
         """What the parameters alone decide must hold for their default values: R, C, L and

@@ -9,8 +9,8 @@ import importlib
 import inspect
 import pkgutil
 
-from .base import (DEPENDS_WORDS, INFINITY, PARAMETERS, STATE, TIME, Bound, ElementKind, Field,
-                   FieldProblem, Role)
+from .base import (DEPENDS_WORDS, INFINITY, PARAMETERS, RESISTANCE, STATE, TIME, Bound,
+                   ElementKind, Field, FieldProblem, Role)
 
 
 def _discover() -> dict[str, ElementKind]:
@@ -30,5 +30,6 @@ def _discover() -> dict[str, ElementKind]:
 
 ELEMENT_KINDS: dict[str, ElementKind] = _discover()  # type name -> the kind, alphabetically
 
-__all__ = ["DEPENDS_WORDS", "ELEMENT_KINDS", "INFINITY", "PARAMETERS", "STATE", "TIME", "Bound",
+__all__ = ["DEPENDS_WORDS", "ELEMENT_KINDS", "INFINITY", "PARAMETERS", "RESISTANCE", "STATE",
+           "TIME", "Bound",
            "ElementKind", "Field", "FieldProblem", "Role"]

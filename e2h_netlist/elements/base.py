@@ -3,7 +3,8 @@
 An element kind is one subclass of :class:`ElementKind` in one module of this package. It
 owns everything about the kind:
 
-- its fields (:class:`Field`: required or defaulted, what they may depend on, positive);
+- its fields (:class:`Field`: required or defaulted, what they may depend on, positive, the
+  dimension its law needs);
 - the checks of their values that need more than one field (:meth:`ElementKind.value_problems`,
   run at load time and again for every set of overrides);
 - its :class:`Role` for the analyser: how it enters Kirchhoff's laws;
@@ -37,6 +38,7 @@ DEPENDS_WORDS: dict[str, str] = {
 StateKind = Literal["pressure", "flow", "volume"]
 
 INFINITY = sp.oo
+RESISTANCE = "pressure*time/volume"  # the dimension of every resistance field
 
 
 class Role(Enum):
@@ -63,6 +65,9 @@ class Field:
     default: float | None = None  # None with required=False: absent (e.g. an ideal valve)
     depends: Depends = PARAMETERS
     positive: bool = False  # checked on parameter values at load, per override, and in a run
+    # the dimension its law needs, a product of powers of pressure, volume and time
+    # ("pressure*time/volume"); checked when a netlist uses units (units.py); None: any
+    dimension: str | None = None
 
 
 @dataclass(frozen=True)

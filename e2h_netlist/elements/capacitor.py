@@ -12,7 +12,8 @@ class Capacitor(ElementKind):
     type = "capacitor"
     role = Role.PRESSURE
     state = "pressure"
-    fields = {"C": Field(positive=True), "p0": Field(required=False, default=0.0)}
+    fields = {"C": Field(positive=True, dimension="volume/pressure"),
+              "p0": Field(required=False, default=0.0, dimension="pressure")}
     initial_field = "p0"
     example = "Cw: {type: capacitor, nodes: [p, ground], C: C, p0: 80}"
 

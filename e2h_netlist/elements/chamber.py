@@ -15,10 +15,10 @@ class Chamber(ElementKind):
     role = Role.PRESSURE
     state = "volume"
     fields = {
-        "E": Field(depends=TIME),
-        "U": Field(required=False, default=0.0, depends=TIME),
-        "V0": Field(required=False, default=0.0, depends=TIME),
-        "v0": Field(),
+        "E": Field(depends=TIME, dimension="pressure/volume"),
+        "U": Field(required=False, default=0.0, depends=TIME, dimension="pressure"),
+        "V0": Field(required=False, default=0.0, depends=TIME, dimension="volume"),
+        "v0": Field(dimension="volume"),
     }
     initial_field = "v0"
     bounds = (Bound("V", 0.0, "negative-volume",

@@ -11,7 +11,7 @@ class FlowSource(ElementKind):
 
     type = "flow_source"
     role = Role.FLOW
-    fields = {"Q": Field(depends=TIME)}
+    fields = {"Q": Field(depends=TIME, dimension="volume/time")}
     example = "inflow: {type: flow_source, nodes: [ground, in], Q: q_in}"
 
     def flow(self, f: Values, x: sp.Expr | None) -> sp.Expr:

@@ -12,7 +12,8 @@ class Inductor(ElementKind):
     type = "inductor"
     role = Role.FLOW
     state = "flow"
-    fields = {"L": Field(positive=True), "q0": Field(required=False, default=0.0)}
+    fields = {"L": Field(positive=True, dimension="pressure*time**2/volume"),
+              "q0": Field(required=False, default=0.0, dimension="volume/time")}
     initial_field = "q0"
     example = "Lp: {type: inductor, nodes: [p, q], L: L, q0: 0}"
 

@@ -18,7 +18,8 @@ class Orifice(ElementKind):
 
     type = "orifice"
     role = Role.FLOW_LAW
-    fields = {"CQ": Field(positive=True, depends=TIME)}
+    fields = {"CQ": Field(positive=True, depends=TIME,
+                          dimension="volume/(time*pressure**(1/2))")}
     example = "outlet: {type: orifice, nodes: [tank, outflow], CQ: CQ}"
 
     def flow_of_pressures(self, f: Values, across: sp.Expr) -> sp.Expr:

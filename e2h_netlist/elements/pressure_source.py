@@ -11,7 +11,7 @@ class PressureSource(ElementKind):
 
     type = "pressure_source"
     role = Role.PRESSURE
-    fields = {"P": Field(depends=TIME)}
+    fields = {"P": Field(depends=TIME, dimension="pressure")}
     example = "Pin: {type: pressure_source, nodes: [src, ground], P: p_in}"
 
     def pressure_across(self, f: Values, x: sp.Expr | None) -> sp.Expr:

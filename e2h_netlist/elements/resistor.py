@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .base import STATE, ElementKind, Field, Role, Values
+from .base import RESISTANCE, STATE, ElementKind, Field, Role, Values
 
 
 class Resistor(ElementKind):
@@ -15,7 +15,7 @@ class Resistor(ElementKind):
 
     type = "resistor"
     role = Role.RESISTIVE
-    fields = {"R": Field(depends=STATE, positive=True)}
+    fields = {"R": Field(depends=STATE, positive=True, dimension=RESISTANCE)}
     example = "Rd: {type: resistor, nodes: [p, ground], R: Rd}"
 
     def resistance(self, f: Values, forward: bool) -> sp.Expr:

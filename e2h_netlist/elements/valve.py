@@ -5,7 +5,7 @@ from collections.abc import Mapping
 
 import sympy as sp
 
-from .base import INFINITY, ElementKind, Field, FieldProblem, Role, Values
+from .base import INFINITY, RESISTANCE, ElementKind, Field, FieldProblem, Role, Values
 
 
 class Valve(ElementKind):
@@ -13,7 +13,8 @@ class Valve(ElementKind):
 
     type = "valve"
     role = Role.SWITCHING
-    fields = {"R": Field(positive=True), "R_closed": Field(required=False, positive=True)}
+    fields = {"R": Field(positive=True, dimension=RESISTANCE),
+              "R_closed": Field(required=False, positive=True, dimension=RESISTANCE)}
     example = "inlet_valve: {type: valve, nodes: [atrium, ventricle], R: R_in}"
 
     def value_problems(self, values: Mapping[str, float]) -> list[FieldProblem]:

@@ -6,8 +6,10 @@ not, holding every degenerate part as a located :class:`Issue` with a stable cod
 
 - ``dangling-node``: a node touched by one element only;
 - ``floating-part``: a part with no path to ground;
-- ``pressure-loop``: a loop of pressure-fixing elements (capacitors, chambers, sources);
-- ``flow-cut-set``: a cut set of flow-fixing elements (inductors, flow sources);
+- ``pressure-loop``: a loop of pressure-fixing elements (capacitors, chambers, sources) other
+  than one capacitor across pressure sources;
+- ``flow-cut-set``: a cut set of flow-fixing elements (inductors, flow sources) other than
+  one inductor in series with flow sources;
 - ``ideal-valves-in-series``: one-way elements in series through compliance-free nodes;
 - ``valve-only-node``: a compliance-free node joined only through one-way elements;
 - ``piecewise-cluster``: a switching element inside a linear system of several unknown
@@ -18,6 +20,15 @@ not, holding every degenerate part as a located :class:`Issue` with a stable cod
   implicit in its flow.
 
 Elements are told apart by their role (``elements.Role``), never by their kind's name.
+
+A storage element that sources alone fix is *driven* (``ElementKind.can_be_driven``): a
+capacitor whose two nodes are joined by pressure sources alone, an inductor that forms a
+cut set with flow sources alone. It holds no state: the sources give its pressure across
+(its flow), the time derivative of theirs its flow (its pressure across). A driven capacitor
+then acts as a flow-fixing element inside its sources' tree, a driven inductor as a
+pressure-fixing element of the forest (its flow follows from Kirchhoff's current law, which
+makes it the sources'). Loops of pressure sources alone and cut sets of flow sources alone,
+and those with more than one storage element in them, stay refused.
 
 Pressure-fixing elements form a forest; each tree is a *group* whose node pressures
 are one root pressure plus known offsets. The group holding ground is known; every
@@ -69,6 +80,10 @@ class Structure:
     clusters: list[list[str]]  # free group roots, in the order they must be solved
     group_nodes: dict[str, list[str]] = field(default_factory=dict)
     flow_laws: list[str] = field(default_factory=list)  # explicit flow-law elements, in order
+    # driven elements (no state): element -> [(source, sign)], its flow (a driven inductor)
+    # or its pressure across (a driven capacitor) being the sum of sign * the source's
+    driven: dict[str, list[tuple[str, int]]] = field(default_factory=dict)
+    roles: dict[str, Role] = field(default_factory=dict)  # how each element enters the laws
 
 
 @dataclass(frozen=True)
@@ -134,14 +149,19 @@ def analyse(net: Netlist) -> Verdict:
         return verdict()
 
     role = {name: el.kind.role for name, el in net.elements.items()}
-    states = [name for name, el in net.elements.items() if el.kind.state]
+    driven_capacitors = _across_sources(net, role)
+    driven_inductors = _in_series_with_sources(net, role)
+    for name in driven_inductors:
+        role[name] = Role.PRESSURE  # its pressure across is fixed: L times the sources' rate
+    states = [name for name, el in net.elements.items() if el.kind.state
+              and name not in driven_capacitors and name not in driven_inductors]
 
     # pressure-fixing elements must form a forest
     forest = nx.Graph()
     forest.add_nodes_from(graph.nodes)
     tree_of = _UnionFind()  # which tree of the forest a node is in, without a search each time
     for name, el in net.elements.items():
-        if role[name] is not Role.PRESSURE:
+        if role[name] is not Role.PRESSURE or name in driven_capacitors:
             continue
         a, b = el.nodes
         if not tree_of.union(a, b):
@@ -168,6 +188,14 @@ def analyse(net: Netlist) -> Verdict:
                cut[0])
     if issues:
         return verdict()
+    driven = dict(driven_inductors)
+    for name in driven_capacitors:  # the sources on the path of the forest between its nodes
+        a, b = net.elements[name].nodes
+        path = nx.shortest_path(forest, a, b)
+        driven[name] = [(forest.edges[u, v]["element"],
+                         1 if net.elements[forest.edges[u, v]["element"]].nodes[0] == u else -1)
+                        for u, v in zip(path, path[1:])]
+        role[name] = Role.FLOW  # its flow is fixed: C times the sources' rate
 
     # orient the forest: ground's tree from ground, the others from their first node
     parent, order, root = {}, [], {}
@@ -239,7 +267,58 @@ def analyse(net: Netlist) -> Verdict:
 
     clusters = _clusters(net, chains, root, free_roots, refuse)
     return verdict(Structure(net, graph, states, parent, order, root, net.ground, chains,
-                             clusters, group_nodes, flow_laws))
+                             clusters, group_nodes, flow_laws, driven, role))
+
+
+def _across_sources(net: Netlist, role: dict[str, Role]) -> set[str]:
+    """Capacitors (storage elements that can be driven) whose two nodes are joined by
+    pressure sources alone: their pressure across is the sources'."""
+    sources = _UnionFind()
+    for name, el in net.elements.items():
+        if role[name] is Role.PRESSURE and not el.kind.state:
+            sources.union(*el.nodes)  # a loop of sources alone is refused with the forest
+    return {name for name, el in net.elements.items()
+            if role[name] is Role.PRESSURE and el.kind.state and el.kind.can_be_driven
+            and sources.find(el.nodes[0]) == sources.find(el.nodes[1])}
+
+
+def _in_series_with_sources(net: Netlist,
+                            role: dict[str, Role]) -> dict[str, list[tuple[str, int]]]:
+    """Inductors that form a cut set with flow sources alone, each with its flow as the
+    signed sum of those sources' flows.
+
+    The parts joined by elements that do not fix a flow are contracted to one node each;
+    an inductor is in series with flow sources exactly when it is a bridge of the graph
+    of inductors on those parts: removing it splits them, and only flow sources cross
+    between the two sides. Kirchhoff's current law on one side gives its flow.
+    """
+    part = _UnionFind()
+    for name, el in net.elements.items():
+        part.find(el.nodes[0]), part.find(el.nodes[1])
+        if role[name] is not Role.FLOW:
+            part.union(*el.nodes)
+    inductors = nx.MultiGraph()
+    for name, el in net.elements.items():
+        if role[name] is Role.FLOW and el.kind.state and el.kind.can_be_driven:
+            a, b = (part.find(n) for n in el.nodes)
+            if a != b:
+                inductors.add_edge(a, b, key=name)
+    driven = {}
+    for u, v in nx.bridges(inductors):
+        (name,) = inductors[u][v]
+        rest = inductors.copy()
+        rest.remove_edge(u, v, key=name)
+        a, _ = (part.find(n) for n in net.elements[name].nodes)
+        side = nx.node_connected_component(rest, a)  # the side of its node a
+        sources = []
+        for other, el in net.elements.items():  # the flow out of that side is zero
+            if role[other] is Role.FLOW and not el.kind.state:
+                ina, inb = (part.find(n) in side for n in el.nodes)
+                if ina != inb:
+                    sources.append((other, -1 if ina else 1))
+        if sources:  # else an inductor cut set with no source: refused as one
+            driven[name] = sources
+    return driven
 
 
 class _UnionFind:

@@ -9,12 +9,15 @@ symbolic matrix of the whole circuit is ever formed, let alone inverted.
 The derivation starts only from a valid verdict of the analyser, and asks each element's
 kind for its law through its role (``elements.Role``): a switching element's two
 resistances make a chain's flow and its interior pressures piecewise, a flow law is
-evaluated once the pressures it needs are known.
+evaluated once the pressures it needs are known. A driven element (a capacitor across
+pressure sources, an inductor in series with flow sources: ``Structure.driven``) holds no
+state: its law is taken the other way round, from the time derivative of its sources'
+signals, differentiated symbolically through the signals' assignments.
 """
 from __future__ import annotations
 
 import heapq
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import sympy as sp
 
@@ -45,6 +48,8 @@ class Equations:
     volumes: dict[str, sp.Expr]
     tables: list[tuple[tuple, tuple, bool]]
     positive: list[tuple[str, str, sp.Expr]]  # (element, field, expression) to stay > 0
+    # elements that sources drive (no state): element -> [(source, sign)] (Structure.driven)
+    driven: dict[str, list[tuple[str, int]]] = field(default_factory=dict)
 
 
 class _Program:
@@ -87,6 +92,10 @@ class _Derivation:
         self.tables: list = []
         self.fields: dict[str, dict[str, sp.Expr]] = {}
         self.conductance: dict[int, tuple] = {}
+        self.fixed: dict[str, sp.Expr] = {}  # a driven element's flow or pressure across
+        self.driven_laws: dict[str, sp.Expr] = {}  # and the other quantity of its law
+        self.signal_rates: dict[sp.Symbol, sp.Expr] = {}
+        self.signal_definitions: dict[sp.Symbol, sp.Expr] = {}
 
     # --- expressions ---------------------------------------------------------------
     def sympy(self, expr: ex.Expression):
@@ -146,8 +155,7 @@ class _Derivation:
                 continue
             up, ename = s.parent[node]
             el = net.elements[ename]
-            across = el.kind.pressure_across(self.fields[ename], self.x.get(ename))
-            across = self.prog.assign(f"dP_{ename}", across)
+            across = self.prog.assign(f"dP_{ename}", self.pressure_across(ename))
             offset[node] = offset[up] + (across if node == el.nodes[0] else -across)
         self.offset = offset
 
@@ -157,9 +165,9 @@ class _Derivation:
         # flows that inductors and flow sources push into each group, in element order
         self.injected: dict[str, list[sp.Expr]] = {}
         for name, el in net.elements.items():
-            if el.kind.role is not Role.FLOW:
+            if s.roles[name] is not Role.FLOW:
                 continue
-            q = el.kind.flow(self.fields[name], self.x.get(name))
+            q = self.fixed_flow(name)
             ra, rb = s.root[el.nodes[0]], s.root[el.nodes[1]]
             if ra != rb:
                 self.injected.setdefault(ra, []).append(q)
@@ -218,9 +226,8 @@ class _Derivation:
                                             el.kind.flow_of_pressures(f, self.P[a] - self.P[b]))
         self.tree_flows()
         for name, el in net.elements.items():
-            if el.kind.role is Role.FLOW:
-                self.Q[name] = self.prog.assign(f"Q_{name}",
-                                                el.kind.flow(self.fields[name], self.x.get(name)))
+            if s.roles[name] is Role.FLOW:
+                self.Q[name] = self.prog.assign(f"Q_{name}", self.fixed_flow(name))
         rhs = []
         for name in s.states:
             el = net.elements[name]
@@ -229,7 +236,7 @@ class _Derivation:
                                           self.P[a] - self.P[b]))
         volumes = {}
         for name, el in net.elements.items():
-            v = el.kind.volume(self.fields[name], self.x.get(name))
+            v = el.kind.volume(self.fields[name], self.x.get(name, self.fixed.get(name)))
             if v is not None:
                 volumes[name] = v
 
@@ -251,7 +258,59 @@ class _Derivation:
             parameters=list(net.parameters), p=[self.par[n] for n in net.parameters], t=self.t,
             assignments=self.prog.assignments, rhs=rhs, jacobian=jac, initial=initial,
             pressures={n: self.P[n] for n in net.nodes}, flows={n: self.Q[n] for n in net.elements},
-            volumes=volumes, tables=self.tables, positive=positive)
+            volumes=volumes, tables=self.tables, positive=positive, driven=dict(s.driven))
+
+    # --- what pressure-fixing and flow-fixing elements fix ------------------------------
+    def pressure_across(self, name) -> sp.Expr:
+        """The pressure across an element of the forest (a driven inductor's: L dQ/dt)."""
+        if name in self.s.driven:
+            return self.driven_law(name)
+        el = self.net.elements[name]
+        return el.kind.pressure_across(self.fields[name], self.x.get(name))
+
+    def fixed_flow(self, name) -> sp.Expr:
+        """The flow of a flow-fixing element (a driven capacitor's: C d(dp)/dt)."""
+        if name in self.s.driven:
+            return self.driven_law(name)
+        el = self.net.elements[name]
+        return el.kind.flow(self.fields[name], self.x.get(name))
+
+    def driven_law(self, name) -> sp.Expr:
+        """A driven element's law the other way round: its sources fix its flow (pressure
+        across), the time derivative of that gives its pressure across (flow)."""
+        if name not in self.driven_laws:
+            total = ZERO
+            for source, sign in self.s.driven[name]:
+                kind, f = self.net.elements[source].kind, self.fields[source]
+                value = (kind.flow(f, None) if self.s.roles[source] is Role.FLOW
+                         else kind.pressure_across(f, None))
+                total += sign * value
+            self.fixed[name] = fixed = self.prog.assign(f"fixed_{name}", total)
+            rate = self.prog.assign(f"rate_{name}", self.time_derivative(total))
+            el = self.net.elements[name]
+            self.driven_laws[name] = el.kind.driven(self.fields[name], rate)
+        return self.driven_laws[name]
+
+    def time_derivative(self, expr) -> sp.Expr:
+        """d/dt of an expression of t, signals and parameters, by the chain rule through the
+        signals' assignments (a table's derivative is its slope, ``symbolic.TableSlope``)."""
+        expr = sp.sympify(expr)
+        total = sp.diff(expr, self.t)
+        if not self.signal_definitions:  # the signals' assignments, made before any law
+            signals = set(self.sig.values())
+            self.signal_definitions = {s: e for s, e in self.prog.assignments if s in signals}
+        for sym in sorted(expr.free_symbols & self.signal_definitions.keys(),
+                          key=lambda x: x.name):
+            partial = sp.diff(expr, sym)
+            if partial != 0:
+                total += partial * self.signal_rate(sym)
+        return total
+
+    def signal_rate(self, sym: sp.Symbol) -> sp.Expr:
+        if sym not in self.signal_rates:
+            self.signal_rates[sym] = self.prog.assign(
+                f"d{sym.name}", self.time_derivative(self.signal_definitions[sym]))
+        return self.signal_rates[sym]
 
     def chain_nodes(self, chain):
         """The nodes whose pressures a chain's flow needs: its ends and those its R reads."""
@@ -451,8 +510,8 @@ class _Derivation:
             outflow[chain.a].append(q)
             outflow[chain.b].append(-q)
         for name, el in net.elements.items():
-            if el.kind.role is Role.FLOW:
-                q = el.kind.flow(self.fields[name], self.x.get(name))
+            if s.roles[name] is Role.FLOW:
+                q = self.fixed_flow(name)
                 outflow[el.nodes[0]].append(q)
                 outflow[el.nodes[1]].append(-q)
         for name in s.flow_laws:

@@ -85,13 +85,16 @@ def floored_mod(a: sp.Basic, b: sp.Basic) -> FlooredMod:
 class Table(sp.Function):
     """Linear interpolation in the table with index ``args[0]`` at ``args[1]``.
 
-    Only time enters tables (signals do not depend on pressures), so no derivative is needed.
+    Its derivative is its slope (:class:`TableSlope`): only time enters tables (signals do
+    not depend on pressures), so it is needed only for the rate of a source's signal.
     """
 
     nargs = 2
 
     def fdiff(self, argindex=1):
-        raise NotImplementedError("tables depend on time only")
+        if argindex != 2:
+            raise ValueError("a table's index is not a variable")
+        return TableSlope(*self.args)
 
     def _pythoncode(self, printer):
         return f"table_{int(self.args[0])}({printer._print(self.args[1])})"
@@ -100,6 +103,28 @@ class Table(sp.Function):
 
     def _ccode(self, printer):
         return f"e2h_table_{int(self.args[0])}({printer._print(self.args[1])})"
+
+
+class TableSlope(sp.Function):
+    """The slope of the table with index ``args[0]`` at ``args[1]``: piecewise constant.
+
+    At a knot it is the slope of the segment being entered (that to the right of the knot,
+    as time runs forward); before the first and from the last knot of a table that holds its
+    end values, zero. Its own derivative is zero between the knots.
+    """
+
+    nargs = 2
+
+    def fdiff(self, argindex=1):
+        return sp.Integer(0)
+
+    def _pythoncode(self, printer):
+        return f"table_slope_{int(self.args[0])}({printer._print(self.args[1])})"
+
+    _numpycode = _pythoncode
+
+    def _ccode(self, printer):
+        return f"e2h_table_slope_{int(self.args[0])}({printer._print(self.args[1])})"
 
 
 def depends_on(expr: sp.Basic, symbols: set) -> bool:

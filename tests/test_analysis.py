@@ -37,14 +37,16 @@ BAD = {
         name: l
         elements:
           S: {type: pressure_source, nodes: [a, ground], P: 1}
-          C1: {type: capacitor, nodes: [a, ground], C: 1}
+          C1: {type: capacitor, nodes: [a, m], C: 1}
+          C2: {type: capacitor, nodes: [m, ground], C: 1}
           R1: {type: resistor, nodes: [a, ground], R: 1}
-        """, "C1"),
+        """, "C2"),
     "flow-cut-set": ("""
         name: c
         elements:
           F: {type: flow_source, nodes: [ground, a], Q: 1}
           L1: {type: inductor, nodes: [a, ground], L: 1}
+          L2: {type: inductor, nodes: [a, ground], L: 1}
         """, "F"),
     "ideal-valves-in-series": ("""
         name: v
@@ -195,11 +197,11 @@ def test_independent_problems_are_all_in_one_verdict():
         name: two
         elements:
           S: {type: pressure_source, nodes: [a, ground], P: 1}
-          C1: {type: capacitor, nodes: [a, ground], C: 1}
+          S2: {type: pressure_source, nodes: [a, ground], P: 1}
           R1: {type: resistor, nodes: [a, ground], R: 1}
           F: {type: flow_source, nodes: [ground, b], Q: 1}
-          L1: {type: inductor, nodes: [b, ground], L: 1}
+          F2: {type: flow_source, nodes: [b, ground], Q: 1}
         """)
     verdict = analysis.analyse(net)
     assert sorted(verdict.codes) == ["flow-cut-set", "pressure-loop"]
-    assert {i.element for i in verdict.issues} == {"C1", "F"}
+    assert {i.element for i in verdict.issues} == {"S2", "F"}

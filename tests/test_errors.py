@@ -232,7 +232,7 @@ def check_command_output(case, code, stdout, stderr, work):
 
 
 # the installed command itself, as a user runs it: one file of each stage
-COMMAND_CASES = ["yaml_python_tag", "hostile_import", "several_problems", "capacitor_loop",
+COMMAND_CASES = ["yaml_python_tag", "hostile_import", "several_problems", "pressure_source_loop",
                  "run_chamber_empties", "run_override_negative"]
 
 

@@ -20,7 +20,18 @@ from collections.abc import Sequence
 import sympy as sp
 
 from ..functions import printer_functions
+from ..symbolic import TableSlope
 from .program import Program
+
+
+def table_slopes(prog: Program) -> list[int]:
+    """The tables whose slope the program uses (the rate of a driven element's sources):
+    only those get a slope function, so that other programs print as they always did."""
+    used: set[int] = set()
+    for expr in [*prog.rhs, *prog.jac_values, *prog.outputs, *prog.initial,
+                 *(e for _, e in prog.constants)]:
+        used.update(int(s.args[0]) for s in sp.sympify(expr).atoms(TableSlope))
+    return sorted(used)
 
 
 def input_names(prog: Program) -> dict[sp.Symbol, str]:

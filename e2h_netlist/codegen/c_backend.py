@@ -20,9 +20,10 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter, get_math_macros
 
 from ..version import __version__
-from .base import CodeGenerator, NamedSymbolPrinter, inlined_constants, is_boolean
+from .base import (CodeGenerator, NamedSymbolPrinter, inlined_constants, is_boolean,
+                   table_slopes)
 from .c_templates import (C_FILE_COMMENT, C_HEADER, C_HEADER_DEFAULTS, C_PRELUDE, C_TABLE,
-                          C_TABLE_PERIODIC, c_number_list, c_string_list)
+                          C_TABLE_PERIODIC, C_TABLE_SLOPE, c_number_list, c_string_list)
 from .program import Program
 
 
@@ -89,12 +90,19 @@ class CGenerator(CodeGenerator):
 
     def tables(self) -> list[str]:
         out = []
+        slopes = table_slopes(self.prog)
         for k, (ts, vs, periodic) in enumerate(self.prog.eq.tables):
             last = len(ts) - 1
             out.append(C_TABLE.format(
                 index=k, n=len(ts), last=last, ts=c_number_list(ts), vs=c_number_list(vs),
                 ends="repeated with period t[-1] - t[0]" if periodic else "end values held",
                 periodic=C_TABLE_PERIODIC.format(last=last) if periodic else ""))
+            if k in slopes:
+                out.append(C_TABLE_SLOPE.format(
+                    index=k, n=len(ts), last=last, ts=c_number_list(ts), vs=c_number_list(vs),
+                    ends="repeated with period t[-1] - t[0]" if periodic else "zero where the "
+                    "end values are held",
+                    periodic=C_TABLE_PERIODIC.format(last=last) if periodic else ""))
         return out
 
     def comment(self) -> str:

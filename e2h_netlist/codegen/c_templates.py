@@ -57,6 +57,24 @@ static double e2h_table_{index}(double x)
 }}
 """
 
+C_TABLE_SLOPE = """\
+/* The slope of signal table {index}: that of the segment being entered at a knot, {ends}. */
+static double e2h_table_slope_{index}(double x)
+{{
+    static const double ts[{n}] = {ts};
+    static const double vs[{n}] = {vs};
+    int lo = 0, hi = {n};
+{periodic}\
+    while (lo < hi) {{  /* the first ts[lo] > x */
+        int mid = (lo + hi) / 2;
+        if (x < ts[mid]) hi = mid; else lo = mid + 1;
+    }}
+    lo -= 1;
+    if (lo < 0 || lo >= {last}) return 0.0;
+    return (vs[lo + 1] - vs[lo]) / (ts[lo + 1] - ts[lo]);
+}}
+"""
+
 C_TABLE_PERIODIC = "    x = ts[0] + e2h_fmod_floor(x - ts[0], ts[{last}] - ts[0]);\n"
 
 C_HEADER = """\

@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike
 import sympy as sp
 from sympy.logic.boolalg import ITE
 
-from .base import inlined_constants
+from .base import inlined_constants, table_slopes
 from .program import Program
 
 
@@ -51,6 +51,38 @@ def table_function(ts: Sequence[float], vs: Sequence[float], periodic: bool,
     return table
 
 
+def slope_function(ts: Sequence[float], vs: Sequence[float], periodic: bool,
+                   vectorised: bool) -> Callable:
+    """A table's slope (symbolic.TableSlope): that of the segment being entered at a knot,
+    zero where the end values are held."""
+    ts = np.asarray(ts, dtype=float)
+    vs = np.asarray(vs, dtype=float)
+    t0, span = ts[0], ts[-1] - ts[0]
+    tl, vl = ts.tolist(), vs.tolist()
+    slopes = [(vl[i + 1] - vl[i]) / (tl[i + 1] - tl[i]) for i in range(len(tl) - 1)]
+
+    if vectorised:
+        held = np.array([0.0, *slopes, 0.0])
+
+        def slope(x):
+            x = np.asarray(x, dtype=float)
+            if periodic:
+                x = t0 + np.mod(x - t0, span)
+            return held[np.searchsorted(ts, x, side="right")]
+        return slope
+
+    import bisect
+
+    def slope(x):
+        if periodic:
+            x = t0 + (x - t0) % span
+        if x != x:
+            return x
+        i = bisect.bisect_right(tl, x) - 1
+        return slopes[i] if 0 <= i < len(slopes) else 0.0
+    return slope
+
+
 def _plain_conditions(expr):
     """Rewrite ITE conditions (sympy makes them of a comparison with a Piecewise, as in
     ``max(P(a), 1, 2)``) into and/or: numpy's printer turns ITE(a, b, False) into a
@@ -69,6 +101,9 @@ class NumpyFunctions:
                          for i, tab in enumerate(eq.tables)}
         vector_tables = {f"table_{i}": table_function(*tab, vectorised=True)
                          for i, tab in enumerate(eq.tables)}
+        for i in table_slopes(prog):
+            scalar_tables[f"table_slope_{i}"] = slope_function(*eq.tables[i], vectorised=False)
+            vector_tables[f"table_slope_{i}"] = slope_function(*eq.tables[i], vectorised=True)
         scalar = [scalar_tables, "math"]
         vector = [vector_tables, "numpy"]
         # constants may use earlier constants: inlined in order

@@ -96,3 +96,19 @@ def simulate(t_end, params=None, t0=0.0, y0=None, t_eval=None, rtol=1e-8, atol=1
         raise RuntimeError(f"{NAME}: the solver failed: {sol.message}")
     return Result(sol.t, sol.y, c)
 '''
+
+SLOPE = '''\
+
+
+def _slope(x, ts, vs, periodic):
+    """A table's slope: that of the segment being entered at a knot; zero where the end
+    values are held."""
+    if periodic:
+        x = ts[0] + (x - ts[0]) % (ts[-1] - ts[0])
+    i = bisect.bisect_right(ts, x) - 1
+    if i < 0 or i >= len(ts) - 1:
+        return 0.0
+    return (vs[i + 1] - vs[i]) / (ts[i + 1] - ts[i])
+'''
+
+TABLE_SLOPE = "\n\ndef table_slope_{k}(x):\n    return _slope(x, *_TABLE_{k})\n"

@@ -16,7 +16,7 @@ from sympy.printing.str import StrPrinter
 
 from ..version import __version__
 from ..netlist import Netlist
-from ..symbolic import FlooredMod, Table
+from ..symbolic import FlooredMod, Table, TableSlope
 from .program import Program
 
 STATE_NOTATION = {"pressure": "Δp[{}]", "flow": "Q[{}]", "volume": "V[{}]"}
@@ -93,6 +93,8 @@ class ReadablePrinter(StrPrinter):
             return f"({a} % {b})"
         if isinstance(expr, Table):
             return f"table_{int(expr.args[0])}({self._print(expr.args[1])})"
+        if isinstance(expr, TableSlope):  # at a knot, the slope of the segment entered
+            return f"table_slope_{int(expr.args[0])}({self._print(expr.args[1])})"
         return super()._print_Function(expr)
 
 
@@ -131,6 +133,13 @@ def equations_sheet(net: Netlist, prog: Program) -> str:
         out.append(f"| {i} | `{names[eq.x[i]]}` | {state} | {el.type} | "
                    f"{el.nodes[0]} → {el.nodes[1]} | {STATE_MEANING[kind]} | "
                    f"`{_cell(pr.doprint(x0))}` |")
+    if eq.driven:
+        out += ["", "Driven by sources, these hold no state: the sources fix a capacitor's "
+                "pressure across (an inductor's flow), the time derivative of their signals its "
+                "flow (its pressure across).", "", "| element | type | fixed by |", "|---|---|---|"]
+        for name, sources in eq.driven.items():
+            by = " ".join(f"{'+' if sign > 0 else '−'} {src}" for src, sign in sources)
+            out.append(f"| {name} | {net.elements[name].type} | {by.lstrip('+ ')} |")
     out += ["", "## State equations", "", "```text"]
     for x, rhs in zip(eq.x, eq.rhs):
         out.append(f"d {names[x]}/dt = {pr.doprint(rhs)}")

@@ -16,9 +16,10 @@ from sympy.printing.pycode import PythonCodePrinter
 from ..version import __version__
 from .. import expressions as ex
 from ..netlist import Netlist, parameter_order
-from .base import CodeGenerator, NamedSymbolPrinter, inlined_constants, parameter_names
+from .base import (CodeGenerator, NamedSymbolPrinter, inlined_constants, parameter_names,
+                   table_slopes)
 from .program import Program
-from .python_templates import INTERP, MODULE_HEAD, TABLE, TAIL
+from .python_templates import INTERP, MODULE_HEAD, SLOPE, TABLE, TABLE_SLOPE, TAIL
 
 
 class PythonPrinter(NamedSymbolPrinter, PythonCodePrinter):
@@ -121,6 +122,10 @@ class PythonGenerator(CodeGenerator):
         for k, (ts, vs, periodic) in enumerate(eq.tables):
             data = f"{[float(v) for v in ts]!r}, {[float(v) for v in vs]!r}, {bool(periodic)!r}"
             out.append(TABLE.format(k=k, data=data))
+        slopes = table_slopes(prog)
+        if slopes:
+            out.append(SLOPE)
+        out += [TABLE_SLOPE.format(k=k) for k in slopes]
         out += ["\n\n" + self.parameters_function(defaults), "\n\n" + self.period_function(),
                 "\n\n" + self.constants_function(),
                 "\n\n" + self.list_function("initial(c)", "The initial state.", prog.initial,

@@ -115,6 +115,9 @@ class ElementKind(ABC):
     state: ClassVar[StateKind | None] = None
     fields: ClassVar[dict[str, Field]] = {}
     initial_field: ClassVar[str | None] = None  # the field holding the initial state
+    # whether sources alone may fix its state (a capacitor across pressure sources, an
+    # inductor in series with flow sources): it then holds none (:meth:`driven`)
+    can_be_driven: ClassVar[bool] = False
     bounds: ClassVar[tuple[Bound, ...]] = ()
     example: ClassVar[str] = ""  # one netlist line, for documentation
 
@@ -155,6 +158,12 @@ class ElementKind(ABC):
     def derivative(self, f: Values, x: sp.Expr, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
         """d(state)/dt from the element's flow and the pressure across it."""
         raise NotImplementedError(f"a {self.type} has no state")
+
+    def driven(self, f: Values, rate: sp.Expr) -> sp.Expr:
+        """Where sources fix what its state would be (``can_be_driven``): the other quantity
+        of its law from that one's time derivative ``rate`` (a capacitor's flow from the
+        rate of its pressure across, an inductor's pressure across from its flow's)."""
+        raise NotImplementedError(f"a {self.type} cannot be driven by sources")
 
     def volume(self, f: Values, x: sp.Expr | None) -> sp.Expr | None:
         """The volume the element holds, for those that hold one."""

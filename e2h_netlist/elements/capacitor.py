@@ -15,6 +15,7 @@ class Capacitor(ElementKind):
     fields = {"C": Field(positive=True, dimension="volume/pressure"),
               "p0": Field(required=False, default=0.0, dimension="pressure")}
     initial_field = "p0"
+    can_be_driven = True
     example = "Cw: {type: capacitor, nodes: [p, ground], C: C, p0: 80}"
 
     def pressure_across(self, f: Values, x: sp.Expr | None) -> sp.Expr:
@@ -22,6 +23,9 @@ class Capacitor(ElementKind):
 
     def derivative(self, f: Values, x: sp.Expr, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
         return flow / f["C"]
+
+    def driven(self, f: Values, rate: sp.Expr) -> sp.Expr:
+        return f["C"] * rate
 
     def volume(self, f: Values, x: sp.Expr | None) -> sp.Expr:
         return f["C"] * x

@@ -15,6 +15,7 @@ class Inductor(ElementKind):
     fields = {"L": Field(positive=True, dimension="pressure*time**2/volume"),
               "q0": Field(required=False, default=0.0, dimension="volume/time")}
     initial_field = "q0"
+    can_be_driven = True
     example = "Lp: {type: inductor, nodes: [p, q], L: L, q0: 0}"
 
     def flow(self, f: Values, x: sp.Expr | None) -> sp.Expr:
@@ -22,3 +23,6 @@ class Inductor(ElementKind):
 
     def derivative(self, f: Values, x: sp.Expr, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
         return across / f["L"]
+
+    def driven(self, f: Values, rate: sp.Expr) -> sp.Expr:
+        return f["L"] * rate

@@ -85,6 +85,10 @@ class Structure:
     driven: dict[str, list[tuple[str, int]]] = field(default_factory=dict)
     roles: dict[str, Role] = field(default_factory=dict)  # how each element enters the laws
 
+    def __post_init__(self) -> None:
+        if not self.roles:  # every element as its kind says (nothing driven)
+            self.roles = {n: el.kind.role for n, el in self.netlist.elements.items()}
+
 
 @dataclass(frozen=True)
 class Verdict:

@@ -31,6 +31,9 @@ class Model:
         self.program = program
         self.functions = functions
         self.backend = functions.backend
+        # the capacitors, inductors and chambers that hold a state; an element driven by
+        # sources (a capacitor across pressure sources, an inductor in series with flow
+        # sources) holds none
         self.states = list(equations.states)
         self.parameters = netlist.resolve_parameters()
         self.resolve()  # the defaults must make a usable circuit: refused here, not at a run

@@ -621,8 +621,9 @@ class _Builder:
             p = parameters[name]
             if not p.expr.names <= parameters.keys():
                 continue  # uses a broken parameter: reported
-            if p.unit is None:
-                dims[name] = dimension(p.expr, "parameter", name, p.line)
+            if p.unit is None:  # a number: taken as it is, of no known dimension
+                got = dimension(p.expr, "parameter", name, p.line)
+                dims[name] = None if got is units.NUMBER else got
                 continue
             try:
                 declared = units.unit_dimension(p.unit)
@@ -645,7 +646,11 @@ class _Builder:
             except ex.ExpressionError:
                 continue  # reported with the default values
             converted, _ = system.convert(value, p.unit)
-            p.expr = ex.parse(converted)
+            try:
+                p.expr = ex.parse(converted)
+            except ex.ExpressionError:
+                self.add("bad-unit", f"{value!r} {p.unit} is {converted!r} in the netlist's "
+                         "units: not a finite number", p.unit_line, "parameter", name)
 
         for name in signals:  # in dependency order: a signal's dimension is that of its value
             self.signal_dimension(name, signals, dims, dimension)

@@ -7,6 +7,7 @@ the netlists "converted by hand" are plain netlists without any unit.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 import subprocess
 import sys
 
@@ -14,11 +15,12 @@ import numpy as np
 import pytest
 
 import e2h_netlist as e2h
+from e2h_netlist import analysis, equations, units
 from e2h_netlist import expressions as ex
-from e2h_netlist import units
 from e2h_netlist.elements import ELEMENT_KINDS
 
 MMHG = 1333.22387415  # dyn/cm^2 in one mmHg, by the definition of the mmHg
+ROOT = Path(__file__).resolve().parents[1]
 
 # A heart chamber filling through an inductor and a resistor, ejecting through a valve into
 # a windkessel driven by a sinusoidal inflow: every kind of field with a dimension.
@@ -377,3 +379,16 @@ elements:
     net = e2h.load(text)
     assert net.units == units.CONVENTION
     assert math.isclose(net.resolve_parameters()["Rd"], 1.0, rel_tol=1e-15)
+
+
+@pytest.mark.parametrize("circuit", ["windkessel3", "closed_loop_heart", "rc_ladder"])
+def test_declaring_the_convention_changes_no_equation(circuit):
+    """A shipped circuit with `units:` declared passes every dimension check and derives the
+    very same equations as without."""
+    text = (ROOT / "circuits" / f"{circuit}.yaml").read_text()
+    plain = e2h.load(text)
+    with_units = e2h.load("units: {pressure: mmHg, volume: ml, time: s}\n" + text)
+    assert with_units.units == units.CONVENTION and plain.units is None
+    a = equations.derive(analysis.analyse(plain))
+    b = equations.derive(analysis.analyse(with_units))
+    assert a.assignments == b.assignments and a.rhs == b.rhs and a.jacobian == b.jacobian

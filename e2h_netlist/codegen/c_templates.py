@@ -38,42 +38,41 @@ static inline double e2h_fmod_floor(double a, double b)
 }}
 """
 
-C_TABLE = """\
-/* Signal table {index}: linear interpolation, {ends}. */
-static double e2h_table_{index}(double x)
+# the part of a table's function that finds the segment [ts[lo], ts[lo + 1]) holding x
+_C_TABLE_DATA = """\
 {{
     static const double ts[{n}] = {ts};
     static const double vs[{n}] = {vs};
     int lo = 0, hi = {n};
 {periodic}\
-    if (x <= ts[0]) return vs[0];
-    if (x >= ts[{last}]) return vs[{last}];
+"""
+_C_TABLE_SEARCH = """\
     while (lo < hi) {{  /* the first ts[lo] > x */
         int mid = (lo + hi) / 2;
         if (x < ts[mid]) hi = mid; else lo = mid + 1;
     }}
     lo -= 1;
-    return vs[lo] + (x - ts[lo]) / (ts[lo + 1] - ts[lo]) * (vs[lo + 1] - vs[lo]);
-}}
 """
 
-C_TABLE_SLOPE = """\
+C_TABLE = ("""\
+/* Signal table {index}: linear interpolation, {ends}. */
+static double e2h_table_{index}(double x)
+""" + _C_TABLE_DATA + """\
+    if (x <= ts[0]) return vs[0];
+    if (x >= ts[{last}]) return vs[{last}];
+""" + _C_TABLE_SEARCH + """\
+    return vs[lo] + (x - ts[lo]) / (ts[lo + 1] - ts[lo]) * (vs[lo + 1] - vs[lo]);
+}}
+""")
+
+C_TABLE_SLOPE = ("""\
 /* The slope of signal table {index}: that of the segment being entered at a knot, {ends}. */
 static double e2h_table_slope_{index}(double x)
-{{
-    static const double ts[{n}] = {ts};
-    static const double vs[{n}] = {vs};
-    int lo = 0, hi = {n};
-{periodic}\
-    while (lo < hi) {{  /* the first ts[lo] > x */
-        int mid = (lo + hi) / 2;
-        if (x < ts[mid]) hi = mid; else lo = mid + 1;
-    }}
-    lo -= 1;
+""" + _C_TABLE_DATA + _C_TABLE_SEARCH + """\
     if (lo < 0 || lo >= {last}) return 0.0;
     return (vs[lo + 1] - vs[lo]) / (ts[lo + 1] - ts[lo]);
 }}
-"""
+""")
 
 C_TABLE_PERIODIC = "    x = ts[0] + e2h_fmod_floor(x - ts[0], ts[{last}] - ts[0]);\n"
 

@@ -14,13 +14,22 @@ class Issue:
     subject: str | None = None  # e.g. "element 'Rp'", "parameter 'Tc'", "signal 'q_in'"
     element: str | None = None  # the element, parameter or signal name at fault
     field: str | None = None  # the field of that element, when there is one
+    code: str | None = None  # stable, e.g. "pressure-loop"; None for a misused call, not a netlist
+
+    def __post_init__(self) -> None:
+        # a line read from a part file (subcircuits.SourceLine) knows its own file
+        origin = getattr(self.line, "file", None)
+        if origin is not None:
+            object.__setattr__(self, "file", origin)
 
     def __str__(self) -> str:
         where = self.file or ("<netlist>" if self.line is not None else "")
         if self.line is not None:
-            where += f":{self.line}"
+            where += f":{int(self.line)}"
         subject = f"{self.subject}: " if self.subject else ""
-        return f"{where + ': ' if where else ''}{subject}{self.message}"
+        via = getattr(self.line, "via", "")  # the instance path that reached a part
+        return f"{where + ': ' if where else ''}{subject}{self.message}" + \
+            (f" (in {via})" if via else "")
 
 
 class NetlistError(Exception):

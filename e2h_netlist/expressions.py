@@ -29,6 +29,8 @@ FUNCTIONS = {  # name: (min args, max args)
 CONSTANTS = {"pi": math.pi, "e": math.e}
 RESERVED = {"t", *CONSTANTS, *FUNCTIONS}
 NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+# a name inside a subcircuit instance: the instance path and the local name, joined by dots
+QUALIFIED_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*(?:\.[A-Za-z][A-Za-z0-9_]*)*\Z")
 
 
 class ExpressionError(ValueError):
@@ -61,7 +63,8 @@ class Expression:
 
 
 _TOKEN_RE = re.compile(
-    r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_][A-Za-z0-9_]*)"
+    r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)"
+    r"|(?P<name>[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z][A-Za-z0-9_]*)*)"
     r"|(?P<op>\*\*|<=|>=|==|!=|[-+*/%()<>,]))"
 )
 
@@ -71,6 +74,12 @@ _NOT_IN_LANGUAGE = {  # characters that mean a construct the language does not h
     "'": "strings", '"': "strings", ":": "lambdas or slices", "{": "sets or mappings",
     "}": "sets or mappings", "=": "assignment (compare with ==)", ";": "statements",
 }
+
+
+def tokenize(text: str) -> list[tuple[str, str, int]]:
+    """The tokens of an expression as (kind, text, 1-based column); kind is "num", "name",
+    "op" or "end". For tools that rewrite names (subcircuit flattening) without parsing."""
+    return _tokenize(text)
 
 
 def _tokenize(text: str):

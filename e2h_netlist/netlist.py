@@ -14,6 +14,7 @@ from . import expressions as ex
 from .elements import KINDS, PARAMETERS, STATE, TIME
 from .elements.base import DEPENDS_WORDS
 from .errors import Issue, IssueCollector, NetlistError
+from .subcircuits import flatten
 from .yamlsource import Located, read
 
 TOP_LEVEL = ("name", "description", "ground", "period", "parameters", "signals", "elements",
@@ -253,7 +254,7 @@ def load(source, *, file: str | None = None) -> Netlist:
     else:
         raise NetlistError(Issue(f"expected a path or YAML text, got {type(source).__name__}"))
     issues = IssueCollector(file)
-    root = read(text, file, issues.issues)
+    root = flatten(read(text, file, issues.issues), file, issues.issues)
     return _Builder(root, file, issues).build()
 
 
@@ -269,7 +270,9 @@ class _Builder:
 
     # --- small helpers ---------------------------------------------------------------
     def check_name(self, name, line, what, kind=None, owner=None):
-        if not isinstance(name, str) or not ex.NAME_RE.match(name):
+        # names inside subcircuit instances are dotted paths (left.Rd); a netlist's is not
+        pattern = ex.NAME_RE if what in ("netlist name", "variant name") else ex.QUALIFIED_RE
+        if not isinstance(name, str) or not pattern.match(name):
             self.add(f"{what} {shown(name)} is not a valid name (letters, digits and _, "
                      "starting with a letter)", line, kind, owner)
             return False

@@ -10,6 +10,13 @@
 # Units: pressure mmHg, volume ml, flow ml/s, time s, R mmHg*s/ml, C ml/mmHg, L mmHg*s^2/ml,
 # E mmHg/ml. States: 15 capacitors + 2 chambers + 6 inductors = 23, as in the paper.
 #
+# Composition (docs/subcircuits.md): the heart, the systemic and pulmonary circulation, the
+# aorta-to-eye branch and the eye are parts in lib/, instantiated with prefix "" so that the
+# element, node and parameter names stay those of MODEL.md (R_cra1a, P[aorta], IOP). The
+# parameter table below is the model's, in the order the generated code numbers them; a part's
+# parameter that this table defines is this table's (the parts carry the same values as their
+# defaults, so that they stand alone, e.g. in eye2heart_bilateral.yaml).
+#
 # Numbers are written with a decimal point and a signed exponent (2.68e+4, not 2.68e4) so that
 # YAML 1.1 loaders such as PyYAML read them as floats rather than strings.
 
@@ -117,91 +124,18 @@ parameters:
   Kp_crv: 0.358774              # mmHg; CRV tube-law stiffness, Kp_crv,1a = Kp_crv,1b (Table 2, Guidoboni 2014)
   Kl_crv: 1.48425e+3            # [-]; CRV tube-law parameter, Kl_crv,1a = Kl_crv,1b (Table 2, Guidoboni 2014)
 
-signals:
-  # Ventricular activation shared by LV and RV, systole starting at t = 0 of each beat (MODEL.md 1):
-  # tm = t mod Tc; phi = 0.5*(1 - cos(2*pi*tm/Ts)) for tm < Ts, else 0.
-  phi: "where(t % Tc < Ts, 0.5*(1 - cos(2*pi*(t % Tc)/Ts)), 0)"
+
+include: [lib/heart.yaml, lib/circulation.yaml, lib/ophthalmic.yaml, lib/eye.yaml]
 
 elements:
-  # ================================================================ heart (MODEL.md 1-2)
-  # Chambers: P = E*(V - V0) + U with V0 = 0. V(0) from MODEL.md 4 (unrounded Avanzolini values;
-  # Table 1 prints 112 and 105).
-  LV: {type: chamber, nodes: [lv, ground], E: "E_LD + E_LS*E_LS_factor*phi", U: "U_L0*phi", V0: 0, v0: 112.76}
-  RV: {type: chamber, nodes: [rv, ground], E: "E_RD + E_RS*phi", U: "U_R0*phi", V0: 0, v0: 105.52}
-  # Ideal valves (R_closed = infinity by default).
-  mitral_valve:    {type: valve, nodes: [pv, lv], R: R_pv}
-  R_LV:            {type: resistor, nodes: [lv, lv_out], R: R_LV}
-  aortic_valve:    {type: valve, nodes: [lv_out, aorta], R: R_aorta1}
-  tricuspid_valve: {type: valve, nodes: [vc, rv], R: R_vc}
-  R_RV:            {type: resistor, nodes: [rv, rv_out], R: R_RV}
-  pulmonary_valve: {type: valve, nodes: [rv_out, pa], R: R_pa}
-
-  # ================================================================ systemic circulation
-  C_aorta:  {type: capacitor, nodes: [aorta, ground], C: C_aorta, p0: 90.1}   # P_aorta(0), Table 1
-  R_aorta2: {type: resistor, nodes: [aorta, aorta_L], R: R_aorta2}
-  L_aorta:  {type: inductor, nodes: [aorta_L, body], L: L_aorta, q0: 8.89}    # Q_aorta(0), Table 1
-  C_body:   {type: capacitor, nodes: [body, ground], C: C_body, p0: 70.5}     # P_body(0), Table 1
-  R_body:   {type: resistor, nodes: [body, body_L], R: R_body}
-  L_body:   {type: inductor, nodes: [body_L, vc], L: L_body, q0: 67.3}        # Q_body(0), Table 1
-  C_vc:     {type: capacitor, nodes: [vc, ground], C: C_vc, p0: 3.32}         # P_VC(0), Table 1
-
-  # ================================================================ pulmonary circulation
-  C_pa:     {type: capacitor, nodes: [pa, ground], C: C_pa, p0: 13.4}         # P_PA(0), Table 1
-  R_lungs1: {type: resistor, nodes: [pa, lungs_L], R: R_lungs1}
-  L_lungs:  {type: inductor, nodes: [lungs_L, lungs], L: L_lungs, q0: 0.78}   # Q_lungs(0), Table 1
-  C_lungs:  {type: capacitor, nodes: [lungs, ground], C: C_lungs, p0: 13.3}   # P_lungs(0), Table 1
-  R_lungs2: {type: resistor, nodes: [lungs, pv_L], R: R_lungs2}
-  L_pv:     {type: inductor, nodes: [pv_L, pv], L: L_pv, q0: 23.8}            # Q_PV(0), Table 1
-  C_pv:     {type: capacitor, nodes: [pv, ground], C: C_pv, p0: 11.2}         # P_PV(0), Table 1
-
-  # ================================================================ eye coupling (aorta -> eye -> vena cava)
-  R_a2e1:   {type: resistor, nodes: [aorta, a2e_L], R: R_a2e1}
-  L_a2e:    {type: inductor, nodes: [a2e_L, a2e1], L: L_a2e, q0: 0.15}        # Q_aorta2eye(0), Table 1
-  C_a2e:    {type: capacitor, nodes: [a2e1, ground], C: C_a2e, p0: 80.25}     # P_aorta2eye,1(0), Table 1
-  R_a2e2:   {type: resistor, nodes: [a2e1, a2e2], R: R_a2e2}                  # a2e2: no compliance
-  # non-retinal eye branch
-  R_eye1:   {type: resistor, nodes: [a2e2, eye], R: R_eye1}
-  C_eye:    {type: capacitor, nodes: [eye, ground], C: C_eye, p0: 65.5}       # P_eye(0), Table 1
-  R_eye2:   {type: resistor, nodes: [eye, e2v1], R: R_eye2}                   # e2v1: no compliance
-  # return to the vena cava
-  R_e2v1:   {type: resistor, nodes: [e2v1, e2v2], R: R_e2v1}
-  C_e2v:    {type: capacitor, nodes: [e2v2, ground], C: C_e2v, p0: 4.52}      # P_eye2vc,2(0), Table 1
-  R_e2v2:   {type: resistor, nodes: [e2v2, e2v_L], R: R_e2v2}
-  L_e2v:    {type: inductor, nodes: [e2v_L, vc], L: L_e2v, q0: 0.15}          # Q_eye2vc(0), Table 1
-
-  # ================================================================ retina (Guidoboni 2014; MODEL.md 2-3)
-  # External pressures: intraocular segments see IOP, retrobulbar ones RLTp.
-  IOP:  {type: pressure_source, nodes: [iop, ground], P: IOP}
-  RLTp: {type: pressure_source, nodes: [rltp, ground], P: RLTp}
-  # CRA inlet
-  R_crain1: {type: resistor, nodes: [a2e2, crain], R: R_crain1}
-  C_crain:  {type: capacitor, nodes: [crain, ground], C: C_crain, p0: 70.2}   # P_CRAin(0), Table 1
-  R_crain2: {type: resistor, nodes: [crain, cra1a_in], R: R_crain2}
-  R_cra1a:  {type: resistor, nodes: [cra1a_in, cra1], R: R_cra1a}             # its flow is the CRA flow
-  # central retinal artery (p0: Table 1 absolute pressure minus the reference pressure)
-  C_cra1:   {type: capacitor, nodes: [cra1, rltp], C: C_cra1, p0: "43.5 - RLTp"}   # P_CRA,1(0) = 43.5, Table 1
-  R_cra1b:  {type: resistor, nodes: [cra1, cra2a_in], R: R_cra1b}
-  R_cra2a:  {type: resistor, nodes: [cra2a_in, cra2b_in], R: "laplace_tube(P(cra1) - P_LC, k0_cra2a, Kp_cra, Kl_cra)"}  # translaminar
-  R_cra2b:  {type: resistor, nodes: [cra2b_in, art1_in], R: "laplace_tube(P(art) - IOP, k0_cra2b, Kp_cra, Kl_cra)"}    # intraocular
-  R_art1:   {type: resistor, nodes: [art1_in, art], R: R_art1}
-  # arterioles, capillaries, venules
-  C_art:    {type: capacitor, nodes: [art, iop], C: C_art, p0: "35.5 - IOP"}        # P_art(0) = 35.5, Table 1
-  R_art2:   {type: resistor, nodes: [art, cap1_in], R: R_art2}
-  R_cap1:   {type: resistor, nodes: [cap1_in, cap2_in], R: R_cap1}
-  R_cap2:   {type: resistor, nodes: [cap2_in, ven1_in], R: R_cap2}
-  R_ven1:   {type: resistor, nodes: [ven1_in, ven], R: "starling_tube(P(ven) - IOP, k0_ven, Kp_ven, Kl_ven)"}
-  C_ven:    {type: capacitor, nodes: [ven, iop], C: C_ven, p0: "21.8 - IOP"}        # P_ven(0) = 21.8, Table 1
-  R_ven2:   {type: resistor, nodes: [ven, crv1a_in], R: "starling_tube(P(ven) - IOP, k0_ven, Kp_ven, Kl_ven)"}
-  # central retinal vein
-  R_crv1a:  {type: resistor, nodes: [crv1a_in, crv1b_in], R: "starling_tube(P(crv2) - IOP, k0_crv1a, Kp_crv, Kl_crv)"}   # intraocular
-  R_crv1b:  {type: resistor, nodes: [crv1b_in, crv2a_in], R: "starling_tube(P(crv2) - P_LC, k0_crv1b, Kp_crv, Kl_crv)"}  # translaminar
-  R_crv2a:  {type: resistor, nodes: [crv2a_in, crv2], R: R_crv2a}
-  C_crv2:   {type: capacitor, nodes: [crv2, rltp], C: C_crv2, p0: "18.9 - RLTp"}    # P_CRV,2(0) = 18.9, Table 1
-  R_crv2b:  {type: resistor, nodes: [crv2, crvout1_in], R: R_crv2b}           # its flow is the CRV flow
-  R_crvout1: {type: resistor, nodes: [crvout1_in, crvout], R: R_crvout1}
-  # CRV outlet, back to the eye-to-vena-cava branch
-  C_crvout: {type: capacitor, nodes: [crvout, ground], C: C_crvout, p0: 8.57} # P_CRVout(0), Table 1
-  R_crvout2: {type: resistor, nodes: [crvout, e2v1], R: R_crvout2}
+  # heart (MODEL.md 1-2): ventricles, outflow resistances and valves; the activation signal phi
+  heart:       {type: heart, prefix: "", nodes: [pv, aorta, vc, pa]}
+  # systemic and pulmonary circulation
+  circulation: {type: circulation, prefix: "", nodes: [aorta, vc, pa, pv]}
+  # eye coupling: aorta -> eye -> vena cava, with the non-retinal eye branch
+  ophthalmic:  {type: ophthalmic_branch, prefix: "", nodes: [aorta, vc, a2e2, e2v1]}
+  # retina (Guidoboni 2014; MODEL.md 2-3), between the branch's a2e2 and e2v1
+  eye:         {type: eye, prefix: "", nodes: [a2e2, e2v1]}
 
 # Extension (not part of CONTRACT.md section 1): named parameter sets that override the defaults.
 variants:

@@ -88,7 +88,8 @@ def test_names_nodes_and_time_are_collected():
     ("_x + 1", "underscore"),
     ("1 / 0", "division by zero"),
     ("sqrt(-1)", "not defined"),
-    ("a.b", "no attribute access"),
+    ("a._b", "no attribute access"),  # a.b is a dotted name (subcircuits)
+    ("a.(b)", "no attribute access"),
     ("x[0]", "no subscripts"),
     ("'text'", "no strings"),
 ])

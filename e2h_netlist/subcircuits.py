@@ -34,11 +34,11 @@ import os
 from dataclasses import dataclass, field
 
 from . import expressions as ex
-from .elements import KINDS
-from .errors import Issue
+from .elements import ELEMENT_KINDS as KINDS
+from .errors import Issue, NetlistError
 from .yamlsource import Located, read
 
-# stable issue codes (docs/subcircuits.md)
+# stable issue codes (docs/issue-codes.md)
 RECURSION = "subcircuit-recursion"
 UNKNOWN = "subcircuit-unknown"
 PORT_UNBOUND = "subcircuit-port-unbound"
@@ -50,11 +50,14 @@ UNKNOWN_PARAMETER = "subcircuit-unknown-parameter"
 DEFINITION = "subcircuit-definition"
 INSTANCE = "subcircuit-instance"
 TOO_LARGE = "subcircuit-too-large"
+CODES = (RECURSION, UNKNOWN, PORT_UNBOUND, PORT_TWICE, CLASH, INCLUDE, UNKNOWN_NAME,
+         UNKNOWN_PARAMETER, DEFINITION, INSTANCE, TOO_LARGE)
 
 DEFINITION_KEYS = ("description", "ports", "parameters", "signals", "elements")
 INSTANCE_KEYS = ("type", "nodes", "parameters", "prefix")
 LIBRARY_KEYS = ("description", "include", "subcircuits")
-MAX_ELEMENTS = 200_000  # elements made by instances: nesting multiplies them
+MAX_ELEMENTS = 50_000  # elements made by instances (nesting multiplies them); ten times the
+# largest circuit benchmarked (bench/bench_scale.py)
 
 
 class SourceLine(int):
@@ -92,6 +95,7 @@ class _Scope:
     definition: Definition | None = None  # None: the netlist itself
     ports: dict[str, str] = field(default_factory=dict)  # port -> flat node
     own_parameters: set[str] = field(default_factory=set)  # flat names it defines itself
+    lines: dict[int, SourceLine] = field(default_factory=dict)
 
     def name(self, local: str) -> str | None:
         """The flat name of a parameter or signal; None if this scope has no such name."""
@@ -355,7 +359,10 @@ class _Flattener:
         line = value.key_line if key and value.key_line is not None else value.line
         if scope.definition is None and not scope.via:
             return line
-        return SourceLine(line, scope.file, scope.via)
+        made = scope.lines.get(line)
+        if made is None:  # one per line and scope: instances of large parts make many
+            made = scope.lines[line] = SourceLine(line, scope.file, scope.via)
+        return made
 
     def relocate(self, value: Located, scope: _Scope) -> Located:
         """A copy of a located value whose lines carry the scope's file and instance path."""
@@ -558,12 +565,11 @@ class _Flattener:
                 self.signals[flat] = self.relocate(value, scope)
             else:
                 self.signals[flat] = self.expression(value, scope, "signal", flat)
-        if self.made > MAX_ELEMENTS:
-            return
         self.scope_elements(scope, d.elements, stack + (d.name,))
-        if self.made > MAX_ELEMENTS:
+        if self.made > MAX_ELEMENTS:  # nesting multiplies: stop before building any of it
             self.add(TOO_LARGE, f"the instances make more than {MAX_ELEMENTS} elements", at,
                      "element", flat_name)
+            raise NetlistError(self.issues)
 
     def bind_ports(self, enclosing: _Scope, d: Definition, entry: Located | None, spec,
                    flat_name) -> dict[str, str] | None:

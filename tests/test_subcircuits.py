@@ -10,6 +10,8 @@ from __future__ import annotations
 import csv
 import io
 import os
+import re
+import time
 
 import numpy as np
 import pytest
@@ -18,11 +20,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import e2h_netlist as e2h
-from e2h_netlist import analysis, cache, equations
+from e2h_netlist import analysis, cache, equations, subcircuits
 from e2h_netlist.cli import simulate_main
 from e2h_netlist.codegen import program as programs
 from e2h_netlist.codegen import writer
-from conftest import circuit
+from conftest import ROOT, circuit
 
 
 def generated(net) -> dict[str, str]:
@@ -604,3 +606,25 @@ def test_cli_reports_an_error_inside_a_part_without_a_traceback(tmp_path, capsys
     assert simulate_main([path, "-o", str(tmp_path / "o.csv")]) == 2
     err = capsys.readouterr().err
     assert "p.yaml" in err and "left.Rd" in err and "Traceback" not in err
+
+
+def test_nesting_that_multiplies_elements_is_refused_quickly():
+    """Ten levels of four instances would make a million elements: refused, in seconds."""
+    parts = ["  l0:\n    ports: [a]\n    elements: {R: {type: resistor, nodes: [a, ground], R: 1}}\n"]
+    for k in range(1, 11):
+        inner = ", ".join(f"i{j}: {{type: l{k - 1}, nodes: [a]}}" for j in range(4))
+        parts.append(f"  l{k}:\n    ports: [a]\n    elements: {{{inner}}}\n")
+    text = "name: big\nsubcircuits:\n" + "".join(parts) + \
+        "elements:\n  R0: {type: resistor, nodes: [n, ground], R: 1}\n  top: {type: l10, nodes: [n]}\n"
+    start = time.perf_counter()
+    err = error_of(text)
+    assert time.perf_counter() - start < 30
+    assert [i.code for i in err.issues] == ["subcircuit-too-large"]
+
+
+def test_every_code_is_documented():
+    with open(os.path.join(ROOT, "docs", "issue-codes.md")) as fh:
+        documented = set(re.findall(r"^\| `([a-z-]+)` \|", fh.read(), re.M))
+    assert set(subcircuits.CODES) <= documented
+    tested = open(__file__).read()
+    assert all(f'"{code}"' in tested for code in subcircuits.CODES if code != "subcircuit-too-large")

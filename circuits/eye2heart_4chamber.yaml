@@ -4,8 +4,14 @@
 # The circulation, the ophthalmic branch and the eye are the parts of eye2heart.yaml with their
 # defaults (the values of eye2heart.yaml), so every name of that model is kept.
 #
-# Retuned here, with the reason (a parameter defined below is this netlist's; the parts'
-# defaults stand for everything else): see the parameters section.
+# No parameter of eye2heart.yaml is retuned: the ventricles, circulation, branch and eye keep
+# the one-eye model's values. What the atria add is chosen in lib/heart4.yaml, with the
+# reasons there: the two junction resistances between the venous compliances and the atria
+# (R_pv_la = R_vc_ra = 0.01 mmHg*s/ml: LA contribution to LV filling 21 % at rest, the
+# baseline within the clinical ranges of the validation tables) and the atrial initial
+# volumes (v0_LA = 60 ml, v0_RA = 30 ml: 90 ml of blood added with the atria). The periodic
+# state then has EDV 114, ESV 46, SV 68 ml, EF 60 %, CO 5.1 l/min, aortic pressure 131/75 mmHg,
+# vena cava 4.6 mmHg (tests/test_subcircuits.py checks them against the ranges).
 
 name: eye2heart_4chamber
 description: >-

@@ -60,6 +60,21 @@ def mean_flow(beat, element: str, scale: float = 1.0) -> float:
     return beat_mean(beat, quantity(beat, "Q", element)) * scale
 
 
+def window_flow_fraction(beat, element: str, start: float, width: float,
+                         period: float) -> float:
+    """The share of an element's net flow over the beat that passes in a window of each cycle,
+    the times with (t - start) mod period < width: the atrial contribution to ventricular
+    filling is the atrioventricular valve's flow during atrial contraction over its whole
+    flow in the beat."""
+    t = np.asarray(beat.t)
+    q = quantity(beat, "Q", element)
+    total = trapezoid(q, t)
+    if total == 0:
+        raise NetlistError(f"no net flow through {element!r} in the beat")
+    inside = np.mod(t - start, period) < width
+    return float(trapezoid(np.where(inside, q, 0.0), t) / total)
+
+
 def pressure_extremes(beat, node: str) -> tuple[float, float]:
     """(max, min) pressure of a node over the beat: SP and DP for the aorta."""
     p = quantity(beat, "P", node)

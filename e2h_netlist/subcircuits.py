@@ -239,6 +239,14 @@ class _Library:
         if ok and not sections["elements"]:
             self.add(DEFINITION, "a subcircuit needs 'elements'", file, line, "subcircuit", name)
             ok = False
+        for key, what in (("parameters", "parameter"), ("signals", "signal"),
+                          ("elements", "element")):
+            for local, value in sections.get(key, {}).items():
+                if not ex.NAME_RE.match(local) or local in ex.RESERVED:
+                    self.add(DEFINITION, f"{what} name {local!r} is not a valid name (letters, "
+                             "digits and _, starting with a letter; not a reserved name)", file,
+                             value.key_line or value.line, "subcircuit", name)
+                    ok = False
         for pname in sections.get("signals", {}):
             if pname in sections.get("parameters", {}):
                 self.add(CLASH, f"{pname!r} is both a parameter and a signal of the subcircuit",
@@ -251,10 +259,18 @@ class _Library:
         d.nodes = {"ground", *ports}
         for spec_el in d.elements.values():
             nodes = spec_el.value.get("nodes") if isinstance(spec_el.value, dict) else None
-            if nodes is not None and isinstance(nodes.value, list):
-                d.nodes.update(n.text for n in nodes.value if isinstance(n.text, str))
-            elif nodes is not None and isinstance(nodes.value, dict):
-                d.nodes.update(n.text for n in nodes.value.values() if isinstance(n.text, str))
+            items = [] if nodes is None else nodes.value if isinstance(nodes.value, list) \
+                else list(nodes.value.values()) if isinstance(nodes.value, dict) else []
+            for item in items:
+                node = item.text
+                if not isinstance(node, str):
+                    continue  # the builder reports it
+                if not ex.NAME_RE.match(node) or node in ex.RESERVED:
+                    self.add(DEFINITION, f"node name {node!r} is not a valid name (letters, "
+                             "digits and _, starting with a letter; not a reserved name)", file,
+                             item.line, "subcircuit", name)
+                    return
+                d.nodes.add(node)
         self.definitions[name] = d
 
     def ports(self, name, entry: Located | None, file, line) -> list[str] | None:

@@ -548,6 +548,9 @@ BODY = "\n    elements: {x: {type: resistor, nodes: [n, ground], R: 1}}\n"
     ("  a:\n    parameters: {K: 1}" + BODY.replace("R: 1", "R: P(zz) + K"), "{type: a}",
      "subcircuit-unknown-name"),
     ("  a:\n    colour: red" + BODY, "{type: a}", "subcircuit-definition"),
+    ("  a:\n    parameters: {sin: 1}" + BODY, "{type: a}", "subcircuit-definition"),
+    ("  a:" + BODY.replace("[n, ground]", "[t, ground]"), "{type: a}", "subcircuit-definition"),
+    ("  a:" + BODY.replace("[n, ground]", "[a.b, ground]"), "{type: a}", "subcircuit-definition"),
     ("  a:\n    ports: [p]\n", "{type: a, nodes: [n]}", "subcircuit-definition"),
     ("  a:" + BODY + "  a:" + BODY, "{type: a}", None),  # a YAML duplicate key
 ])

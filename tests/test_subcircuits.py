@@ -11,6 +11,7 @@ import csv
 import io
 import os
 import re
+import textwrap
 import time
 
 import numpy as np
@@ -122,27 +123,7 @@ def test_names_are_instance_paths_and_overrides_touch_one_instance():
 def test_an_instance_override_matches_an_independent_flat_model():
     """Two independent loaded beds; overriding one bed's parameter gives, for that bed, the
     run of a single flat bed with that value, and leaves the other bed as it was."""
-    part = """
-subcircuits:
-  bed:
-    ports: []
-    parameters: {Rd: 1.0}
-    signals:
-      q: "where(t % 0.8 < 0.3, 400*sin(pi*(t % 0.8)/0.3), 0)"
-    elements:
-      src: {type: flow_source, nodes: [ground, in], Q: q}
-      Rp: {type: resistor, nodes: [in, p], R: 0.05}
-      Cw: {type: capacitor, nodes: [p, ground], C: 1.5, p0: 80}
-      Rd: {type: resistor, nodes: [p, ground], R: Rd}
-"""
-    two = "name: two\nperiod: 0.8\n" + part + """
-elements:
-  left: {type: bed}
-  right: {type: bed}
-"""
-    one = """name: one
-period: 0.8
-parameters: {Rd: 1.0}
+    body = """parameters: {Rd: 1.0}
 signals:
   q: "where(t % 0.8 < 0.3, 400*sin(pi*(t % 0.8)/0.3), 0)"
 elements:
@@ -151,6 +132,9 @@ elements:
   Cw: {type: capacitor, nodes: [p, ground], C: 1.5, p0: 80}
   Rd: {type: resistor, nodes: [p, ground], R: Rd}
 """
+    one = "name: one\nperiod: 0.8\n" + body  # the bed written flat, alone
+    two = "name: two\nperiod: 0.8\nsubcircuits:\n  bed:\n    ports: []\n" + \
+        textwrap.indent(body, "    ") + "elements:\n  left: {type: bed}\n  right: {type: bed}\n"
     # different systems take different adaptive steps: they agree to the integration
     # accuracy, which is set tight here
     t, tight = np.linspace(0, 3, 61), {"rtol": 1e-11, "atol": 1e-11}

@@ -14,7 +14,7 @@ class Capacitor(ElementKind):
     state = "pressure"
     fields = {"C": Field(positive=True), "p0": Field(required=False, default=0.0)}
     initial_field = "p0"
-    example = "C_aorta: {type: capacitor, nodes: [aorta, ground], C: C_aorta, p0: 90.1}"
+    example = "Cw: {type: capacitor, nodes: [p, ground], C: C, p0: 80}"
 
     def pressure_across(self, f: Values, x: sp.Expr | None) -> sp.Expr:
         return x

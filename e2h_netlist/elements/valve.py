@@ -14,7 +14,7 @@ class Valve(ElementKind):
     type = "valve"
     role = Role.SWITCHING
     fields = {"R": Field(positive=True), "R_closed": Field(required=False, positive=True)}
-    example = "mitral_valve: {type: valve, nodes: [pv, lv], R: R_pv}"
+    example = "inlet_valve: {type: valve, nodes: [atrium, ventricle], R: R_in}"
 
     def value_problems(self, values: Mapping[str, float]) -> list[FieldProblem]:
         r, closed = values.get("R", 0), values.get("R_closed", 0)

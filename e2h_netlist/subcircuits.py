@@ -313,6 +313,7 @@ class _Flattener:
         self.node_owner: dict[str, str] = {}
         self.made = 0
         self.unknown: list[tuple] = []  # names a part uses but does not define
+        self.file: str | None = None  # the netlist's
 
     def add(self, code, message, line, kind=None, name=None, field_name=None):
         subject = f"{kind} '{name}'" if kind and name else None

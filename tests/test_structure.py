@@ -20,7 +20,8 @@ from pathlib import Path
 
 import networkx as nx
 import pytest
-import yaml
+
+from e2h_netlist.netlist import load
 
 from conftest import ROOT
 
@@ -94,12 +95,9 @@ def import_graph(root: Path = PACKAGE_DIR) -> nx.DiGraph:
 
 
 def netlist_names(path: Path) -> set[str]:
-    """Every element and node name of a netlist file."""
-    data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    names = set(data["elements"])
-    for element in data["elements"].values():
-        names.update(element["nodes"])
-    return names
+    """Every element and node name of a netlist file, its subcircuits flattened."""
+    net = load(path)
+    return set(net.elements) | set(net.nodes)
 
 
 def study_names_in(path: Path, names: set[str]) -> set[str]:

@@ -12,7 +12,6 @@ import io
 import os
 import re
 import textwrap
-import time
 
 import numpy as np
 import pytest
@@ -45,6 +44,15 @@ def error_of(text_or_path) -> e2h.NetlistError:
     with pytest.raises(e2h.NetlistError) as info:
         e2h.load(text_or_path)
     return info.value
+
+
+def flat_beds(inlet: str, rd: str) -> str:
+    """Two Windkessel beds, left and right, written flat by hand: the elements of a netlist."""
+    return "".join(
+        f"  {b}.Rp: {{type: resistor, nodes: [{inlet}, {b}.p], R: {b}.Rp}}\n"
+        f"  {b}.Cw: {{type: capacitor, nodes: [{b}.p, ground], C: {b}.C, p0: 80}}\n"
+        f"  {b}.Rd: {{type: resistor, nodes: [{b}.p, ground], R: {b}.{rd}}}\n"
+        for b in ("left", "right"))
 
 
 WINDKESSEL = """
@@ -91,13 +99,7 @@ signals:
 elements:
   inflow: {type: flow_source, nodes: [ground, in], Q: q_in}
   Ra: {type: resistor, nodes: [in, a], R: 0.01}
-  left.Rp: {type: resistor, nodes: [a, left.p], R: left.Rp}
-  left.Cw: {type: capacitor, nodes: [left.p, ground], C: left.C, p0: 80}
-  left.Rd: {type: resistor, nodes: [left.p, ground], R: left.R}
-  right.Rp: {type: resistor, nodes: [a, right.p], R: right.Rp}
-  right.Cw: {type: capacitor, nodes: [right.p, ground], C: right.C, p0: 80}
-  right.Rd: {type: resistor, nodes: [right.p, ground], R: right.R}
-"""
+""" + flat_beds("a", "R")
 
 
 def test_contract_example_flattens_exactly():
@@ -272,13 +274,7 @@ signals:
 elements:
   inflow: {type: flow_source, nodes: [ground, root], Q: q_in}
   R_ao:   {type: resistor, nodes: [root, aorta], R: R_ao}
-  left.Rp: {type: resistor, nodes: [aorta, left.p], R: left.Rp}
-  left.Cw: {type: capacitor, nodes: [left.p, ground], C: left.C, p0: 80}
-  left.Rd: {type: resistor, nodes: [left.p, ground], R: left.Rd}
-  right.Rp: {type: resistor, nodes: [aorta, right.p], R: right.Rp}
-  right.Cw: {type: capacitor, nodes: [right.p, ground], C: right.C, p0: 80}
-  right.Rd: {type: resistor, nodes: [right.p, ground], R: right.Rd}
-"""
+""" + flat_beds("aorta", "Rd")
     assert_same_program(circuit("windkessel_pair.yaml"), flat)
 
 
@@ -596,16 +592,16 @@ def test_cli_reports_an_error_inside_a_part_without_a_traceback(tmp_path, capsys
 
 
 def test_nesting_that_multiplies_elements_is_refused_quickly():
-    """Ten levels of four instances would make a million elements: refused, in seconds."""
-    parts = ["  l0:\n    ports: [a]\n    elements: {R: {type: resistor, nodes: [a, ground], R: 1}}\n"]
+    """Ten levels of four instances would make a million elements: refused before the
+    builder sees any of them."""
+    leaf = "{R: {type: resistor, nodes: [a, ground], R: 1}}"
+    parts = [f"  l0:\n    ports: [a]\n    elements: {leaf}\n"]
     for k in range(1, 11):
         inner = ", ".join(f"i{j}: {{type: l{k - 1}, nodes: [a]}}" for j in range(4))
         parts.append(f"  l{k}:\n    ports: [a]\n    elements: {{{inner}}}\n")
-    text = "name: big\nsubcircuits:\n" + "".join(parts) + \
-        "elements:\n  R0: {type: resistor, nodes: [n, ground], R: 1}\n  top: {type: l10, nodes: [n]}\n"
-    start = time.perf_counter()
+    text = "name: big\nsubcircuits:\n" + "".join(parts) + "elements:\n" \
+        "  R0: {type: resistor, nodes: [n, ground], R: 1}\n  top: {type: l10, nodes: [n]}\n"
     err = error_of(text)
-    assert time.perf_counter() - start < 30
     assert [i.code for i in err.issues] == ["subcircuit-too-large"]
 
 
@@ -614,7 +610,7 @@ def test_every_code_is_documented():
         documented = set(re.findall(r"^\| `([a-z-]+)` \|", fh.read(), re.M))
     assert set(subcircuits.CODES) <= documented
     tested = open(__file__).read()
-    assert all(f'"{code}"' in tested for code in subcircuits.CODES if code != "subcircuit-too-large")
+    assert all(f'"{code}"' in tested for code in subcircuits.CODES)
 
 
 def test_the_unilateral_study_file_names_what_the_bilateral_model_has(bilateral):

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 
 
 def c_string_list(items: Sequence[str]) -> str:
-    """A C initialiser of string literals; every name is [A-Za-z0-9_[\\]] (no escaping needed)."""
+    """A C initialiser of string literals; every name is [A-Za-z0-9_.[\\]] (no escaping needed)."""
     return "{" + ", ".join(f'"{s}"' for s in items) + "}" if items else "{0}"
 
 

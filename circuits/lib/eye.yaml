@@ -30,6 +30,9 @@ subcircuits:
       C_crv2: 1.07e-5               # ml/mmHg; CRV compliance, referenced to RLTp (Table 2, Guidoboni 2014)
       R_crv2b: 22.09e+3             # mmHg*s/ml; CRV resistance 2b (Table 2, Guidoboni 2014; as printed, MODEL.md 4;
                                     #   see variant H1)
+      # Tube laws (MODEL.md 3). Table 2 lists Kp, Kl per segment (cra2a/cra2b, ven1/ven2, crv1a/crv1b)
+      # with equal values; MODEL.md names one shared Kp, Kl per vessel. Table 2 labels k0 "[-]"; it is a
+      # reference conductance in ml/(mmHg*s) (MODEL.md 3).
       k0_cra2a: 0.005115            # ml/(mmHg*s); translaminar CRA reference conductance (Table 2, Guidoboni 2014)
       k0_cra2b: 0.001023            # ml/(mmHg*s); intraocular CRA reference conductance (Table 2, Guidoboni 2014)
       Kp_cra: 23.0894               # mmHg; CRA tube-law stiffness, Kp_cra,2a = Kp_cra,2b (Table 2, Guidoboni 2014)

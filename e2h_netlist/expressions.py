@@ -34,6 +34,8 @@ FUNCTIONS: Mapping[str, Function] = REGISTRY
 CONSTANTS = {"pi": math.pi, "e": math.e}
 RESERVED = {"t", *CONSTANTS, *FUNCTIONS}
 NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+# a name inside a subcircuit instance: the instance path and the local name, joined by dots
+QUALIFIED_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*(?:\.[A-Za-z][A-Za-z0-9_]*)*\Z")
 
 
 class ExpressionError(ValueError):
@@ -438,7 +440,8 @@ class Where(Call):
 # --- the parser ------------------------------------------------------------------------
 
 _TOKEN_RE = re.compile(
-    r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_][A-Za-z0-9_]*)"
+    r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)"
+    r"|(?P<name>[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z][A-Za-z0-9_]*)*)"
     r"|(?P<op>\*\*|<=|>=|==|!=|[-+*/%()<>,]))"
 )
 
@@ -451,6 +454,12 @@ _NOT_IN_LANGUAGE = {  # characters that mean a construct the language does not h
 
 
 Token = tuple[str, str, int]  # (kind, text, column)
+
+
+def tokenize(text: str) -> list[Token]:
+    """The tokens of an expression as (kind, text, 1-based column); kind is "num", "name",
+    "op" or "end". For tools that rewrite names (subcircuit flattening) without parsing."""
+    return _tokenize(text)
 
 
 def _tokenize(text: str) -> list[Token]:

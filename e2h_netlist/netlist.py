@@ -15,6 +15,7 @@ from . import expressions as ex
 from . import units
 from .elements import DEPENDS_WORDS, ELEMENT_KINDS, PARAMETERS, STATE, TIME, ElementKind
 from .errors import Issue, IssueCollector, NetlistError
+from .subcircuits import flatten
 from .yamlsource import Located, read
 
 TOP_LEVEL = ("name", "description", "ground", "period", "units", "parameters", "signals",
@@ -282,7 +283,7 @@ def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
         raise NetlistError(Issue(f"expected a path or YAML text, got {type(source).__name__}",
                                  code="cannot-read"))
     issues = IssueCollector(file)
-    root = read(text, file, issues.issues)
+    root = flatten(read(text, file, issues.issues), file, issues.issues)
     return _Builder(root, file, issues).build()
 
 
@@ -298,7 +299,9 @@ class _Builder:
 
     # --- small helpers ---------------------------------------------------------------
     def check_name(self, name, line, what, kind=None, owner=None):
-        if not isinstance(name, str) or not ex.NAME_RE.match(name):
+        # names inside subcircuit instances are dotted paths (left.Rd); a netlist's is not
+        pattern = ex.NAME_RE if what in ("netlist name", "variant name") else ex.QUALIFIED_RE
+        if not isinstance(name, str) or not pattern.match(name):
             self.add("bad-name",
                      f"{what} {shown(name)} is not a valid name (letters, digits and _, "
                      "starting with a letter)", line, kind, owner)

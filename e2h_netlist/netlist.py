@@ -20,7 +20,6 @@ from .yamlsource import Located, read
 
 TOP_LEVEL = ("name", "description", "ground", "period", "units", "parameters", "signals",
              "elements", "variants")
-PARAMETER_KEYS = ("value", "unit")  # a parameter given as {value: ..., unit: ...}
 
 
 @dataclass
@@ -243,24 +242,6 @@ def element_value_issues(file: str | None, ground: str, elements: dict[str, Elem
     return issues
 
 
-def parameter_entry(value: Located) -> tuple[Located | None, Located | None, str | None]:
-    """A parameter's entry, a value or ``{value: ..., unit: ...}``: (value, unit, problem).
-
-    The one place that reads the format (the loader and anything that builds parameters
-    from netlist text use it); ``problem`` says what is wrong with a malformed mapping.
-    """
-    if not isinstance(value.value, dict):
-        return value, None, None
-    spec = value.value
-    unknown = [k for k in spec if k not in PARAMETER_KEYS]
-    if unknown:
-        return None, None, (f"unknown key {unknown[0]!r} in a parameter (a value, or "
-                            "{value: ..., unit: ...})")
-    if "value" not in spec:
-        return None, None, "a parameter given as a mapping needs 'value' (and 'unit')"
-    return spec["value"], spec.get("unit"), None
-
-
 def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
     """Load a netlist from a path or from YAML text; raises :class:`NetlistError`."""
     if isinstance(source, os.PathLike) or (isinstance(source, str) and "\n" not in source
@@ -404,7 +385,7 @@ class _Builder:
             line = value.key_line or value.line
             if not self.check_name(pname, line, "parameter name", "parameter", pname):
                 continue
-            value, unit, problem = parameter_entry(value)
+            value, unit, problem = units.parameter_entry(value)
             if problem:
                 self.add("bad-parameter", problem, line, "parameter", pname)
                 self.broken.add(pname)

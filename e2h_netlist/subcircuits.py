@@ -34,6 +34,7 @@ import os
 from dataclasses import dataclass, field
 
 from . import expressions as ex
+from . import units
 from .elements import ELEMENT_KINDS as KINDS
 from .errors import Issue, NetlistError
 from .yamlsource import Located, read
@@ -464,6 +465,17 @@ class _Flattener:
         return Located(renamed, self.line(value, scope), None if value.key_line is None
                        else self.line(value, scope, key=True))
 
+    def parameter(self, value: Located, scope: _Scope, flat: str) -> Located:
+        """A parameter's entry renamed: a ``{value: ..., unit: ...}`` mapping keeps its unit
+        and has the expression of its value renamed (units.parameter_entry reads it)."""
+        inner, _, problem = units.parameter_entry(value)
+        if problem or inner is value:
+            return self.expression(value, scope, "parameter", flat)
+        spec = {k: self.relocate(v, scope) for k, v in value.value.items()}
+        spec["value"] = self.expression(inner, scope, "parameter", flat)
+        return Located(spec, self.line(value, scope), None if value.key_line is None
+                       else self.line(value, scope, key=True))
+
     def rename(self, text: str, names: _Scope, value, scope, kind, owner, field_name) -> str:
         try:
             tokens = ex.tokenize(text)
@@ -558,7 +570,7 @@ class _Flattener:
             flat = prefix + pname
             if pname in bindings:
                 value = bindings[pname]
-                located = self.expression(value, enclosing, "parameter", flat)
+                located = self.parameter(value, enclosing, flat)
                 if prefix == enclosing.prefix and flat in enclosing.own_parameters:
                     self.add(CLASH, f"instance '{flat_name}' (prefix \"\") binds {pname!r}, "
                              "which the enclosing scope defines itself", self.line(
@@ -569,7 +581,7 @@ class _Flattener:
             else:
                 if prefix == enclosing.prefix and flat in enclosing.own_parameters:
                     continue  # shared: the enclosing scope's parameter of this name
-                located = self.expression(default, scope, "parameter", flat)
+                located = self.parameter(default, scope, flat)
                 if not self.claim(flat, "parameter", scope, default):
                     continue
             self.parameters[flat] = located

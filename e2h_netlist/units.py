@@ -25,10 +25,12 @@ from fractions import Fraction
 
 from . import expressions as ex
 from .functions import Function
+from .yamlsource import Located
 
 BASES = ("pressure", "volume", "time")
 CONVENTION: dict[str, str] = {"pressure": "mmHg", "volume": "ml", "time": "s"}
 MAX_UNIT_LENGTH = 200
+PARAMETER_KEYS = ("value", "unit")  # a parameter given as {value: ..., unit: ...}
 
 
 class UnitError(ValueError):
@@ -98,6 +100,28 @@ Dim = Dimension | _Number | None  # None: unknown (a parameter without a unit, a
 
 def _known(d: Dim) -> Dimension | None:
     return d if isinstance(d, Dimension) else None
+
+
+# --- the netlist's entries --------------------------------------------------------------
+
+
+def parameter_entry(value: Located) -> tuple[Located | None, Located | None, str | None]:
+    """A parameter's entry, a value or ``{value: ..., unit: ...}``: (value, unit, problem).
+
+    The one place that reads the format: the loader (``netlist.py``) and the flattening of
+    subcircuits (``subcircuits.py``, which renames the expression inside) use it;
+    ``problem`` says what is wrong with a malformed mapping.
+    """
+    if not isinstance(value.value, dict):
+        return value, None, None
+    spec = value.value
+    unknown = [k for k in spec if k not in PARAMETER_KEYS]
+    if unknown:
+        return None, None, (f"unknown key {unknown[0]!r} in a parameter (a value, or "
+                            "{value: ..., unit: ...})")
+    if "value" not in spec:
+        return None, None, "a parameter given as a mapping needs 'value' (and 'unit')"
+    return spec["value"], spec.get("unit"), None
 
 
 # --- the rules of propagation ------------------------------------------------------------
@@ -211,8 +235,8 @@ def parse_dimension(text: str) -> Dimension:
 
 # --- pint ------------------------------------------------------------------------------
 
-_POWER_TOWER = re.compile(r"(\*\*|\^)[\s(+-]*[\d.]+[\s)]*(\*\*|\^)")
 _UNIT_TEXT = re.compile(r"[A-Za-z0-9_\s.*/^()+-]*\Z")
+_UNIT_NAME = re.compile(r"(?<![\d.])[A-Za-z_][A-Za-z0-9_]*")  # not the e of 1e-3
 
 
 @functools.lru_cache(maxsize=None)
@@ -226,10 +250,15 @@ def _quantity(text: object):
     if not isinstance(text, (str, int, float)) or isinstance(text, bool):
         raise UnitError(f"a unit is a text such as 'mmHg*s/ml', got {text!r}")
     text = str(text)
-    if (len(text) > MAX_UNIT_LENGTH or not _UNIT_TEXT.match(text) or _POWER_TOWER.search(text)
-            or not text.strip()):
-        raise UnitError(f"{text!r} is not a unit pint reads (products and quotients of unit "
+    refused = UnitError(f"{text!r} is not a unit pint reads (products and quotients of unit "
                         "names with number powers, such as 'dyn*s/cm**5')")
+    if len(text) > MAX_UNIT_LENGTH or not _UNIT_TEXT.match(text) or not text.strip():
+        raise refused
+    try:  # pint computes the numbers of a unit text with Python's own arithmetic: a power
+        # tower (10**10**10) would not end; our parser folds them with overflow refused
+        ex.parse(_UNIT_NAME.sub("u", text.replace("^", "**")))
+    except ex.ExpressionError:
+        raise refused from None
     registry = _registry()
     try:
         q = registry.parse_expression(text)
@@ -286,6 +315,10 @@ class UnitSystem:
             if n:
                 out = out * _quantity(text) ** float(n)
         return out
+
+    def factor_to(self, other: UnitSystem, d: Dimension) -> float:
+        """What a quantity of dimension ``d`` in this system is multiplied by in ``other``."""
+        return float((self.unit(d) / other.unit(d)).to("dimensionless").magnitude)
 
     def convert(self, value: float, unit: str) -> tuple[float, Dimension]:
         """``value`` in ``unit``, expressed in this system, and the unit's dimension."""

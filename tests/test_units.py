@@ -392,3 +392,37 @@ def test_declaring_the_convention_changes_no_equation(circuit):
     a = equations.derive(analysis.analyse(plain))
     b = equations.derive(analysis.analyse(with_units))
     assert a.assignments == b.assignments and a.rhs == b.rhs and a.jacobian == b.jacobian
+
+
+def test_units_pass_through_subcircuits():
+    """A part's parameters with units (a number, an expression of the part's parameters) and
+    an instance's binding: renamed by the flattening, converted by the loader."""
+    text = """
+name: parts
+units: {pressure: dyn/cm**2, volume: cm**3, time: s}
+subcircuits:
+  wk:
+    ports: [inlet]
+    parameters:
+      R: {value: 1.0, unit: mmHg*s/ml}
+      C: {value: 1.5, unit: ml/mmHg}
+      R2: {value: "2*R", unit: mmHg*s/ml}
+    elements:
+      Cw: {type: capacitor, nodes: [inlet, ground], C: C, p0: 80}
+      Rd: {type: resistor, nodes: [inlet, ground], R: R2}
+parameters:
+  Rl: {value: 3, unit: mmHg*s/ml}
+elements:
+  inflow: {type: flow_source, nodes: [ground, a], Q: 5}
+  left: {type: wk, nodes: [a], parameters: {R: Rl}}
+  right: {type: wk, nodes: [a], parameters: {C: {value: 2.0, unit: ml/mmHg}}}
+"""
+    values = e2h.load(text).resolve_parameters()
+    assert values["left.R2"] == pytest.approx(2 * 3 * MMHG, rel=1e-14)
+    assert values["right.R2"] == pytest.approx(2 * MMHG, rel=1e-14)
+    assert values["left.C"] == pytest.approx(1.5 / MMHG, rel=1e-14)
+    assert values["right.C"] == pytest.approx(2.0 / MMHG, rel=1e-14)
+    with pytest.raises(e2h.NetlistError) as info:
+        e2h.load(text.replace("C: {value: 2.0, unit: ml/mmHg}", "C: {value: 2.0, unit: ml}"))
+    (issue,) = info.value.issues
+    assert issue.code == "wrong-dimension" and issue.element == "right.Cw"

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 
+from .. import units as unit_systems
 from ..errors import NetlistError
 
 GROUND = "ground"
@@ -276,17 +277,11 @@ class _Translator:
         if self.units == "cgs" or dim == NONE:
             return 1.0
         if dim not in self._factor_cache:
-            import pint
-            ureg = _registry()
-            src, dst = UNIT_SYSTEMS["cgs"], UNIT_SYSTEMS[self.units]
-
-            def unit(names):
-                return ureg.Quantity(1.0, "dimensionless") * math.prod(
-                    ureg.Quantity(1.0, n) ** k for n, k in zip(names, dim))
-            try:
-                self._factor_cache[dim] = float(unit(src).to(unit(dst).units).magnitude)
-            except pint.errors.DimensionalityError as exc:  # pragma: no cover - fixed tables
-                raise NetlistError(f"unit conversion failed: {exc}") from None
+            src, dst = (unit_systems.UnitSystem.of(dict(zip(unit_systems.BASES,
+                                                            UNIT_SYSTEMS[name])))
+                        for name in ("cgs", self.units))
+            exponents = unit_systems.Dimension(tuple(unit_systems.Fraction(k) for k in dim))
+            self._factor_cache[dim] = src.factor_to(dst, exponents)
         return self._factor_cache[dim]
 
     def find(self, k):
@@ -1405,13 +1400,3 @@ class _Dumper(yaml.SafeDumper):
 
 _Dumper.add_representer(list, lambda dumper, data: dumper.represent_sequence(
     "tag:yaml.org,2002:seq", data, flow_style=True))
-
-_UREG = None
-
-
-def _registry():
-    global _UREG
-    if _UREG is None:
-        import pint
-        _UREG = pint.UnitRegistry()
-    return _UREG

@@ -114,7 +114,8 @@ REGISTRY: dict[str, Function] = {f.name: f for f in [
     _math("tan", math.tan, sp.tan),
     _math("exp", math.exp, sp.exp),
     _math("log", math.log, sp.log),
-    _math("sqrt", math.sqrt, sp.sqrt, dimensions="root"),  # sympy's is a power of 1/2: printed as sqrt()
+    # sympy's sqrt is a power of 1/2: printed as sqrt()
+    _math("sqrt", math.sqrt, sp.sqrt, dimensions="root"),
     _math("tanh", math.tanh, sp.tanh),
     Function("abs", 1, 1, abs, symbolic.absolute, cases=_abs_cases, smooth=False,
              dimensions="same"),

@@ -35,8 +35,28 @@ def case(name):
     return os.path.join(CASES, name + ".json")
 
 
-def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max", fast=True):
-    """Our run against svZeroDSolver's finest of ``levels`` (step divisors)."""
+def table_knots(imp):
+    """The times at which a table signal's slope jumps: its knots, repeated by its period."""
+    out = [np.zeros(0)]
+    for sig in imp.mapping.get("signals", {}).values():
+        if isinstance(sig, dict) and "table" in sig:
+            ts = np.asarray(sig["table"]["t"], dtype=float)
+            if sig.get("periodic"):
+                span = ts[-1] - ts[0]
+                k = np.arange(0.0, np.ceil((imp.t_end - ts[0]) / span) + 1)
+                ts = (ts[None, :] + span * k[:, None]).ravel()
+            out.append(ts)
+    return np.concatenate(out)
+
+
+def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max", fast=True, knots=False):
+    """Our run against svZeroDSolver's finest of ``levels`` (step divisors).
+
+    ``knots``: leave out the samples at a table's knots. A driven element (a capacitor across
+    a pressure source, an inductor in series with a flow source) takes its flow (pressure
+    across) from the derivative of the source's table, which jumps there: ours is the slope
+    of the segment being entered, a fixed-step sample the slope of the step that ends there.
+    Every other sample is compared as in every case."""
     path = case(name)
     with open(path) as fh:
         cfg = json.load(fh)
@@ -48,6 +68,9 @@ def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max", fast=True):
     options = {"backend": "c", "method": "CVODE"} if fast else {}
     ours, _, _, _ = run_ours(imp, ref.t, rtol=RTOL, atol=atol, **options)
     last = ref.t >= imp.t_end - imp.period - 1e-9
+    if knots:
+        last &= ~np.isclose(ref.t[:, None], table_knots(imp)[None, :], rtol=0,
+                            atol=1e-9).any(axis=1)
     checked = 0
     for n in ref.values:
         a, b, c = (r.values[n][last] for r in runs)
@@ -75,7 +98,12 @@ LIVE = [
     ("pressure_vessel_crl", (1, 2, 4)),
     ("chamber_tanh_valve", (1, 2, 4)),
     ("chamber_inductor", (1, 2, 4)),
+    ("pressure_crl", (1, 2, 4)),                 # a capacitor across a pressure source
+    ("flow_inductor", (8, 16, 32)),              # an inductor in series with a flow source:
+    # after a knot of its table, svZeroDSolver's generalised-alpha step carries the jump of
+    # the flow's slope on for some steps: its asymptotic range starts finer
 ]
+DRIVEN = {"pressure_crl", "flow_inductor"}  # driven by a table: see compare_live's knots
 
 
 @pytest.mark.parametrize("name,levels", LIVE, ids=[n for n, _ in LIVE])
@@ -88,7 +116,7 @@ def test_matches_svzerodsolver(name, levels):
     elif name == "steadyFlow_bifurcationR_R1":  # no state at all: CVODE has nothing to do
         compare_live(name, levels, fast=False)
     else:
-        compare_live(name, levels)
+        compare_live(name, levels, knots=name in DRIVEN)
 
 
 # The contract's elements that the core does not run yet (CONTRACT.md section 4): the
@@ -99,11 +127,8 @@ PENDING = [pytest.param(name, marks=pytest.mark.xfail(strict=True, raises=Netlis
                ("stenosis_vessel", "the core has no `stenosis` element yet"),
                ("chamber_tanh_implicit", "a tanh valve into a compliance-free node is "
                                          "implicit algebra, refused by the core"),
-               ("pressure_crl", "a capacitor across a pressure source is refused by the core"),
-               ("pulsatileFlow_CStenosis_steadyPressure", "a stenosis (R = 0) whose capacitor "
-                                                           "sits across a pressure source"),
-               ("flow_inductor", "an inductor in series with a flow source is refused by the "
-                                 "core"),
+               ("pulsatileFlow_CStenosis_steadyPressure", "a stenosis (R = 0): the core has "
+                                                           "no `stenosis` element yet"),
            ]]
 
 

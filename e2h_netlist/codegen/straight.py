@@ -72,8 +72,8 @@ class Language:
     def fmod(self, a: str, b: str) -> str:
         return f"e2h_fmod_floor({a}, {b})" if self.name == "c" else f"(({a}) % ({b}))"
 
-    def table(self, k: int, x: str) -> str:
-        return f"e2h_table_{k}({x})" if self.name == "c" else f"table_{k}({x})"
+    def table(self, k: int, x: str, what: str = "") -> str:
+        return f"e2h_table_{what}{k}({x})" if self.name == "c" else f"table_{what}{k}({x})"
 
 
 def language(name: str) -> Language:
@@ -151,6 +151,8 @@ class FastPrinter:
             return lang.fmod(self(e.args[0]), self(e.args[1]))
         if isinstance(e, symbolic.Table):
             return lang.table(int(e.args[0]), self(e.args[1]))
+        if isinstance(e, symbolic.TableSlope):
+            return lang.table(int(e.args[0]), self(e.args[1]), "slope_")
         if isinstance(e, sp.Function) and type(e).__name__ in lang.functions:
             return f"{lang.functions[type(e).__name__]}({', '.join(self(a) for a in e.args)})"
         raise AssertionError(f"not printable by the straight-line printer: {type(e).__name__}")

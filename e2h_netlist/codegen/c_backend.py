@@ -24,13 +24,9 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter, get_math_macros
 
 from ..version import __version__
-<<<<<<< HEAD
 from . import straight
-from .base import CodeGenerator, NamedSymbolPrinter, inlined_constants, is_boolean
-=======
 from .base import (CodeGenerator, NamedSymbolPrinter, inlined_constants, is_boolean,
                    table_slopes)
->>>>>>> main
 from .c_templates import (C_FILE_COMMENT, C_HEADER, C_HEADER_DEFAULTS, C_PRELUDE, C_TABLE,
                           C_TABLE_PERIODIC, C_TABLE_SLOPE, c_number_list, c_string_list)
 from .program import Program

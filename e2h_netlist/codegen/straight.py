@@ -26,6 +26,7 @@ from sympy.logic.boolalg import BooleanFalse, BooleanTrue
 from .. import symbolic
 from ..cache import UNIT_MARK
 from ..functions import printer_functions
+from .base import input_names
 from .program import Program
 
 PART = 400  # statements in one C function
@@ -173,14 +174,6 @@ def needed(prog: Program, exprs: Sequence[sp.Basic]) -> list[tuple[sp.Symbol, sp
     return [steps[k] for k in sorted(want)]
 
 
-def input_names(prog: Program) -> dict[sp.Symbol, str]:
-    """t, y[i], c[i] as every backend names them, the same in both languages."""
-    names = {prog.eq.t: "t"}
-    names.update({x: f"y[{i}]" for i, x in enumerate(prog.eq.x)})
-    names.update({s: f"c[{i}]" for i, s in enumerate(prog.c)})
-    return names
-
-
 def statements(prog: Program, exprs: Sequence[sp.Basic], lang: str, target,
                names: dict[sp.Symbol, str] | None = None) -> tuple[list[str], int]:
     """(statements, work slots): the steps ``exprs`` need into the work slots, then
@@ -249,8 +242,7 @@ def units(definitions: list[tuple[str, int]]) -> list[str]:
 
 
 # --- Python ----------------------------------------------------------------------------
-def python_function(prog: Program, fname: str, exprs: Sequence[sp.Basic], lang: str,
-                    vector: bool = False) -> str:
+def python_function(prog: Program, fname: str, exprs: Sequence[sp.Basic], lang: str) -> str:
     """Python source of ``fname(t, y, c)`` returning the list of ``exprs``."""
     lines, _ = statements(prog, exprs, lang, "out[{}]".format)
     body = [f"out = [0.0] * {len(exprs)}"] + lines + ["return out"]
@@ -258,6 +250,7 @@ def python_function(prog: Program, fname: str, exprs: Sequence[sp.Basic], lang: 
 
 
 def python_constants(prog: Program) -> str:
+    """Python source of ``constants(p)``: the whole vector c, parameters first."""
     body = ["c = list(p) + [0.0] * " + str(len(prog.constants))]
     body += constants_statements(prog, "python") + ["return c"]
     return "\n".join(["def constants(p):"] + [f"    {b}" for b in body]) + "\n"

@@ -30,6 +30,7 @@ import io
 import json
 import os
 import pickle
+import re
 import shlex
 import shutil
 import subprocess
@@ -62,15 +63,24 @@ def flags_for(source: str) -> tuple[str, ...]:
 
 
 COMPILE_TIMEOUT = 600  # s
-# the line a generated C source is cut at into translation units (codegen.straight writes
-# it); what comes before the first one starts every unit
+# the lines a generated C source is cut at into translation units (codegen.straight writes
+# them); what comes before the first one starts every unit. A unit of functions called
+# once per output time rather than once per solver step (COLD_UNIT_MARK) is compiled
+# without optimisation: it is a large part of the text and a small part of a run's time.
 UNIT_MARK = "/* e2h: translation unit */"
+COLD_UNIT_MARK = "/* e2h: translation unit, not optimised */"
+COLD_FLAGS = ("-O0",)
 
 
-def translation_units(source: str) -> list[str]:
-    """The units of ``source``, each with the common head; the source itself if uncut."""
-    head, *units = source.split("\n" + UNIT_MARK + "\n")
-    return [head + "\n" + u for u in units] if units else [source]
+def translation_units(source: str) -> list[tuple[str, bool]]:
+    """(text, cold) of each unit of ``source``, each with the common head; the source
+    itself if it is not cut."""
+    pieces = re.split(r"\n(/\* e2h: translation unit(?:, not optimised)? \*/)\n", source)
+    if len(pieces) == 1:
+        return [(source, False)]
+    head = pieces[0]
+    return [(head + "\n" + text, mark == COLD_UNIT_MARK)
+            for mark, text in zip(pieces[1::2], pieces[2::2])]
 _MAGIC = b"e2h-cache-1 "
 
 
@@ -300,14 +310,16 @@ def shared_library(source: str, rebuild: bool = False) -> Path:
         else:
             compile_flags = [f for f in flags if f != "-shared"]
             unit_files, jobs = [], []
-            for i, unit in enumerate(units):
+            for i, (unit, cold) in enumerate(units):
                 unit_file = directory / f"{key}.{i}.c"
                 _write_atomic(unit_file, unit.encode())
                 fd, obj = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".o")
                 os.close(fd)
                 objects.append(obj)
                 unit_files.append(unit_file)
-                jobs.append([*command, *compile_flags, "-c", "-o", obj, unit_file.name])
+                level = COLD_FLAGS if cold else compile_flags[:1]
+                jobs.append([*command, *level, *compile_flags[1:], "-c", "-o", obj,
+                             unit_file.name])
             try:
                 _run_compiler(jobs, directory, unit_files)
             finally:

@@ -161,3 +161,25 @@ def test_compile_time_grows_about_linearly(tmp_path, monkeypatch):
     big = _cold_compile_seconds(2047, tmp_path / "b", monkeypatch)
     ratio = big / small
     assert ratio < 3 * 2047 / 255, f"2047 vessels: {big:.2f} s, 255: {small:.2f} s"
+
+
+def test_standalone_module_of_a_big_program_computes_what_the_backend_computes(tmp_path):
+    """e2h-compile's numpy module prints the same straight line: the same bits."""
+    from e2h_netlist.codegen import standalone
+
+    net, eq, fast, _ = both_paths(random_tree(3, 30))
+    path = tmp_path / "big_module.py"
+    path.write_text(standalone.module_source(net, fast))
+    spec = importlib.util.spec_from_file_location("big_module", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    f = NumpyFunctions(fast)
+    p = module.parameters()
+    c = module.constants(p)
+    assert np.array_equal(np.array(c), f.constants(np.array(p)))
+    assert np.array_equal(module.initial(c), f.initial(c))
+    y = np.random.default_rng(3).normal(size=len(eq.x)) * 20
+    for t in (0.1, 0.6):
+        assert np.array_equal(module.rhs(t, y, c), f.rhs(t, y, c))
+        assert np.array_equal(module.jac_values(t, y, c), f.jac_values(t, y, c))
+        assert np.array_equal(np.array(module.outputs(t, y, c)), f.outputs(t, y, c))

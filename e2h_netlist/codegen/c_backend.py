@@ -147,12 +147,13 @@ class CGenerator(CodeGenerator):
         ns, no, n = len(eq.x), len(prog.outputs), len(eq.p)
         sizes = [ns, len(eq.p), len(prog.c), len(prog.jac_values), no]
         at_time = "double t, const double *y, const double *c, double *{}"
-        declarations, definitions = [], []
+        declarations, definitions, cold = [], [], []
 
         def add(signature, arguments, call, lines, slots):
             more, texts = straight.c_function(name, signature, arguments, call, lines, slots)
             declarations.extend(more)
-            definitions.extend(texts)
+            # the outputs are computed once per output time, not at every solver step
+            (cold if signature.startswith("outputs") else definitions).extend(texts)
 
         add("constants(const double *p, double *c)", "const double *p, double *c", "p, c",
             [f"for (int i = 0; i < {n}; ++i) c[i] = p[i];"]
@@ -179,8 +180,8 @@ class CGenerator(CodeGenerator):
         head = [self.comment(), prelude, *self.tables(),
                 f"void e2h_{name}_outputs(double t, const double *y, const double *c, "
                 "double *out);", *declarations, ""]
-        body = [first] + straight.units(definitions)
-        return "\n".join(head) + "".join(f"\n{straight.UNIT_MARK}\n{u}" for u in body)
+        return ("\n".join(head) + straight.units([(first, 0)] + definitions)
+                + straight.units(cold, cold=True))
 
     def source(self) -> str:
         prog, eq, name = self.prog, self.prog.eq, self.prog.eq.name

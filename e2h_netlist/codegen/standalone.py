@@ -16,6 +16,7 @@ from sympy.printing.pycode import PythonCodePrinter
 from ..version import __version__
 from .. import expressions as ex
 from ..netlist import Netlist, parameter_order
+from . import straight
 from .base import (CodeGenerator, NamedSymbolPrinter, inlined_constants, parameter_names,
                    table_slopes)
 from .program import Program
@@ -51,6 +52,13 @@ class PythonGenerator(CodeGenerator):
 
     def list_function(self, signature: str, doc: str, exprs: Sequence, comments: Sequence[str],
                       wrap: str = "np.array([{}], dtype=float)") -> str:
+        if self.prog.steps is not None:  # a big program: its straight line, as the backend
+            body, _ = straight.statements(self.prog, exprs, "python", "out[{}]".format)
+            body.insert(0, f"out = [0.0] * {len(exprs)}")
+            if "y" in signature:
+                body.insert(0, "y = np.asarray(y, dtype=float).tolist()")
+            body.append("return " + wrap.format("*out"))
+            return self.function(signature, doc, body)
         body, values = self.statements(exprs)
         if "y" in signature:  # plain floats: faster than numpy scalars, and as the backend rounds
             body.insert(0, "y = np.asarray(y, dtype=float).tolist()")
@@ -105,6 +113,11 @@ class PythonGenerator(CodeGenerator):
         return self.function("period(p)", "The cycle length, or None.", body)
 
     def constants_function(self) -> str:
+        if self.prog.steps is not None:  # a big program: its straight line, as the backend
+            body = [f"c = [float(v) for v in p] + [0.0] * {len(self.prog.constants)}"]
+            body += straight.constants_statements(self.prog, "python") + ["return c"]
+            return self.function("constants(p)", "The run-time constants c: the parameters, "
+                                                 "then what depends on them only.", body)
         inlined = inlined_constants(self.prog)
         body, values = self.statements(list(inlined.values()), parameter_names(self.prog))
         items = "".join(f"\n        {v},  # {s.name}" for v, s in zip(values, inlined))

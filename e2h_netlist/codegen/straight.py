@@ -24,7 +24,7 @@ import sympy as sp
 from sympy.logic.boolalg import BooleanFalse, BooleanTrue
 
 from .. import symbolic
-from ..cache import UNIT_MARK
+from ..cache import COLD_UNIT_MARK, UNIT_MARK
 from ..functions import printer_functions
 from .base import input_names
 from .program import Program
@@ -227,8 +227,9 @@ def c_function(name: str, signature: str, arguments: str, call: str, lines: list
     return declarations, definitions
 
 
-def units(definitions: list[tuple[str, int]]) -> list[str]:
-    """Definitions grouped into translation units of about ``UNIT_STATEMENTS`` statements."""
+def units(definitions: list[tuple[str, int]], cold: bool = False) -> str:
+    """Definitions grouped into translation units of about ``UNIT_STATEMENTS`` statements,
+    each after its mark (``cold``: functions not worth optimising)."""
     out, current, count = [], [], 0
     for text, n in definitions:
         if current and count + n > UNIT_STATEMENTS:
@@ -238,7 +239,8 @@ def units(definitions: list[tuple[str, int]]) -> list[str]:
         count += n
     if current:
         out.append("\n".join(current))
-    return out
+    mark = COLD_UNIT_MARK if cold else UNIT_MARK
+    return "".join(f"\n{mark}\n{u}" for u in out)
 
 
 # --- Python ----------------------------------------------------------------------------

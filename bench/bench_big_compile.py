@@ -72,8 +72,7 @@ if mode == "stages":
         out["run_points"] = len(res.t)
 else:
     t = time.perf_counter()
-    net = e2h.load(text)
-    model = e2h.compile(net, backend="c")
+    model = e2h.compile(text, backend="c")
     out["cached"] = time.perf_counter() - t
     out["backend"] = model.backend
 self, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)

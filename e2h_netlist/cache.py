@@ -9,7 +9,7 @@ Directory: ``$E2H_CACHE_DIR``, default ``~/.cache/e2h-netlist``. Entries:
   are raised, never cached) and the package's own source, sympy's and numpy's versions:
   any change of the compiler itself invalidates every entry.
 - ``<text key>.netlist``: a big netlist as read and checked (pickled), by the hash of its
-  text, its file name and the package's source.
+  text, its file name and the package's source (one that includes no other file).
 - ``<library key>.so`` and its ``.sha256``: the library built from a C source (kept beside
   it as ``<library key>.c``). A source cut into translation units (the C of a big circuit,
   :data:`UNIT_MARK`) is compiled unit by unit, as many at once as there are cores, then

@@ -6,12 +6,13 @@ raises its issues); everything after it works on a valid structure.
 from __future__ import annotations
 
 import os
+import re
 
 from . import analysis, c_runtime, cache, equations
 from .codegen import program as programs
 from .codegen.numpy_backend import NumpyFunctions
 from .errors import NetlistError
-from .netlist import Netlist, load
+from .netlist import Netlist, parse, source_text
 from .solve import Model
 
 BACKENDS = ("numpy", "c")
@@ -25,10 +26,26 @@ def program(net: Netlist, key: str | None = None) -> programs.Program:
     return cache.derived(key or cache.netlist_key(net), derive)
 
 
+# Netlists of this many characters or more (vessel trees of a few hundred vessels) are kept
+# in the compile cache once read: reading and checking a thousand-vessel tree takes a
+# second, loading what that made a twentieth of it. A refused netlist is never kept, nor
+# one that includes other files (the key is its own text only).
+CACHED_FROM = 100_000
+_INCLUDES = re.compile(r"^include\s*:", re.MULTILINE)
+
+
+def read(source: str | os.PathLike) -> Netlist:
+    """The netlist of a path or YAML text, as ``load`` reads it; a big one from the cache."""
+    text, file = source_text(source)
+    if len(text) >= CACHED_FROM and not _INCLUDES.search(text):
+        return cache.parsed(text, file, lambda: parse(text, file))
+    return parse(text, file)
+
+
 def compile(net: Netlist | str | os.PathLike, backend: str = "numpy") -> Model:  # noqa: A001 - the contract's name
     """Compile a netlist (a :class:`Netlist`, a path or YAML text) into a :class:`Model`."""
     if not isinstance(net, Netlist):
-        net = load(net)
+        net = read(net)
     if backend not in BACKENDS:
         raise NetlistError(f"unknown backend {backend!r} (one of: {', '.join(BACKENDS)})")
     key = cache.netlist_key(net)

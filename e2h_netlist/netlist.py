@@ -11,7 +11,6 @@ import os
 from collections.abc import Collection
 from dataclasses import dataclass, field
 
-from . import cache
 from . import expressions as ex
 from . import units
 from .elements import DEPENDS_WORDS, ELEMENT_KINDS, PARAMETERS, STATE, TIME, ElementKind
@@ -245,6 +244,12 @@ def element_value_issues(file: str | None, ground: str, elements: dict[str, Elem
 
 def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
     """Load a netlist from a path or from YAML text; raises :class:`NetlistError`."""
+    text, file = source_text(source, file)
+    return parse(text, file)
+
+
+def source_text(source: str | os.PathLike, file: str | None = None) -> tuple[str, str | None]:
+    """(YAML text, file name) of a path or of YAML text, as :func:`load` reads them."""
     if isinstance(source, os.PathLike) or (isinstance(source, str) and "\n" not in source
                                              and os.path.isfile(source)):
         path = os.fspath(source)
@@ -254,28 +259,19 @@ def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
         except (OSError, UnicodeDecodeError) as exc:
             raise NetlistError(Issue(f"cannot read the netlist: {exc}", path,
                                      code="cannot-read")) from None
-        file = file or path
-    elif isinstance(source, str):
-        text = source
+        return text, file or path
+    if isinstance(source, str):
         # one line without a colon cannot be a netlist mapping: it was meant as a path
         if "\n" not in source and (source.strip().endswith((".yaml", ".yml"))
                                    or ":" not in source):
             raise NetlistError(Issue("no such netlist file", source, code="cannot-read"))
-    else:
-        raise NetlistError(Issue(f"expected a path or YAML text, got {type(source).__name__}",
-                                 code="cannot-read"))
-    if len(text) >= CACHED_FROM:
-        return cache.parsed(text, file, lambda: _parse(text, file))
-    return _parse(text, file)
+        return source, file
+    raise NetlistError(Issue(f"expected a path or YAML text, got {type(source).__name__}",
+                             code="cannot-read"))
 
 
-# Netlists of this many characters or more (vessel trees of a few hundred vessels) are kept
-# in the compile cache once read: reading and checking a thousand-vessel tree takes a
-# second, loading what it made a twentieth of that. A refused netlist is never kept.
-CACHED_FROM = 100_000
-
-
-def _parse(text: str, file: str | None) -> Netlist:
+def parse(text: str, file: str | None = None) -> Netlist:
+    """The netlist in the YAML ``text`` (named ``file`` in messages)."""
     issues = IssueCollector(file)
     root = flatten(read(text, file, issues.issues), file, issues.issues)
     return _Builder(root, file, issues).build()

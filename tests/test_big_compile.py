@@ -183,3 +183,74 @@ def test_standalone_module_of_a_big_program_computes_what_the_backend_computes(t
         assert np.array_equal(module.rhs(t, y, c), f.rhs(t, y, c))
         assert np.array_equal(module.jac_values(t, y, c), f.jac_values(t, y, c))
         assert np.array_equal(np.array(module.outputs(t, y, c)), f.outputs(t, y, c))
+
+
+def _flow_depth_reference(text):
+    """The character-by-character scan the fast one replaced: the line of the first bracket
+    nested too deep, or None."""
+    from e2h_netlist.yamlsource import MAX_FLOW_DEPTH
+
+    depth, line, quote, comment, last = 0, 1, None, False, "\n"
+    for i, ch in enumerate(text):
+        if ch == "\n":
+            line, quote, comment, last = line + 1, None, False, "\n"
+            continue
+        if comment:
+            continue
+        if quote:
+            if ch == quote and not (quote == '"' and text[i - 1] == "\\"):
+                quote = None
+        elif ch in "'\"" and last in "\n:[{,-?":
+            quote = ch
+        elif ch == "#" and (i == 0 or text[i - 1] in " \t"):
+            comment = True
+        elif ch in "[{":
+            depth += 1
+            if depth > MAX_FLOW_DEPTH:
+                return line
+        elif ch in "]}":
+            depth = max(depth - 1, 0)
+        if ch not in " \t":
+            last = ch
+    return None
+
+
+def test_flow_depth_scan_agrees_with_the_character_scan():
+    from e2h_netlist.errors import NetlistError
+    from e2h_netlist.yamlsource import _check_flow_depth
+
+    rng = np.random.default_rng(11)
+    alphabet = list("[[[{{]}'\"#\\ \t\n:,-?ax")
+    for _ in range(400):
+        text = "".join(rng.choice(alphabet, size=int(rng.integers(1, 400))))
+        expected = _flow_depth_reference(text)
+        try:
+            _check_flow_depth(text, "f.yaml")
+            got = None
+        except NetlistError as exc:
+            got = exc.issues[0].line
+        assert got == expected, repr(text)
+
+
+def test_a_big_netlist_is_read_once(tmp_path, monkeypatch):
+    """compile() of a big netlist's text keeps what it read: a second compile parses no YAML;
+    one that includes other files is read again (its key would not see them change)."""
+    from e2h_netlist import compiler, netlist
+
+    monkeypatch.setattr(compiler, "CACHED_FROM", 20_000)  # a small tree stands for a big one
+    text = vt.tree_netlist(vt.make_tree(127))
+    assert len(text) >= compiler.CACHED_FROM
+    first = e2h.compile(text)
+    monkeypatch.setattr(compiler, "parse", lambda *a: pytest.fail("parsed again"))
+    second = e2h.compile(text)
+    assert list(second.netlist.elements) == list(first.netlist.elements)
+    assert second.parameters == first.parameters
+    monkeypatch.undo()
+    monkeypatch.setattr(compiler, "CACHED_FROM", 20_000)
+    monkeypatch.setenv("E2H_CACHE_DIR", str(tmp_path / "cache"))
+    parsed = []
+    monkeypatch.setattr(compiler, "parse", lambda *a: parsed.append(a) or netlist.parse(*a))
+    including = "include: []\n" + text
+    compiler.read(including)
+    compiler.read(including)
+    assert len(parsed) == 2

@@ -1,7 +1,9 @@
 """Hemodynamic metrics over one whole beat at the periodic steady state.
 
 Works for any circuit with chambers: the caller names the chamber, its valves and the
-nodes and elements to measure (MODEL.md section 6 gives the definitions). A whole set of
+nodes and elements to measure (``docs/eye2heart-model.md`` gives the definitions), or
+:func:`chamber_valves` finds every chamber's valves from the circuit's graph and
+:func:`summary` measures everything at once. A whole set of
 metrics is described as data by a :class:`MetricSet` (Eye2Heart's is
 ``e2h_netlist.studies.eye2heart.model.METRICS``) and computed in one call with :func:`compute`.
 
@@ -10,7 +12,11 @@ Conventions:
 - ``beat`` is what ``model.periodic_steady_state()`` returns: one whole cycle
   [t0, t0 + period], finely sampled. Means integrate over that cycle (trapezoid rule on the
   solver's points) and divide by its length; extremes are the extreme samples.
-- A valve is open while the pressure across it is positive (CONTRACT.md: the diode law).
+- A valve is open while the pressure across it is positive (the diode law,
+  ``docs/netlist-format.md``).
+- Metrics of a run whose end state is not its start state (a start-up transient, not a
+  periodic beat) are not the metrics of the steady beat: :func:`beat_mean` and
+  :func:`ventricle_metrics` warn with :class:`NotPeriodicWarning` then.
 - End of ejection is the last instant in the beat the chamber's outflow valve is open: the
   zero crossing of the pressure across the valve, interpolated between the two samples that
   straddle its last closing. E_es is the chamber's elastance there, E_a its pressure there
@@ -19,6 +25,7 @@ Conventions:
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -30,12 +37,48 @@ from .errors import NetlistError
 
 UL_PER_MIN = 60000.0  # ml/s -> µl/min
 TABLE_INDEX = {"P": "node", "Q": "element", "V": "element"}  # what each result table is by
+PERIODIC_TOL = 1e-3  # a run whose end state differs from its start by more is not a beat
+_SCALE_FLOOR = 1e-3  # a state's scale is at least this times the largest state
+
+
+class NotPeriodicWarning(UserWarning):
+    """Metrics taken over a run that is not one periodic beat (its end state is not its
+    start state): a start-up transient is averaged in."""
+
+
+def periodic_change(run: Any) -> float | None:
+    """How far the run's end state is from its start state: the largest change of a state
+    relative to its size (floored at a thousandth of the largest state); None for a run that
+    carries no states (a :class:`~e2h_netlist.runs.Trace`, a table read back from CSV)."""
+    y = getattr(run, "y", None)
+    if y is None:
+        return None
+    y = np.asarray(y, dtype=float)
+    if y.ndim != 2 or y.shape[0] == 0 or y.shape[1] < 2:
+        return None
+    start, end = y[:, 0], y[:, -1]
+    scale = np.maximum(np.abs(start), _SCALE_FLOOR * np.max(np.abs(start)) + 1e-300)
+    return float(np.max(np.abs(end - start) / scale))
+
+
+def check_periodic(run: Any, stacklevel: int = 3) -> None:
+    """Warn (:class:`NotPeriodicWarning`) if ``run`` is not one periodic beat."""
+    change = periodic_change(run)
+    if change is not None and change > PERIODIC_TOL:
+        t = np.asarray(run.t)
+        warnings.warn(f"metrics over t = {t[0]:.4g} to {t[-1]:.4g} s, a run whose end state "
+                      f"differs from its start by {change:.2g} (relative): not a periodic beat, "
+                      "so a start-up transient is averaged in; take them over "
+                      "model.periodic_steady_state() (e2h-simulate --periodic)",
+                      NotPeriodicWarning, stacklevel=stacklevel)
 
 
 # --- one beat, one quantity ------------------------------------------------------------------
 
 def beat_mean(beat: Any, values: np.ndarray) -> float:
-    """Mean of ``values`` (sampled at ``beat.t``) over the whole beat."""
+    """Mean of ``values`` (sampled at ``beat.t``) over the whole beat; warns if the beat is
+    not periodic (:func:`check_periodic`)."""
+    check_periodic(beat)
     t = np.asarray(beat.t)
     span = t[-1] - t[0]
     if not span > 0:
@@ -173,15 +216,18 @@ def chamber_state(model: Any, beat: Any, chamber: str, t: float, i: int, w: floa
     return float((across[1] - across[0]) / dv), float(across[0]), float(y[k])
 
 
-def ventricle_metrics(beat: Any, model: Any, chamber: str, outflow_valve: str,
+def ventricle_metrics(beat: Any, model: Any, chamber: str, outflow_valve: str | None,
                       inflow_valve: str | None = None) -> dict[str, float]:
-    """Volumes, output and elastances of one ventricle over the beat (MODEL.md section 6).
+    """Volumes, output and elastances of one chamber over the beat
+    (``docs/eye2heart-model.md``, the metrics).
 
     EDV, ESV (ml): max and min chamber volume; SV = EDV - ESV; CO = SV per period (l/min);
-    EF = 100 SV/EDV (%); t_ee: end of ejection, s into the beat; E_es: chamber elastance at
-    t_ee; E_a: chamber pressure at t_ee / SV (mmHg/ml); ejection_time (outflow valve open)
-    and, with ``inflow_valve``, filling_time (inflow valve open), s.
+    EF = 100 SV/EDV (%); with ``outflow_valve``: t_ee, the end of ejection, s into the beat;
+    E_es: chamber elastance at t_ee; E_a: chamber pressure at t_ee / SV (mmHg/ml); and
+    ejection_time (outflow valve open); with ``inflow_valve``, filling_time (inflow valve
+    open), s. Warns if the beat is not periodic (:func:`check_periodic`).
     """
+    check_periodic(beat)
     volume = quantity(beat, "V", chamber)
     _chamber(model, chamber)
     period = float(beat.t[-1] - beat.t[0])
@@ -189,20 +235,127 @@ def ventricle_metrics(beat: Any, model: Any, chamber: str, outflow_valve: str,
     sv = edv - esv
     m = {"EDV": edv, "ESV": esv, "SV": sv, "CO": sv * 60.0 / period / 1000.0,
          "EF": 100.0 * sv / edv if edv else float("nan")}
-    drop = valve_drop(beat, model, outflow_valve)
-    m["ejection_time"] = open_duration(beat.t, drop)
-    closing = last_closing(beat.t, drop)
-    if closing is None:
-        m["t_ee"] = m["E_es"] = m["E_a"] = float("nan")
-    else:
-        t_ee, i, w = closing
-        elastance, pressure, _ = chamber_state(model, beat, chamber, t_ee, i, w)
-        m["t_ee"] = t_ee - float(beat.t[0])
-        m["E_es"] = elastance
-        m["E_a"] = pressure / sv if sv else float("nan")
+    if outflow_valve is not None:
+        drop = valve_drop(beat, model, outflow_valve)
+        m["ejection_time"] = open_duration(beat.t, drop)
+        closing = last_closing(beat.t, drop)
+        if closing is None:
+            m["t_ee"] = m["E_es"] = m["E_a"] = float("nan")
+        else:
+            t_ee, i, w = closing
+            elastance, pressure, _ = chamber_state(model, beat, chamber, t_ee, i, w)
+            m["t_ee"] = t_ee - float(beat.t[0])
+            m["E_es"] = elastance
+            m["E_a"] = pressure / sv if sv else float("nan")
     if inflow_valve is not None:
         m["filling_time"] = open_duration(beat.t, valve_drop(beat, model, inflow_valve))
     return m
+
+
+# --- what the graph says: chambers and their valves ---------------------------------------
+
+@dataclass(frozen=True)
+class ChamberValves:
+    """A chamber's valves, found from the graph: one-way elements that fill it (inflow:
+    their flow a -> b points towards the chamber) and that it ejects through (outflow)."""
+
+    chamber: str
+    inflow: tuple[str, ...]
+    outflow: tuple[str, ...]
+
+    @property
+    def inflow_valve(self) -> str | None:
+        return self.inflow[0] if self.inflow else None
+
+    @property
+    def outflow_valve(self) -> str | None:
+        return self.outflow[0] if self.outflow else None
+
+
+def is_chamber(kind: Any) -> bool:
+    """A pressure-fixing element whose state is its volume: P = E (V - V0) + U."""
+    return kind.role is Role.PRESSURE and kind.state == "volume"
+
+
+def is_one_way_valve(element: Any) -> bool:
+    """A switching element that blocks backward flow altogether (an ideal valve)."""
+    return element.kind.role is Role.SWITCHING and element.kind.is_one_way(element.fields)
+
+
+def chamber_valves(netlist: Any) -> dict[str, ChamberValves]:
+    """Every chamber of the netlist with its valves: the one-way elements adjacent to one of
+    its nodes (ground aside) directly or through chains of resistive elements. A valve
+    whose second node is on the chamber's side fills it; one whose first node is, empties it.
+    Chambers in netlist order, valves in the order they are reached."""
+    touching: dict[str, list[Any]] = {}
+    for el in netlist.elements.values():
+        for n in el.nodes:
+            touching.setdefault(n, []).append(el)
+    found = {}
+    for name, el in netlist.elements.items():
+        if not is_chamber(el.kind):
+            continue
+        inflow, outflow = [], []
+        seen = set()
+        todo = [n for n in el.nodes if n != netlist.ground]
+        while todo:
+            node = todo.pop(0)
+            if node in seen:
+                continue
+            seen.add(node)
+            for other in touching[node]:
+                if other.name == name:
+                    continue
+                if is_one_way_valve(other):
+                    into = inflow if other.nodes[1] == node else outflow
+                    if other.name not in into:
+                        into.append(other.name)
+                elif other.kind.role is Role.RESISTIVE:
+                    far = other.nodes[1] if other.nodes[0] == node else other.nodes[0]
+                    if far != netlist.ground:
+                        todo.append(far)
+        found[name] = ChamberValves(name, tuple(inflow), tuple(outflow))
+    return found
+
+
+def outflow_node(netlist: Any, valve: str) -> str:
+    """The node a valve ejects into (its second node)."""
+    return netlist.elements[valve].nodes[1]
+
+
+# --- everything at once -------------------------------------------------------------------
+
+UNITS = {"t": "s", "P": "mmHg", "Q": "ml/s", "V": "ml"}  # the convention (docs/netlist-format.md)
+CHAMBER_UNITS = {"EDV": "ml", "ESV": "ml", "SV": "ml", "CO": "l/min", "EF": "%", "t_ee": "s",
+                 "E_es": "mmHg/ml", "E_a": "mmHg/ml", "ejection_time": "s",
+                 "filling_time": "s"}
+
+
+def summary_table(run: Any, ground: str | None = None
+                  ) -> list[tuple[str, str, float, float, float]]:
+    """(name, unit, mean, max, min) of every node pressure (the ``ground`` node's aside),
+    element flow and volume of the run, as named in the results (``P[node]``,
+    ``Q[element]``, ``V[element]``)."""
+    rows = []
+    for kind in ("P", "Q", "V"):
+        for name, values in getattr(run, kind).items():
+            if kind == "P" and name == ground:
+                continue
+            values = np.asarray(values, dtype=float)
+            rows.append((f"{kind}[{name}]", UNITS[kind], beat_mean(run, values),
+                         float(values.max()), float(values.min())))
+    return rows
+
+
+def chamber_summary(run: Any, model: Any) -> dict[str, dict[str, Any]]:
+    """The metrics of every chamber over the run (:func:`ventricle_metrics`), its valves
+    found by :func:`chamber_valves`: chamber -> {"inflow_valve", "outflow_valve", metrics}."""
+    out = {}
+    for name, valves in chamber_valves(model.netlist).items():
+        metrics = ventricle_metrics(run, model, name, valves.outflow_valve, valves.inflow_valve)
+        out[name] = {"inflow_valve": valves.inflow_valve, "outflow_valve": valves.outflow_valve,
+                     **metrics}
+    return out
 
 
 # --- a set of metrics as data -----------------------------------------------------------------

@@ -114,7 +114,9 @@ class Model:
     def periodic_steady_state(self, params: dict[str, float] | None = None,
                               tol: float = 1e-6, **options) -> steady.Beat:
         """One whole cycle at the periodic steady state; see :mod:`e2h_netlist.steady`."""
-        return steady.periodic_steady_state(self, params=params, tol=tol, **options)
+        beat = steady.periodic_steady_state(self, params=params, tol=tol, **options)
+        beat.model = self  # the summaries find the chambers and valves through it
+        return beat
 
     def _default_max_step(self, values, t0, t_end):
         period = self.netlist.period_value(values)
@@ -201,7 +203,7 @@ class Model:
             elif kind == "V":
                 V[key] = row
         stats = {"nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu, "message": sol.message}
-        res = Result(sol.t, sol.y, self.states, P, Q, V, values, stats)
+        res = Result(sol.t, sol.y, self.states, P, Q, V, values, stats, model=self)
         if getattr(sol, "sol", None) is not None:
             res.dense = sol.sol
         return res

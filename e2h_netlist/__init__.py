@@ -4,13 +4,39 @@
     net = e2h.load("circuits/windkessel3.yaml")
     model = e2h.compile(net)
     res = model.simulate(t_end=8.0)
+
+The names below are imported when first used (PEP 562), not with the package: the command
+line tools import ``e2h_netlist.cli`` through this package, and ``e2h-simulate --help``
+should not wait for sympy, scipy and the compiler (bench/bench_startup.py measures it).
 """
-from .compiler import compile  # noqa: A004
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from .errors import Issue, NetlistError, SimulationError
-from .netlist import Netlist, load
-from .results import Result
-from .solve import Model
 from .version import __version__
+
+if TYPE_CHECKING:  # what the lazy names are, for readers and type checkers
+    from .compiler import compile  # noqa: A004
+    from .netlist import Netlist, load
+    from .results import Result
+    from .solve import Model
+
+_LAZY = {"load": "netlist", "Netlist": "netlist", "compile": "compiler", "Model": "solve",
+         "Result": "results"}
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",
            "Issue", "__version__"]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -105,7 +105,9 @@ def test_pv_loops_and_waveforms_draw_the_named_lines(heart, tmp_path):
     mean_sys = trapezoid(beat.Q["R_sys"], beat.t) / (beat.t[-1] - beat.t[0])
     mean_av = trapezoid(beat.Q["aortic_valve"], beat.t) / (beat.t[-1] - beat.t[0])
     assert mean_sys == pytest.approx(mean_av, rel=1e-4)
-    assert f"Q[R_sys]: mean {mean_sys:.2f} ml/s" in lines
+    # equal means are one line, labelled for both, not two lines drawn over each other
+    assert f"Q[R_sys] = Q[aortic_valve]: mean {mean_sys:.2f} ml/s" in lines
+    assert not any(label.startswith("Q[aortic_valve]: mean") for label in lines)
 
 
 def test_figures_of_several_runs_and_of_a_sweep(heart, tmp_path):

@@ -1,0 +1,89 @@
+"""Start-up of the command line, against a bare interpreter, side by side in one run.
+
+Each measurement is a fresh process (as a user's shell starts one), repeated, the median
+kept; the cache directory is shared and filled first, so a run measures start-up and a
+cached compile, not code generation:
+
+- ``python -c pass``: the interpreter alone, the floor;
+- ``--help``: ``python -m e2h_netlist.cli --help``, what a mistyped option or a first look
+  costs;
+- ``small run``: ``e2h-simulate circuits/windkessel3.yaml --t-end 0.8`` through
+  ``python -m e2h_netlist.cli``: everything a single small run pays (imports, cached
+  compile, the run, the CSV).
+
+Each is printed with its overhead over the bare interpreter. With ``--against DIR`` the same
+commands run with another checkout's package too (e.g. the main branch before this change),
+in the same run, and the ratios are printed.
+
+    python bench/bench_startup.py [--repeat N] [--against /path/to/checkout]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def commands(checkout: Path) -> dict[str, list[str]]:
+    netlist = str(ROOT / "circuits" / "windkessel3.yaml")
+    cli = [sys.executable, "-m", "e2h_netlist.cli"]
+    return {"python -c pass": [sys.executable, "-c", "pass"],
+            "--help": cli + ["--help"],
+            "small run": cli + [netlist, "--t-end", "0.8"]}
+
+
+def timed(argv: list[str], cwd: Path, env: dict, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        subprocess.run(argv, cwd=cwd, env=env, check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def measure(checkout: Path, env: dict, repeat: int) -> dict[str, float]:
+    env = dict(env, PYTHONPATH=str(checkout))
+    cmds = commands(checkout)
+    subprocess.run(cmds["small run"], cwd=checkout, env=env, check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fill the cache
+    return {name: timed(argv, checkout, env, repeat) for name, argv in cmds.items()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--against", type=Path, help="another checkout to measure alongside")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, E2H_CACHE_DIR=cache)
+        checkouts = {"this checkout": ROOT}
+        if args.against:
+            checkouts["against"] = args.against.resolve()
+        results = {label: measure(path, env, args.repeat) for label, path in checkouts.items()}
+    print(f"median of {args.repeat} fresh processes each, seconds (overhead = minus "
+          "'python -c pass')")
+    header = f"{'':16s}" + "".join(f"{label:>28s}" for label in results)
+    if len(results) == 2:
+        header += f"{'ratio':>10s}"
+    print(header)
+    for name in commands(ROOT):
+        line = f"{name:16s}"
+        for r in results.values():
+            overhead = r[name] - r["python -c pass"]
+            line += f"{r[name]:12.3f} (overhead {overhead:6.3f})"
+        if len(results) == 2:
+            a, b = results.values()
+            line += f"{b[name] / a[name]:10.2f}"
+        print(line)
+
+
+if __name__ == "__main__":
+    main()

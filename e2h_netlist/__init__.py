@@ -19,11 +19,12 @@ from .version import __version__
 
 if TYPE_CHECKING:  # what the lazy names are, for readers and type checkers
     from .compiler import compile  # noqa: A004
-    from .netlist import Netlist, load
+    from .compiler import load
+    from .netlist import Netlist
     from .results import Result
     from .solve import Model
 
-_LAZY = {"load": "netlist", "Netlist": "netlist", "compile": "compiler", "Model": "solve",
+_LAZY = {"load": "compiler", "Netlist": "netlist", "compile": "compiler", "Model": "solve",
          "Result": "results"}
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",

@@ -272,7 +272,7 @@ def simulate_main(argv: list[str] | None = None) -> int:
 
     def main():
         from .compiler import compile as compile_model
-        from .netlist import load
+        from .compiler import load
 
         net = load(args.netlist)
         params = variant_parameters(net, args.variant)
@@ -333,7 +333,7 @@ def compile_main(argv: list[str] | None = None) -> int:
 
     def main():
         from .codegen.writer import write_codegen
-        from .netlist import load
+        from .compiler import load
 
         net = load(args.netlist)
         written = write_codegen(net, args.output, backend=args.backend)
@@ -378,7 +378,7 @@ def plot_main(argv: list[str] | None = None) -> int:
         from pathlib import Path
 
         from . import plots
-        from .netlist import load
+        from .compiler import load
         from .results import Result
         from .solve import parse_assignment
 
@@ -459,7 +459,7 @@ def draw_main(argv: list[str] | None = None) -> int:
 
     def main():
         from .draw import draw
-        from .netlist import load
+        from .compiler import load
 
         net = load(args.netlist)
         path = args.output or f"{net.name}.svg"

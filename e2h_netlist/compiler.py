@@ -11,10 +11,25 @@ from . import analysis, c_runtime, cache, equations
 from .codegen import program as programs
 from .codegen.numpy_backend import NumpyFunctions
 from .errors import NetlistError
-from .netlist import Netlist, load
+from .errors import Issue
+from .netlist import Netlist, in_line_order, parse
 from .solve import Model
 
 BACKENDS = ("numpy", "c")
+
+
+def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
+    """Load a netlist (``e2h.load``): a path or YAML text; raises :class:`NetlistError` with
+    every problem of the file at once, in line order, the analyser's structural ones
+    (``analysis.py``) included when the elements loaded whole beside other problems (a
+    netlist without other problems is analysed when it is compiled)."""
+    net, issues, sound = parse(source, file=file)
+    if issues:
+        found: list[Issue] = list(issues)
+        if sound and net is not None:
+            found += analysis.analyse(net).issues
+        raise NetlistError(in_line_order(found))
+    return net
 
 
 def program(net: Netlist, key: str | None = None) -> programs.Program:

@@ -1,8 +1,10 @@
 """Parse and validate a netlist: YAML in, a checked :class:`Netlist` out.
 
-Every problem of CONTRACT.md section 1 that can be seen without building the circuit is
-reported here, by file, line and name, all at once; the structural ones (loops, cut sets,
-floating parts) are the analyser's (``analysis.py``).
+Every problem of ``docs/netlist-format.md`` that can be seen without building the circuit
+is reported here, by file, line and name, all at once, in line order; the structural ones
+(loops, cut sets, floating parts) are the analyser's (``analysis.py``). :func:`parse` returns
+what loaded together with the problems, so that the pipeline (``compiler.load``) can run the
+analyser on it too and report every problem of a file in one message.
 """
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import os
 from collections.abc import Collection
 from dataclasses import dataclass, field
 
+from . import draw as drawing
 from . import expressions as ex
 from .elements import DEPENDS_WORDS, ELEMENT_KINDS, PARAMETERS, STATE, TIME, ElementKind
 from .errors import Issue, IssueCollector, NetlistError
@@ -120,12 +123,25 @@ class Netlist:
                                          code="cannot-evaluate")) from None
         return values
 
-    def check_values(self, values: dict[str, float]) -> None:
-        """Raise if these parameter values (defaults or overrides) give an element an
-        impossible value: what each kind checks of the fields the parameters fix."""
-        issues = element_value_issues(self.file, self.ground, self.elements, values)
+    def check_values(self, values: dict[str, float], overrides: Collection[str] = ()) -> None:
+        """Raise if these parameter values (defaults or ``overrides``) give an element an
+        impossible value: what each kind checks of the fields the parameters fix. The
+        message names the overrides (or else the parameters) the bad value comes from."""
+        issues = element_value_issues(self.file, self.ground, self.elements, values,
+                                      overrides, self.parameters)
         if issues:
             raise NetlistError(issues)
+
+    def parameters_behind(self, names: Collection[str], overrides: Collection[str] = ()
+                          ) -> list[str]:
+        """Every parameter that the given names depend on, themselves included, through the
+        parameters' expressions (an override stops the walk: its value is its own)."""
+        return parameters_behind(self.parameters, names, overrides)
+
+    def draw(self, path: str | os.PathLike, style: str = "auto") -> str:
+        """A picture of the circuit in ``path`` (.svg or .png): a schematic for a small
+        circuit, a laid-out graph for a big one (:func:`e2h_netlist.draw.draw`)."""
+        return drawing.draw(self, path, style)
 
     def period_value(self, values: dict[str, float]) -> float | None:
         if self.period is None:
@@ -203,8 +219,42 @@ def _find_cycle(graph: dict[str, set]) -> list[str] | None:
     return None
 
 
+def parameters_behind(parameters: dict[str, Parameter], names: Collection[str],
+                      overrides: Collection[str] = ()) -> list[str]:
+    """The parameters ``names`` depend on, themselves included, in the order found."""
+    found: list[str] = []
+    todo = [n for n in sorted(names) if n in parameters]
+    while todo:
+        name = todo.pop(0)
+        if name in found:
+            continue
+        found.append(name)
+        if name not in overrides:
+            todo += [n for n in sorted(parameters[name].expr.names) if n in parameters]
+    return found
+
+
+def value_cause(expr: ex.Expression, values: dict[str, float], overrides: Collection[str] = (),
+                parameters: dict[str, Parameter] | None = None) -> str:
+    """Where a field's value comes from, for a message: the overrides it depends on
+    (``" (from the override R = -2)"``), or else the parameters it names
+    (``" (from the parameter R_d = -3)"``); empty for a plain number."""
+    behind = parameters_behind(parameters, expr.names, overrides) if parameters else \
+        sorted(expr.names & values.keys())
+    chosen = [n for n in behind if n in overrides]
+    if chosen:
+        word = "override" if len(chosen) == 1 else "overrides"
+    else:
+        chosen = [n for n in sorted(expr.names) if n in values]
+        word = "parameter" if len(chosen) == 1 else "parameters"
+    if not chosen:
+        return ""
+    return f" (from the {word} {', '.join(f'{n} = {values[n]:g}' for n in chosen)})"
+
+
 def element_value_issues(file: str | None, ground: str, elements: dict[str, Element],
-                         values: dict[str, float]) -> list[Issue]:
+                         values: dict[str, float], overrides: Collection[str] = (),
+                         parameters: dict[str, Parameter] | None = None) -> list[Issue]:
     """What the parameters alone decide about the elements, for these parameter values.
 
     Every field its kind declares positive must be, and then each kind checks what it needs
@@ -231,14 +281,36 @@ def element_value_issues(file: str | None, ground: str, elements: dict[str, Elem
                 continue
             got[fname] = v
             if el.kind.fields[fname].positive and not v > 0:
-                issue("not-positive", f"{fname} must be positive, got {v:g}", el, fname)
+                cause = value_cause(expr, values, overrides, parameters)
+                issue("not-positive", f"{fname} must be positive, got {v:g}{cause}", el, fname)
         for problem in el.kind.value_problems(got):
-            issue(problem.code, problem.message, el, problem.field)
+            expr = el.fields.get(problem.field)
+            cause = value_cause(expr, values, overrides, parameters) if expr is not None else ""
+            issue(problem.code, problem.message + cause, el, problem.field)
     return issues
 
 
 def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
-    """Load a netlist from a path or from YAML text; raises :class:`NetlistError`."""
+    """Load a netlist from a path or from YAML text; raises :class:`NetlistError` with every
+    problem found, in line order. (``e2h.load`` adds the analyser's structural problems to
+    these when there are any: ``compiler.load``.)"""
+    net, issues, _ = parse(source, file=file)
+    if issues:
+        raise NetlistError(in_line_order(issues))
+    return net
+
+
+def in_line_order(issues: list[Issue]) -> list[Issue]:
+    """The issues sorted by line (those of the file as a whole first), stably."""
+    return sorted(issues, key=lambda i: -1 if i.line is None else i.line)
+
+
+def parse(source: str | os.PathLike, *, file: str | None = None
+          ) -> tuple[Netlist | None, list[Issue], bool]:
+    """What of a netlist loaded, the problems found, and whether its elements all loaded
+    whole (every element built, every field parsed, every node known), so that its
+    structure can be analysed even though it has other problems. Raises
+    :class:`NetlistError` only for a source that is no netlist at all."""
     if isinstance(source, os.PathLike) or (isinstance(source, str) and "\n" not in source
                                              and os.path.isfile(source)):
         path = os.fspath(source)
@@ -260,7 +332,9 @@ def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
                                  code="cannot-read"))
     issues = IssueCollector(file)
     root = read(text, file, issues.issues)
-    return _Builder(root, file, issues).build()
+    builder = _Builder(root, file, issues)
+    net = builder.build()
+    return net, issues.issues, builder.sound and net is not None
 
 
 class _Builder:
@@ -269,6 +343,7 @@ class _Builder:
         self.file = file
         self.issues = issues
         self.broken: set[str] = set()  # parameters and signals given, but invalid
+        self.sound = True  # every element loaded whole: its structure can be analysed
 
     def add(self, *args, **kwargs):
         self.issues.add(*args, **kwargs)
@@ -367,7 +442,7 @@ class _Builder:
             self.add("no-ground",
                      f"no element touches the ground node {ground!r}: no path to ground from "
                      f"{shown}", first.line, "element", first.name)
-        self.issues.raise_if_any()
+            self.sound = False  # the analyser would tell the same floating part again
         return Netlist(name, description, ground, period, parameters, signals, elements, variants,
                        self.file, period_line)
 
@@ -563,6 +638,7 @@ class _Builder:
     def elements(self, parameters, signals) -> dict[str, Element]:
         entries = self.mapping("elements", required=True)
         result, pending = {}, []
+        whole_ones = 0  # elements built with every field parsed
         for ename, value in entries.items():
             line = value.key_line or value.line
             if not self.check_name(ename, line, "element name", "element", ename):
@@ -588,6 +664,7 @@ class _Builder:
             kind = ELEMENT_KINDS[etype]
             nodes = self.element_nodes(ename, spec, line)
             fields, field_lines = {}, {}
+            whole = True
             for fname, fvalue in spec.items():
                 if fname in ("type", "nodes"):
                     continue
@@ -601,6 +678,8 @@ class _Builder:
                 if expr is not None:
                     fields[fname] = expr
                     field_lines[fname] = fvalue.line
+                else:
+                    whole = False
             for fname, fspec in kind.fields.items():
                 if fspec.required and fname not in spec:
                     self.add("missing-field",
@@ -611,7 +690,11 @@ class _Builder:
             element = Element(ename, etype, nodes, fields, line, field_lines)
             result[ename] = element
             pending.append(element)
+            whole_ones += whole
         all_nodes = {n for el in result.values() for n in el.nodes}
+        # the structure can be analysed only if it is all there and every P(node) names a node
+        self.sound = bool(entries) and whole_ones == len(entries) and all(
+            expr.nodes <= all_nodes for el in pending for expr in el.fields.values())
         for el in pending:
             for fname, expr in el.fields.items():
                 self.check_uses(expr, el.field_lines[fname], parameters, signals,

@@ -49,7 +49,7 @@ class Model:
         """Parameter values for a run, derived ones following the overrides, checked."""
         values = self.netlist.resolve_parameters(params)
         if params:
-            self.netlist.check_values(values)
+            self.netlist.check_values(values, params)
         p = np.array([values[n] for n in self.equations.parameters], dtype=float)
         try:
             with np.errstate(all="ignore"):

@@ -123,7 +123,7 @@ def _outputs(text: str | None) -> list[str] | None:
     return [name.strip() for name in text.split(",") if name.strip()]
 
 
-def sample_times(t0: float, t_end: float, dt: float | None, points: int | None):
+def sample_times(t0: float, t_end: float, dt: float | None, points: int | None) -> Any:
     """The output times ``--dt`` or ``--points`` ask for over [t0, t_end] (None: the
     solver's own steps)."""
     import numpy as np
@@ -344,7 +344,7 @@ def compile_main(argv: list[str] | None = None) -> int:
     return run_guarded(main)
 
 
-PLOT_KINDS = ("wiggers", "pv", "pressures", "flows", "volumes")
+PLOT_KINDS = ("wiggers", "pv_loops", "pressures", "flows", "volumes")
 MOST_LINES = 10  # waveforms drawn on one axis by default; name more with --quantities
 
 
@@ -414,7 +414,7 @@ def plot_main(argv: list[str] | None = None) -> int:
         if "wiggers" in kinds and chambers:
             plots.wiggers(result, outdir / "wiggers.png", netlist=graph, time_label=time_label)
             written.append("wiggers.png")
-        if "pv" in kinds and chambers:
+        if "pv_loops" in kinds and chambers:
             plots.pv_loops(result, outdir / "pv_loops.png", netlist=graph)
             written.append("pv_loops.png")
         ground = graph.ground if graph is not None else None

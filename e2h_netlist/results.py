@@ -71,7 +71,7 @@ class Summary:
     periodic: bool
 
     def flat(self, means_only: bool = False) -> dict[str, float]:
-        """One dict: ``"mean P[aorta]"``, ``"max P[aorta]"``, ... and ``"LV EDV"``, ...
+        """One dict: ``"mean P[aorta]"``, ``"max P[aorta]"``, ... and ``"<chamber> EDV"``, ...
         (with ``means_only``, the means and the chamber metrics)."""
         out: dict[str, float] = {}
         stats = ("mean",) if means_only else ("mean", "max", "min")

@@ -3,16 +3,16 @@
     python bench/bench_eye2heart.py [--repeat N] [--quick]
 
 The yardstick is what a user writes by hand (bench/eye2heart_handwritten.py): a numpy
-right-hand side of MODEL.md and scipy's LSODA at rtol 1e-8 running 60 beats from the
+right-hand side of docs/eye2heart-model.md and scipy's LSODA at rtol 1e-8 running 60 beats from the
 initial state. Against it, side by side in this one run, each path of e2h-netlist goes from
-the initial state to the metrics of MODEL.md section 7: ``model.periodic_steady_state()``
+the initial state to the metrics of docs/eye2heart-model.md §7: ``model.periodic_steady_state()``
 then ``metrics.compute``. Compiling is not timed there (compile once, simulate many); its
 cached cost is printed apart. Times are medians of repeated runs, after one warm-up run of
 each path (the first call in a process loads SUNDIALS; printed apart too).
 
 Printed per path: the time, the yardstick's time divided by it, the beats integrated (every
 one, the returned beat included), the largest relative difference of the metrics from
-MODEL.md section 7, and how far the periodic state lies from the yardstick's beat-60 state.
+docs/eye2heart-model.md §7, and how far the periodic state lies from the yardstick's beat-60 state.
 """
 from __future__ import annotations
 
@@ -93,7 +93,7 @@ def main(argv=None):
     print(f"\nyardstick: hand-written numpy RHS, LSODA rtol 1e-8, {BEATS} beats: "
           f"{t_hand:.3f} s (median of {n_hand}; CPU {cpu_hand:.3f} s)")
     print(f"  its metrics over beat {BEATS} (re-integrated with Radau at 1e-10, not timed: "
-          f"{t_hand_metrics:.2f} s): worst relative difference from MODEL.md 7 "
+          f"{t_hand_metrics:.2f} s): worst relative difference from docs/eye2heart-model.md §7 "
           f"{err_hand:.1e} ({key_hand})")
 
     # --- the models ------------------------------------------------------------------------
@@ -132,7 +132,7 @@ def main(argv=None):
                   ("C + CVODE, Anderson", model_c, "CVODE", True, args.repeat)]
 
     print(f"\n{'path':42s} {'time':>9s} {'ratio':>7s} {'CPU ratio':>9s} {'beats':>5s} "
-          f"{'metrics vs MODEL.md 7':>22s} {'state vs yardstick':>18s}")
+          f"{'metrics vs docs/eye2heart-model.md §7':>22s} {'state vs yardstick':>18s}")
     print(f"{'yardstick (' + str(BEATS) + ' beats LSODA)':42s} {t_hand * 1e3:7.1f}ms {1.0:7.1f} "
           f"{1.0:9.1f} {BEATS:5d} {err_hand:13.1e} {key_hand:>8s} {0.0:18.1e}")
     rows = []
@@ -156,7 +156,8 @@ def main(argv=None):
     for label, t, beat, err in rows:
         verdict = "ok" if err < 1e-3 else "FAILS the 0.1 % bound"
         print(f"{label}: {t_hand / t:.1f} times faster than the yardstick, "
-              f"{beat.beats} beats, metrics within {err:.1e} of MODEL.md 7: {verdict}")
+              f"{beat.beats} beats, metrics within {err:.1e} of docs/eye2heart-model.md §7: "
+              f"{verdict}")
     if reason is None:
         best = rows[-1][1]
         print(f"with the cached compile counted as well: {t_hand / (best + t_cached):.1f} "

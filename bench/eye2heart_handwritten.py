@@ -1,11 +1,11 @@
 """Hand-written Eye2Heart model: the benchmark yardstick and an independent check.
 
-This is the model of ``shared/eye2heart/MODEL.md`` (23 ODEs: 15 capacitor pressures, 2
+This is the model of ``docs/eye2heart-model.md`` (23 ODEs: 15 capacitor pressures, 2
 ventricular volumes, 6 inductor flows) written the way a modeller would write it by hand:
 a plain right-hand side on Python floats, with no netlist and no symbolic step. It depends
 on numpy and scipy only, so it can be imported by file path from a benchmark or a test.
 
-Conventions (binding, from MODEL.md section 2):
+Conventions (binding, from docs/eye2heart-model.md §2):
 
 * a capacitor state is the pressure ACROSS it, P(a) - P(b).  C_cra1 and C_crv2 sit between
   their node and ``rltp`` (held at RLTp); C_art and C_ven between their node and ``iop``
@@ -16,7 +16,7 @@ Conventions (binding, from MODEL.md section 2):
 API: STATE_NAMES, IDX, CAPACITOR_NODES, default_params(), H1_OVERRIDES, REFERENCE,
 resolve_params(), period(), initial_state(), make_rhs(), activation(), algebraic(),
 stressed_volume(), run(), beat_starts(), beat_change(), integrate_beat(), metrics().
-Run as a script for the 60-beat LSODA benchmark and a comparison with MODEL.md section 7.
+Run as a script for the 60-beat LSODA benchmark and a comparison with docs/eye2heart-model.md §7.
 """
 
 import math
@@ -48,11 +48,12 @@ CAPACITOR_NODES = {
 
 
 def default_params():
-    """Every parameter of the baseline model: paper Table 2 with MODEL.md section 4 fixes."""
+    """Every parameter of the baseline model: paper Table 2 with the fixes of
+    docs/eye2heart-model.md §4."""
     return {
         # Systemic and pulmonary circulation (Avanzolini 1988)
         "R_aorta1": 3.751e-3,   # aortic valve resistance
-        "R_aorta2": 6.93e-2,    # MODEL.md 4: the paper's text mislabels it R_body
+        "R_aorta2": 6.93e-2,    # docs/eye2heart-model.md §4: the paper's text mislabels it R_body
         "R_body": 1.0,
         "R_vc": 3.751e-3,       # tricuspid valve resistance
         "R_pa": 3.751e-3,       # pulmonary valve resistance
@@ -63,7 +64,8 @@ def default_params():
         "C_pa": 9.0e-2, "C_lungs": 2.67, "C_pv": 46.7,
         "L_aorta": 8.25e-4, "L_body": 3.6e-3, "L_lungs": 7.5e-4, "L_pv": 3.08e-3,
         # Heart
-        "R_LV": 8.0e-3,         # MODEL.md 4: 8.0e-3 as printed, not Avanzolini's 8.0e-2
+        # docs/eye2heart-model.md §4: 8.0e-3 as printed, not Avanzolini's 8.0e-2
+        "R_LV": 8.0e-3,
         "R_RV": 1.75e-2,
         "U_L0": 50.0, "E_LD": 0.1, "E_LS": 1.375,
         "U_R0": 24.0, "E_RD": 3.0e-2, "E_RS": 0.3288,
@@ -76,7 +78,7 @@ def default_params():
         "R_art1": 6.0e3, "R_art2": 6.0e3,
         "R_cap1": 5.68e3, "R_cap2": 5.68e3,
         "R_crv2a": 1.35e3, "R_crv2b": 22.09e3,
-        # tube laws (MODEL.md 3); k0 is a conductance, ml/(mmHg s)
+        # tube laws (docs/eye2heart-model.md §3); k0 is a conductance, ml/(mmHg s)
         "k0_cra2a": 0.005115, "k0_cra2b": 0.001023, "Kp_cra": 23.0894, "Kl_cra": 58.223,
         "k0_ven": 2.8025e-4, "Kp_ven": 0.0543, "Kl_ven": 1200.0,
         "k0_crv1a": 0.00324, "k0_crv1b": 0.0162, "Kp_crv": 0.358774, "Kl_crv": 1484.25,
@@ -93,10 +95,11 @@ def default_params():
     }
 
 
-# MODEL.md section 8: a fit of the venous-outflow resistances (same R_crvout total), not a source.
+# docs/eye2heart-model.md §8: a fit of the venous-outflow resistances (same R_crvout total),
+# not a source.
 H1_OVERRIDES = {"R_crv2b": 1.35e3, "R_crvout1": 8165.8035, "R_crvout2": 8165.8035}
 
-# Table 1 absolute values (V_LV, V_RV unrounded, MODEL.md section 4).
+# Table 1 absolute values (V_LV, V_RV unrounded, docs/eye2heart-model.md §4).
 _INITIAL_ABSOLUTE = {
     "C_aorta": 90.1, "C_body": 70.5, "C_vc": 3.32, "C_pa": 13.4, "C_lungs": 13.3, "C_pv": 11.2,
     "C_a2e": 80.25, "C_eye": 65.5, "C_crain": 70.2, "C_cra1": 43.5, "C_art": 35.5,
@@ -106,7 +109,7 @@ _INITIAL_ABSOLUTE = {
     "L_a2e": 0.15, "L_e2v": 0.15,
 }
 
-# MODEL.md section 7 (baseline, periodic steady state).
+# docs/eye2heart-model.md §7 (baseline, periodic steady state).
 REFERENCE = {
     "SP": 126.51, "DP": 72.14, "EDV": 109.23, "ESV": 43.09, "SV": 66.15, "CO": 4.961,
     "EF": 60.56, "P_ra": 3.887, "CRA_mean": 34.78, "CRA_peak": 49.56, "CRA_min": 22.60,
@@ -120,7 +123,7 @@ def resolve_params(params=None):
     """Full parameter dict: defaults updated with `params` (which may be partial).
 
     P_LC defaults to RLTp: if `params` sets RLTp but not P_LC (or sets P_LC to None), the
-    lamina pressure follows RLTp, as MODEL.md section 3 says.
+    lamina pressure follows RLTp, as docs/eye2heart-model.md §3 says.
     """
     p = default_params()
     if params:
@@ -323,7 +326,7 @@ def algebraic(t, y, params=None):
     resistances, activation and elastances at time(s) t for state(s) y.
 
     y has shape (23,) or (23, N) with t scalar or shape (N,).  Flow of an element runs from
-    its first node to its second as listed in MODEL.md section 2; elements in series share
+    its first node to its second as listed in docs/eye2heart-model.md §2; elements in series share
     one flow (e.g. Q_R_cra1a == Q_R_crain2).
     """
     p = resolve_params(params)
@@ -433,7 +436,7 @@ def beat_change(y_prev, y_next):
     """Relative change of the state from one beat start to the next: the largest
     |y_next - y_prev| / |y_next| over the states (the slowest is C_crvout).
 
-    Note: MODEL.md section 6's figures (9e-4 after 20 beats, 1.6e-6 after 40) match the
+    Note: docs/eye2heart-model.md §6's figures (9e-4 after 20 beats, 1.6e-6 after 40) match the
     relative distance from the periodic state instead; this one-beat change is about 3.7x
     smaller (2.5e-4, 4.3e-7), the per-beat contraction being about 0.73.
     """
@@ -511,7 +514,7 @@ def integrate_beat(y0, params=None, rtol=1e-10, atol=1e-10):
 
 
 def metrics(sol_or_state, params=None, rtol=1e-10, atol=1e-10, sample_dt=1e-4):
-    """MODEL.md section 6 metrics over ONE beat.
+    """docs/eye2heart-model.md §6 metrics over ONE beat.
 
     `sol_or_state` is either a solve_ivp result (its last whole beat is used; it needs
     dense_output or the beat start among its t_eval) or the state at a beat start.  Since
@@ -617,7 +620,7 @@ def _main():
 
     m = metrics(sol, p)
     print(f"\nlast beat [{(beats - 1) * Tc:.2f}, {beats * Tc:.2f}) s:"
-          f"  metric, this, MODEL.md 7, relative difference")
+          f"  metric, this, docs/eye2heart-model.md §7, relative difference")
     for key, ref in REFERENCE.items():
         print(f"  {key:9s} {m[key]:10.4f} {ref:10.4f} {(m[key] - ref) / ref:+.2e}")
     print(f"  RV_E_es {m['RV_E_es']:.4f}, RV_E_a {m['RV_E_a']:.4f}, RV_CO {m['RV_CO']:.4f}, "

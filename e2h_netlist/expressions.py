@@ -1,6 +1,6 @@
 """The netlist expression language: a tokenizer and parser of our own, never ``eval``.
 
-An expression is data. The grammar (CONTRACT.md section 1) is parsed into a tree of small
+An expression is data. The grammar (docs/netlist-format.md) is parsed into a tree of small
 frozen node classes (:class:`Number`, :class:`Name`, :class:`Time`, :class:`Pressure`,
 :class:`Negate`, :class:`Chain`, :class:`Power`, :class:`Comparison`, :class:`Call`,
 :class:`Where`); each node knows how to fold itself, evaluate itself to a float

@@ -95,7 +95,7 @@ class Model:
                  t0: float = 0.0, y0: dict[str, float] | np.ndarray | None = None,
                  method: str = "BDF", max_step: float | None = None,
                  dense_output: bool = False) -> Result:
-        """Integrate from ``t0`` to ``t_end``; see CONTRACT.md section 2."""
+        """Integrate from ``t0`` to ``t_end``; see the README's Python API."""
         if method not in METHODS:
             raise NetlistError(f"unknown method {method!r} (one of: {', '.join(METHODS)})")
         values, c = self.resolve(params)

@@ -22,7 +22,7 @@ Beats far from the periodic state are integrated at looser tolerances (``COARSE`
 errors stay far below the distance still to go. When a coarse beat's change falls to the
 size of its own error, its start is integrated again at the finer tolerance.
 
-Converged (CONTRACT.md section 2): the returned beat's start state changes by less than
+Converged (as the library promises, README): the returned beat's start state changes by less than
 ``tol`` (relative) over that beat, measured by integrating it, as brute force requires; and
 the distance from it to the periodic state is estimated below ``tol`` too (by the secant
 model, and as change / (1 - rho) for the slowest contraction rho the plain beats showed),

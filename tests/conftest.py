@@ -15,7 +15,7 @@ def circuit(name):
 
 
 def handwritten():
-    """bench/eye2heart_handwritten.py, the independent implementation of MODEL.md."""
+    """bench/eye2heart_handwritten.py, the independent implementation of docs/eye2heart-model.md."""
     path = os.path.join(ROOT, "bench", "eye2heart_handwritten.py")
     spec = importlib.util.spec_from_file_location("eye2heart_handwritten", path)
     module = importlib.util.module_from_spec(spec)

@@ -1,4 +1,4 @@
-"""Eye2Heart: the netlist against MODEL.md, its periodic state against MODEL.md section 7
+"""Eye2Heart: the netlist against docs/eye2heart-model.md, its periodic state against its §7
 and against the independent hand-written implementation (bench/eye2heart_handwritten.py),
 blood-volume conservation, and the physical trends of the scenarios."""
 
@@ -46,7 +46,7 @@ def corner(model):
 
 # --- the netlist ----------------------------------------------------------------------------------
 
-SECTION_2 = {  # MODEL.md section 2: every element, its kind
+SECTION_2 = {  # docs/eye2heart-model.md §2: every element, its kind
     "chamber": "LV RV",
     "valve": "mitral_valve aortic_valve tricuspid_valve pulmonary_valve",
     "capacitor": "C_aorta C_body C_vc C_pa C_lungs C_pv C_a2e C_eye C_crain C_cra1 C_art C_ven "
@@ -156,7 +156,7 @@ def test_blood_volume_is_conserved_over_40_beats(model):
     assert np.ptp(res.V["LV"]) > 60 and np.ptp(res.V["C_aorta"]) > 10
 
 
-# --- the scenarios ----------------------------------------------------------------------------------
+# --- the scenarios -------------------------------------------------------------------------
 
 def test_scenario_definitions():
     a, b, c = (scenarios.SCENARIOS[k]["points"] for k in "ABC")

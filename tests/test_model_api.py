@@ -1,4 +1,4 @@
-"""The library API of CONTRACT.md section 2: overrides, restarts, methods, results."""
+"""The library API (README; docs/netlist-format.md): overrides, restarts, methods, results."""
 import numpy as np
 import pytest
 

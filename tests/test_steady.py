@@ -88,7 +88,7 @@ def test_the_returned_beat_is_periodic_and_conserves_blood_volume(eye):
     total = metrics.total_volume(beat)
     initial = metrics.total_volume(eye.simulate(t_end=1e-3, method="CVODE"))[0]
     assert np.max(np.abs(total - initial)) < 1e-7 * initial
-    assert initial == pytest.approx(967.19, abs=0.005)  # MODEL.md section 7
+    assert initial == pytest.approx(967.19, abs=0.005)  # docs/eye2heart-model.md §7
 
 
 def test_every_beat_integrated_is_counted(eye, monkeypatch):

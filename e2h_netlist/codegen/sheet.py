@@ -3,13 +3,23 @@
 The sheet a reader holds against a paper: the state equations, then the algebraic
 equations in the order they are evaluated (node pressures, flows, conductances of series
 chains, solutions of compliance-free nodes), then every element's law and fields as the
-netlist wrote them, the signals and the parameters. Symbols are named as the contract
-names results: ``P[node]``, ``Q[element]``, ``V[element]``; ``Δp[element]`` is the pressure
-across an element; parameters and signals keep their own names.
+netlist wrote them, the signals and the parameters. Symbols are named as results are
+(``docs/netlist-format.md``): ``P[node]``, ``Q[element]``, ``V[element]``; ``Δp[element]`` is
+the pressure across an element; parameters and signals keep their own names.
+
+Numbers are printed as a reader wrote them: the shortest text that reads back as the same
+double (``0.36``), ``pi`` and ``e`` by name, exact multiples of pi as such (``(2*pi)``), and
+a long number whose reciprocal is short as that division (``(1/0.36)``). A table signal is
+summarised (points, ranges, periodic), not listed. The unit a netlist writes in a comment
+beside a parameter or signal (``Rd: 1.0  # mmHg s/ml``, ``HR: 75  # heart rate, beats/min``)
+is kept in their tables.
 """
 from __future__ import annotations
 
 import inspect
+import math
+import re
+from fractions import Fraction
 
 import sympy as sp
 from sympy.printing.str import StrPrinter
@@ -24,6 +34,78 @@ STATE_MEANING = {"pressure": "pressure across (P(a) − P(b))", "flow": "flow a 
                  "volume": "volume"}
 # prefixes the derivation gives its intermediate symbols (equations.py), made readable
 INTERMEDIATE = {"dP_": "Δp[{}]", "G_": "G[{}]", "Gr_": "Gr[{}]"}
+
+
+def number_text(value: float) -> str:
+    """The shortest exact text of a double, ``pi`` and ``e`` by name, an exact multiple
+    n/d of pi (d up to 12) as ``(n*pi/d)``, and a long number whose reciprocal is short as
+    ``(1/x)``; each reads back as exactly ``value``."""
+    if value == math.pi:
+        return "pi"
+    if value == math.e:
+        return "e"
+    if value and math.isfinite(value):
+        ratio = Fraction(value / math.pi).limit_denominator(12)
+        n, d = ratio.numerator, ratio.denominator
+        if 0 < abs(n) <= 1000 and (n * math.pi / d == value or n / d * math.pi == value):
+            times = {1: "pi", -1: "-pi"}.get(n, f"{n}*pi")
+            return f"({times})" if d == 1 else f"({times}/{d})"
+    text = repr(value)
+    if len(text) > 12 and value and math.isfinite(value):
+        inverse = repr(1.0 / value)
+        if len(inverse) <= 8 and 1.0 / float(inverse) == value:
+            return f"(1/{inverse})"
+    return text
+
+
+# a unit as a comment writes it: atoms like mmHg, ml, s joined by spaces, *, / and powers
+UNIT_ATOMS = frozenset({"mmHg", "ml", "mL", "l", "L", "s", "min", "bpm", "beats", "ul", "uL",
+                        "µl", "µL", "Pa", "kPa", "cm", "mm", "g", "dyn", "%"})
+_UNIT_TEXT = re.compile(r"[A-Za-zµ%0-9\s*/^()·.\-]+")
+_DIMENSIONLESS = ("[-]", "-", "1", "dimensionless")
+
+
+def unit_in_comment(comment: str) -> str:
+    """The unit a comment gives, if one of its parts (split at ``;`` and ``,``) is one:
+    ``"mmHg s/ml"`` of ``"proximal resistance, mmHg s/ml"``; ``"-"`` for ``[-]``; else ""."""
+    for piece in re.split(r"[;,]", comment):
+        text = piece.strip()
+        if text in _DIMENSIONLESS:
+            return "-"
+        if not text or not _UNIT_TEXT.fullmatch(text):
+            continue
+        atoms = re.findall(r"[A-Za-zµ%]+", text)
+        if atoms and all(a in UNIT_ATOMS for a in atoms):
+            return text
+    return ""
+
+
+def comment_units(net: Netlist) -> dict[int, str]:
+    """Line -> the unit its comment gives, from the netlist's file (none for a netlist
+    loaded from text)."""
+    if not net.file:
+        return {}
+    try:
+        with open(net.file, encoding="utf-8") as fh:
+            lines = fh.read().splitlines()
+    except (OSError, UnicodeDecodeError):
+        return {}
+    units = {}
+    for number, line in enumerate(lines, start=1):
+        _, hash_, comment = line.partition(" #")
+        if hash_:
+            unit = unit_in_comment(comment)
+            if unit:
+                units[number] = unit
+    return units
+
+
+def _table_summary(sig) -> str:
+    t, v = sig.table_t, sig.table_v
+    kind = (f"periodic, period {number_text(t[-1] - t[0])}" if sig.periodic
+            else "end values held")
+    return (f"{len(t)} points, t from {number_text(t[0])} to {number_text(t[-1])}, value "
+            f"from {number_text(min(v))} to {number_text(max(v))}, linear, {kind}")
 
 
 def readable_names(net: Netlist, prog: Program) -> dict[sp.Symbol, str]:
@@ -73,7 +155,7 @@ class ReadablePrinter(StrPrinter):
         return self.names.get(expr, expr.name)
 
     def _print_Float(self, expr):
-        return repr(float(expr))  # the shortest text of the double, not 17 digits
+        return number_text(float(expr))  # as written: 0.36, pi, not 17 digits
 
     def _print_Piecewise(self, expr):
         *branches, (last, cond) = expr.args
@@ -166,23 +248,25 @@ def equations_sheet(net: Netlist, prog: Program) -> str:
             "`starling_tube(dp, k0, Kp, Kl)` is `laplace_tube` for dp ≥ 0 and "
             "`(1/k0)*(1 - dp/Kp)**(4/3)` for dp < 0.", ""]
 
+    units = comment_units(net)
     if net.signals:
-        out += ["## Signals", "", "| signal | definition |", "|---|---|"]
+        out += ["## Signals", "", "| signal | unit | definition |", "|---|---|---|"]
         table_of = {names[s]: int(e.args[0]) for s, e in eq.assignments if isinstance(e, Table)}
         for name, sig in net.signals.items():
+            unit = _cell(units.get(sig.line, ""))
             if sig.is_table:
-                k = table_of[name]
-                kind = "periodic, period t[-1] − t[0]" if sig.periodic else "end values held"
-                out.append(f"| {name} | `table_{k}(t)`: t = {list(sig.table_t)}, value = "
-                           f"{list(sig.table_v)}, linear, {kind} |")
+                out.append(f"| {name} | {unit} | `table_{table_of[name]}(t)`: "
+                           f"{_table_summary(sig)} |")
             else:
-                out.append(f"| {name} | `{_cell(sig.expr.text.strip())}` |")
+                out.append(f"| {name} | {unit} | `{_cell(sig.expr.text.strip())}` |")
         out.append("")
 
-    out += ["## Parameters", "", "| parameter | default value | definition |", "|---|---|---|"]
+    out += ["## Parameters", "", "| parameter | default value | unit | definition |",
+            "|---|---|---|---|"]
     for name, par in net.parameters.items():
         definition = "" if par.expr.is_number else f"`{_cell(par.expr.text.strip())}`"
-        out.append(f"| {name} | {defaults[name]!r} | {definition} |")
+        out.append(f"| {name} | {defaults[name]!r} | {_cell(units.get(par.line, ''))} | "
+                   f"{definition} |")
     if net.period is not None:
         out += ["", f"Period: `{_cell(net.period.text)}`."]
     return "\n".join(out) + "\n"

@@ -2,7 +2,7 @@
 
 - ``e2h-validate``: the paper's validation tables (paper, this model, clinical range) and
   its figures (Wiggers diagram, PV loops, CRA/CRV flows) at the periodic steady state.
-- ``e2h-scenarios``: scenarios A, B, C of MODEL.md section 9, one run per processor at a
+- ``e2h-scenarios``: scenarios A, B, C of docs/eye2heart-model.md §9, one run per processor at a
   time (``--workers``), the paper's tables beside ours, and the scenario figures.
 - ``e2h-reproduction``: writes docs/reproduction.md, the paper's numbers against ours for
   the default and the H1 parameter sets, with the reason wherever they differ
@@ -129,8 +129,9 @@ def validate_main(argv: list[str] | None = None) -> int:
               f"{beat.change:.1e} < {args.tol:g}); every value below is over the beat "
               f"[{beat.t[0]:.2f}, {beat.t[-1]:.2f}] s.")
         print("The paper's values include its start-up transient, and its retina uses other "
-              "venous-outflow\nresistances than it prints (MODEL.md section 8); "
-              "docs/reproduction.md gives the reason for every difference.\n")
+              "venous-outflow\nresistances than it prints (docs/eye2heart-model.md §8); "
+              "each row says whether it agrees (within 1 %)\nor names the known reason it "
+              "differs, explained in docs/reproduction.md under that name.\n")
         print(validation_text(metrics))
         _say("drawing the figures")
         _list(validation_figures(beat, model, args.output_dir, suffix=args.variant or ""),
@@ -163,7 +164,7 @@ def scenarios_main(argv: list[str] | None = None) -> int:
                                args.tol, args.backend)
         print(f"Eye2Heart scenarios, {_describe(net, args.variant)}; every value is over one "
               "beat at the periodic steady state.\nThe paper's values include its start-up "
-              "transient (MODEL.md section 8).\n")
+              "transient (docs/eye2heart-model.md §8).\n")
         print("\n\n".join(scenario_text(name, runs) for name in names))
         _say("drawing the figures")
         _list(scenario_figures(runs, args.output_dir, suffix=args.variant or ""), started)

@@ -1,7 +1,7 @@
 """The Eye2Heart circuit as this study uses it: where its netlist is, the metrics of
-MODEL.md section 6 by the netlist's names, and the reference values of MODEL.md section 7.
+docs/eye2heart-model.md §6 by the netlist's names, and the reference values of its §7.
 
-Sources: ``shared/eye2heart/MODEL.md`` (the corrected specification of the paper).
+Sources: ``docs/eye2heart-model.md`` (the corrected specification of the paper).
 """
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ NETLIST = circuit("eye2heart.yaml")  # circuits/eye2heart.yaml, shipped with the
 
 CRA, CRV = "R_cra1a", "R_crv2b"  # the elements whose flows are the CRA and CRV flows
 
-# --- the metrics (MODEL.md section 6) --------------------------------------------------------
+# --- the metrics (docs/eye2heart-model.md §6) ------------------------------------------------
 
 METRICS = MetricSet(
     ventricles=(Ventricle("", "LV", "mitral_valve", "aortic_valve"),
@@ -31,7 +31,7 @@ METRICS = MetricSet(
     minima={"DP": Quantity("P", "aorta"), "CRA_min": Quantity("Q", CRA, UL_PER_MIN)},
 )
 
-# MODEL.md section 7: the baseline at the periodic steady state, from an independent
+# docs/eye2heart-model.md §7: the baseline at the periodic steady state, from an independent
 # implementation (E_es and E_a to 1 %, the rest to 0.5 %).
 REFERENCE = {
     "SP": 126.51, "DP": 72.14, "EDV": 109.23, "ESV": 43.09, "SV": 66.15, "CO": 4.961,
@@ -41,7 +41,7 @@ REFERENCE = {
 }
 REFERENCE_TOLERANCE = {"E_es": 0.01, "E_a": 0.01}  # the rest: 0.005
 
-TOTAL_STRESSED_VOLUME = 967.19  # ml, MODEL.md section 7
+TOTAL_STRESSED_VOLUME = 967.19  # ml, docs/eye2heart-model.md §7
 
 # What a scenario run keeps of its beat for the figures.
 TRACE = {"P": ("lv", "rv", "aorta", "pv", "vc"), "Q": (CRA, CRV), "V": ("LV", "RV")}

@@ -1,42 +1,44 @@
 """The Eye2Heart paper as data: its validation tables with the clinical ranges it cites,
-its scenario tables as printed, and why its numbers differ from this model's (MODEL.md
-section 8).
+its scenario tables as printed, and why its numbers differ from this model's
+(``docs/eye2heart-model.md`` §8).
 
-Everything here is a value; :mod:`.report` lays it out. Sources: ``shared/eye2heart/paper.tex``
-(tables "tab:Heart_Values", "tab:data:global", "tab:res:A", "tab:res:B", "tab:res:C:*") and
-``shared/eye2heart/MODEL.md``.
+Everything here is a value; :mod:`.report` lays it out. Sources: the Eye2Heart paper (Sala et
+al., cited in ``docs/eye2heart-model.md``; tables "tab:Heart_Values", "tab:data:global",
+"tab:res:A", "tab:res:B", "tab:res:C:*") and ``docs/eye2heart-model.md``.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-# --- why the paper's numbers differ (MODEL.md section 8) -------------------------------------
+# --- why the paper's numbers differ (docs/eye2heart-model.md §8) ----------------------------
 
 REASONS = {
     "transient": (
-        "The paper's metrics include the start-up transient (MODEL.md 8): its LV EDV 112.76 is "
-        "the initial LV volume, its SP/DP 128/69 of the scenario tables are the extremes of the "
-        "first beats, and its LV and RV stroke volumes differ (70.18 and 71.45 ml), which no "
-        "periodic state allows. This model's values are over one beat at the periodic steady "
-        "state."),
+        "The paper's metrics include the start-up transient (docs/eye2heart-model.md §8): its "
+        "LV EDV 112.76 is the initial LV volume, its SP/DP 128/69 of the scenario tables are "
+        "the extremes of the first beats, and its LV and RV stroke volumes differ (70.18 and "
+        "71.45 ml), which no periodic state allows. This model's values are over one beat at "
+        "the periodic steady state."),
     "retina": (
         "With the printed venous-outflow resistances (R_crv2b = 22.09e3, R_crvout1 = R_crvout2 "
         "= 16331.607) the retina runs at about 35 µl/min and IOP barely changes the flow; the "
-        "printed values are not consistent with the paper's own validation pressures (MODEL.md "
-        "8). The fitted variant H1 (R_crv2b = 1.35e3, R_crvout1 = R_crvout2 = 8165.8035) comes "
-        "close to the paper's retinal numbers. The paper's CRA and CRV mean flows also differ "
-        "from each other (46.56 and 43.47 µl/min), which at a periodic state they cannot: the "
-        "transient is in them too."),
+        "printed values are not consistent with the paper's own validation pressures "
+        "(docs/eye2heart-model.md §8). The fitted variant H1 (R_crv2b = 1.35e3, R_crvout1 = "
+        "R_crvout2 = 8165.8035) comes close to the paper's retinal numbers. The paper's CRA and "
+        "CRV mean flows also differ from each other (46.56 and 43.47 µl/min), which at a "
+        "periodic state they cannot: the transient is in them too."),
     "elastance": (
-        "The paper does not say how it computed E_es and E_a. Here (MODEL.md 6) E_es is the "
-        "elastance E_LD + E_LS*phi at the end of ejection (the last instant the outflow valve is "
-        "open) and E_a the ventricular pressure there divided by SV. MODEL.md 8 gives no reason "
-        "for the paper's values; they are not reproduced."),
+        "The paper does not say how it computed E_es and E_a. Here (docs/eye2heart-model.md §6) "
+        "E_es is the elastance E_LD + E_LS*phi at the end of ejection (the last instant the "
+        "outflow valve is open) and E_a the ventricular pressure there divided by SV. "
+        "docs/eye2heart-model.md §8 gives no reason for the paper's values; they are not "
+        "reproduced."),
     "pulsatility": (
         "Neither parameter set, nor the start-up transient, gives the paper's CRA peak systolic "
         "and end-diastolic flows (129.46 and 54.76 µl/min): the paper's CRA pulse (peak minus "
         "minimum, 74.7 µl/min) is more than twice this model's under either set, from the "
-        "first beat on. MODEL.md 8 gives no reason for it; it is not reproduced."),
+        "first beat on. docs/eye2heart-model.md §8 gives no reason for it; it is not "
+        "reproduced."),
 }
 
 
@@ -129,7 +131,7 @@ VALIDATION_TABLES = (
 )
 
 
-# --- the paper's scenario tables (MODEL.md section 9) ----------------------------------------
+# --- the paper's scenario tables (docs/eye2heart-model.md §9) -------------------------------
 
 # The paper's scenario tables as printed: outputs -> one value per point, in the order of
 # SCENARIOS[...]["points"]. "SP/DP" and "EDV/ESV" are pairs.

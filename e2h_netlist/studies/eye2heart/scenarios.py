@@ -1,4 +1,4 @@
-"""The Eye2Heart scenarios of MODEL.md section 9 and how their points are run.
+"""The Eye2Heart scenarios of docs/eye2heart-model.md §9 and how their points are run.
 
 A raises IOP, B multiplies E_LS by 1, 0.9, 0.7, 0.5 (the paper's "LV compliance reduced by
 0, 10, 30, 50 %"), C crosses them. A point is (IOP, E_LS factor); every point runs to its

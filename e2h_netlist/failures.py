@@ -191,6 +191,19 @@ def parameter_error(net: Netlist, values: dict[str, float],
                               "circuit undefined or infinite", net.file, code="cannot-evaluate"))
 
 
+def _cause(net: Netlist, ename: str, fname: str, overrides: dict[str, float] | None) -> str:
+    """" (from the override R = -2)": the overrides a field's value depends on (through
+    derived parameters too), or all of them when the field depends on none by name."""
+    overrides = overrides or {}
+    expr = net.elements[ename].fields.get(fname)
+    behind = net.parameters_behind(expr.names, overrides) if expr is not None else []
+    named = [k for k in behind if k in overrides] or list(overrides)
+    if not named:
+        return ""
+    word = "override" if len(named) == 1 else "overrides"
+    return f" (from the {word} {', '.join(f'{k} = {overrides[k]:g}' for k in named)})"
+
+
 def check_constant_fields(model: Any, c: Any, overrides: dict[str, float] | None) -> None:
     """R, C and L that the parameters fix must be positive (``Program.constant_checks``:
     most are one of the run-time constants ``c``, the others a small expression of them)."""
@@ -206,11 +219,9 @@ def check_constant_fields(model: Any, c: Any, overrides: dict[str, float] | None
                 raise parameter_error(model.netlist, model.netlist.resolve_parameters(overrides),
                                       overrides or {}) from None
         if not value > 0:
-            with_overrides = f" (with {', '.join(f'{k} = {v:g}' for k, v in overrides.items())})" \
-                if overrides else ""
+            cause = _cause(model.netlist, ename, fname, overrides)
             issues.append(_element_issue(model.netlist, ename, f"{fname} must be positive, got "
-                                                               f"{value:g}{with_overrides}",
-                                         fname, code="not-positive"))
+                                         f"{value:g}{cause}", fname, code="not-positive"))
     if issues:
         raise NetlistError(issues)
 

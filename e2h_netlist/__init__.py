@@ -20,15 +20,16 @@ from .version import __version__
 if TYPE_CHECKING:  # what the lazy names are, for readers and type checkers
     from .compiler import compile  # noqa: A004
     from .compiler import load
+    from .importers import import_svzerod
     from .netlist import Netlist
     from .results import Result
     from .solve import Model
 
 _LAZY = {"load": "compiler", "Netlist": "netlist", "compile": "compiler", "Model": "solve",
-         "Result": "results"}
+         "Result": "results", "import_svzerod": "importers"}
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",
-           "Issue", "__version__"]
+           "Issue", "__version__", "import_svzerod"]
 
 
 def __getattr__(name: str) -> Any:

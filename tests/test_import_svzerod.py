@@ -91,7 +91,7 @@ def test_matches_svzerodsolver(name, levels):
         compare_live(name, levels)
 
 
-# The contract's elements that the core does not run yet (CONTRACT.md section 4): the
+# The contract's elements that the core does not run yet (docs/netlist-format.md): the
 # import writes them; these flip to failures-to-fix once the core supports them.
 PENDING = [pytest.param(name, marks=pytest.mark.xfail(strict=True, raises=NetlistError,
                                                     reason=reason), id=name)

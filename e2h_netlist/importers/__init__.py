@@ -1,4 +1,5 @@
-"""Importers: models written for other 0D tools, translated into netlists (CONTRACT.md 1, 4).
+"""Importers: models written for other 0D tools, translated into netlists
+(docs/netlist-format.md).
 
 Each importer reads the other tool's own input format, translates every block it supports
 into netlist elements whose laws are the block's laws, and refuses, by name, what it cannot

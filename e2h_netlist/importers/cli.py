@@ -2,7 +2,7 @@
 
 Writes the netlist translated from another tool's model (standard output without ``-o``) and,
 with ``--names``, how that tool names each result beside our name for it. Errors are one
-message and exit status 2, as for every command (CONTRACT.md section 3).
+message and exit status 2, as for every command (README, "Commands").
 """
 from __future__ import annotations
 

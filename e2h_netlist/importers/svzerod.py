@@ -20,9 +20,9 @@ The initial state is the config's ``initial_condition`` or, when ``steady_initia
 31 generalised-alpha steps of a tenth of the period with every time-varying input at the
 mean of its samples and the outlets' capacitances removed.
 
-Elements the core may not run yet are written as the contract has them (CONTRACT.md
-section 4): a stenosis coefficient gives a ``stenosis`` element, a tanh valve a resistor
-whose R depends on the pressures at its ends.
+Elements the core may not run yet are written as the netlist format has them
+(docs/netlist-format.md): a stenosis coefficient gives a ``stenosis`` element, a tanh valve
+a resistor whose R depends on the pressures at its ends.
 """
 from __future__ import annotations
 
@@ -152,7 +152,7 @@ class SvZeroDImport:
     _netlist: object = None
 
     def yaml(self) -> str:
-        """The netlist as YAML text (CONTRACT.md section 1)."""
+        """The netlist as YAML text (docs/netlist-format.md)."""
         head = f"# imported from svZeroDSolver configuration {self.source or '<mapping>'}\n"
         return head + yaml.dump(self.mapping, Dumper=_Dumper, sort_keys=False, width=100)
 

@@ -129,7 +129,8 @@ class Result:
         else:
             span = "no times"
         states = ", ".join(self.states[:6]) + (", ..." if len(self.states) > 6 else "")
-        return (f"<{kind} {name}: {span}, {len(self.t)} points, {len(self.states)} states"
+        n = len(self.states)
+        return (f"<{kind} {name}: {span}, {len(self.t)} points, {n} state{'s' * (n != 1)}"
                 f"{' (' + states + ')' if states else ''}; {len(self.P)} pressures, "
                 f"{len(self.Q)} flows, {len(self.V)} volumes>")
 

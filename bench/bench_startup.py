@@ -1,7 +1,7 @@
 """Start-up of the command line, against a bare interpreter, side by side in one run.
 
-Each measurement is a fresh process (as a user's shell starts one), repeated, the median
-kept; the cache directory is shared and filled first, so a run measures start-up and a
+Each measurement is a fresh process (as a user's shell starts one), repeated in interleaved
+rounds, the median kept; the cache directory is shared and filled first, so a run measures start-up and a
 cached compile, not code generation:
 
 - ``python -c pass``: the interpreter alone, the floor;
@@ -39,22 +39,27 @@ def commands(checkout: Path) -> dict[str, list[str]]:
             "small run": cli + [netlist, "--t-end", "0.8"]}
 
 
-def timed(argv: list[str], cwd: Path, env: dict, repeat: int) -> float:
-    times = []
+def once(argv: list[str], cwd: Path, env: dict) -> float:
+    start = time.perf_counter()
+    subprocess.run(argv, cwd=cwd, env=env, check=True, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
+    return time.perf_counter() - start
+
+
+def measure(checkouts: dict[str, Path], env: dict, repeat: int) -> dict[str, dict[str, float]]:
+    """Median seconds of each command for each checkout; the runs are interleaved (every
+    command of every checkout once per round), so that a busy machine slows all alike."""
+    envs = {label: dict(env, PYTHONPATH=str(path)) for label, path in checkouts.items()}
+    for label, path in checkouts.items():  # fill the cache
+        subprocess.run(commands(path)["small run"], cwd=path, env=envs[label], check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    times: dict[str, dict[str, list[float]]] = {label: {} for label in checkouts}
     for _ in range(repeat):
-        start = time.perf_counter()
-        subprocess.run(argv, cwd=cwd, env=env, check=True, stdout=subprocess.DEVNULL,
-                       stderr=subprocess.DEVNULL)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
-
-
-def measure(checkout: Path, env: dict, repeat: int) -> dict[str, float]:
-    env = dict(env, PYTHONPATH=str(checkout))
-    cmds = commands(checkout)
-    subprocess.run(cmds["small run"], cwd=checkout, env=env, check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fill the cache
-    return {name: timed(argv, checkout, env, repeat) for name, argv in cmds.items()}
+        for label, path in checkouts.items():
+            for name, argv in commands(path).items():
+                times[label].setdefault(name, []).append(once(argv, path, envs[label]))
+    return {label: {name: statistics.median(ts) for name, ts in by.items()}
+            for label, by in times.items()}
 
 
 def main() -> None:
@@ -67,7 +72,7 @@ def main() -> None:
         checkouts = {"this checkout": ROOT}
         if args.against:
             checkouts["against"] = args.against.resolve()
-        results = {label: measure(path, env, args.repeat) for label, path in checkouts.items()}
+        results = measure(checkouts, env, args.repeat)
     print(f"median of {args.repeat} fresh processes each, seconds (overhead = minus "
           "'python -c pass')")
     header = f"{'':16s}" + "".join(f"{label:>28s}" for label in results)

@@ -72,13 +72,6 @@ class Parser(argparse.ArgumentParser):
         sys.exit(2)
 
 
-def write_csv(result: Result, path_or_file: Any, columns: list[str] | None = None,
-              ground: bool = True, from_start: bool = False) -> None:
-    """Every pressure, flow and volume of ``result`` as CSV, one row per time
-    (:meth:`Result.to_csv`; a path gets its ``.meta.json`` sidecar too)."""
-    result.to_csv(path_or_file, columns=columns, ground=ground, from_start=from_start)
-
-
 # --- --set: one value, or a sweep ------------------------------------------------------
 
 def parse_setting(text: str) -> tuple[str, list[float]]:
@@ -302,21 +295,15 @@ def simulate_main(argv: list[str] | None = None) -> int:
         if args.summary:
             print(result.summary())
         if args.output:
-            result.to_csv(args.output, columns=outputs, ground=args.ground,
-                          from_start=args.periodic)
-            print(f"wrote {len(result.t)} rows to {args.output} (units in "
-                  f"{meta_name(args.output)})", file=sys.stderr)
+            side = result.to_csv(args.output, columns=outputs, ground=args.ground,
+                                 from_start=args.periodic)
+            print(f"wrote {len(result.t)} rows to {args.output} (units in {side})",
+                  file=sys.stderr)
         elif not args.summary:
             result.to_csv(sys.stdout, columns=outputs, ground=args.ground,
                           from_start=args.periodic)
 
     return run_guarded(main)
-
-
-def meta_name(path: str) -> str:
-    """The sidecar's file name for a CSV path."""
-    stem, _ = os.path.splitext(os.path.basename(path))
-    return stem + ".meta.json"
 
 
 def compile_main(argv: list[str] | None = None) -> int:

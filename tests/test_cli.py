@@ -3,6 +3,8 @@ written from 0 with their start in the sidecar, the summary, sweeps (checked aga
 runs and against the physics: more peripheral resistance, higher arterial pressure),
 warnings as one line, e2h-plot and e2h-draw. The commands run in this process."""
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pandas as pd
@@ -11,7 +13,7 @@ import pytest
 import e2h_netlist as e2h
 from e2h_netlist import cli
 from e2h_netlist.results import Result
-from conftest import circuit
+from conftest import ROOT, circuit
 
 WK = circuit("windkessel3.yaml")
 HEART = circuit("closed_loop_heart.yaml")
@@ -140,3 +142,20 @@ def test_draw_command(tmp_path, capsys):
     assert "R_sys" in (tmp_path / "c.svg").read_text()
     code, _, err = run(cli.draw_main, [HEART, "-o", str(tmp_path / "c.pdf")], capsys)
     assert code == 2 and ".svg or .png" in err
+
+
+def test_help_imports_none_of_the_heavy_parts():
+    """--help and a mistyped option answer before sympy, scipy, numpy, pandas or matplotlib
+    are imported (the start-up itself is measured by bench/bench_startup.py)."""
+    code = ("import sys\n"
+            "from e2h_netlist import cli\n"
+            "try:\n"
+            "    cli.simulate_main(['--help'])\n"
+            "except SystemExit:\n"
+            "    pass\n"
+            "heavy = [m for m in ('sympy', 'scipy', 'numpy', 'pandas', 'matplotlib', 'networkx')\n"
+            "         if m in sys.modules]\n"
+            "print('heavy:' + ','.join(heavy))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=ROOT).stdout
+    assert out.strip().splitlines()[-1] == "heavy:"

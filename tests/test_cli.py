@@ -2,6 +2,7 @@
 written from 0 with their start in the sidecar, the summary, sweeps (checked against direct
 runs and against the physics: more peripheral resistance, higher arterial pressure),
 warnings as one line, e2h-plot and e2h-draw. The commands run in this process."""
+import io
 import json
 import subprocess
 import sys
@@ -50,7 +51,7 @@ def test_points_dt_outputs_and_no_ground_column(tmp_path, capsys):
     assert [float(line.split(",")[0]) for line in lines[1:]] == [0, 0.25, 0.5, 0.75, 1.0]
     code, out, _ = run(cli.simulate_main, [WK, "--t-end", "1", "--points", "2", "--ground"],
                        capsys)
-    df = pd.read_csv(__import__("io").StringIO(out))
+    df = pd.read_csv(io.StringIO(out))
     assert (df["P[ground]"] == 0).all()
 
 

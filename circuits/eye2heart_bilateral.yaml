@@ -40,7 +40,7 @@ elements:
 variants:
   H1:
     description: >-
-      Alternative venous-outflow resistances fitted to the paper's retinal results (MODEL.md
+      Alternative venous-outflow resistances fitted to the paper's retinal results (docs/eye2heart-model.md
       section 8), in both eyes. A fit, not a source.
     parameters: {left_eye.R_crv2b: 1.35e+3, left_eye.R_crvout1: 8165.8035,
                  left_eye.R_crvout2: 8165.8035, right_eye.R_crv2b: 1.35e+3,

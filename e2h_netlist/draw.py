@@ -17,7 +17,9 @@ The schematic puts the nodes other than ground on one row, in the order of a wal
 circuit; an element between neighbours on the row is drawn on it, one between nodes further
 apart (or a second one between neighbours) as a bridge above the row, and every element to
 ground hangs below its node to its own ground symbol. Element names label the symbols, node
-names the dots. Past :data:`SCHEMATIC_UP_TO` elements the row grows too wide to read, and
+names the dots. The nodes of a subcircuit instance (``left.p``: instance ``left``, see
+``docs/subcircuits.md``) sit in a dashed box labelled with the instance's name; the elements
+that cross its edge join it at its ports. Past :data:`SCHEMATIC_UP_TO` elements the row grows too wide to read, and
 the graph is drawn instead: nodes placed by networkx (Kamada-Kawai), each element an edge
 coloured by its symbol's family and labelled with its name, ground drawn as a mark at each
 node that has an element to it.
@@ -95,6 +97,16 @@ def row_order(net: Netlist) -> list[str]:
                 seen.add(n)
                 order.append(n)
     return order
+
+
+def instances(net: Netlist) -> dict[str, list[str]]:
+    """The subcircuit instances of a flattened netlist, by the path its nodes are named with
+    (``left_eye.cra1`` belongs to ``left_eye``): instance -> its nodes, in netlist order."""
+    found: dict[str, list[str]] = {}
+    for node in net.nodes:
+        if "." in node and node != net.ground:
+            found.setdefault(node.rsplit(".", 1)[0], []).append(node)
+    return found
 
 
 def _bridge_levels(spans: Sequence[tuple[float, float]]) -> list[int]:
@@ -177,6 +189,18 @@ def schematic(net: Netlist, path: str | os.PathLike) -> None:
         drawing.add(elm.Dot().at((x[n], 0)).label(n, loc="left" if not els else "right",
                                                   color="#1f5fa8", fontsize=10,
                                                   ofst=(0.15, 0.3)))
+    for k, (instance, members) in enumerate(instances(net).items()):
+        xs = [x[n] for n in members]
+        width = [FAN * (max(len(hanging[n]), 1) - 1) / 2 for n in members]
+        left = min(v - w for v, w in zip(xs, width)) - 0.9
+        right = max(v + w for v, w in zip(xs, width)) + 0.9
+        top, bottom = 1.1, -DROP - 0.6
+        corners = [(left, bottom), (left, top), (right, top), (right, bottom), (left, bottom)]
+        for a, b in zip(corners, corners[1:]):
+            drawing.add(elm.Line().endpoints(a, b).linestyle("--").color("#999999")
+                        .linewidth(1))
+        drawing.add(elm.Label().at((left + 0.1, bottom + 0.1)).label(
+            instance, loc="right", fontsize=10, color="#777777"))
     drawing.add(elm.Label().at((x[order[0]] if order else 0, -DROP - 1.3))
                 .label(f"{net.name}: {len(net.elements)} elements, ground {net.ground!r}",
                        loc="right", fontsize=10, color="#444444"))
@@ -188,6 +212,14 @@ def graph(net: Netlist, path: str | os.PathLike) -> None:
     import numpy as np
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
+
+    from matplotlib.patches import FancyBboxPatch
+
+    boxes = instances(net)
+
+    def short(name: str) -> str:  # inside its instance's box, a name without the box's path
+        prefix = name.rsplit(".", 1)[0] if "." in name else ""
+        return name[len(prefix) + 1:] if prefix in boxes else name
 
     g = nx.Graph()
     nodes = [n for n in net.nodes if n != net.ground]
@@ -227,7 +259,7 @@ def graph(net: Netlist, path: str | os.PathLike) -> None:
             q = p + stub * np.array([np.cos(angle), np.sin(angle)])
             ax.plot(*zip(p, q), color=color, lw=2.2, zorder=1)
             ax.plot(*q, marker="_", ms=9, mew=2.2, color="black", zorder=2)
-            ax.annotate(el.name, q, xytext=(0, -8), textcoords="offset points", ha="center",
+            ax.annotate(short(el.name), q, xytext=(0, -8), textcoords="offset points", ha="center",
                         va="top", fontsize=7, color=color)
             continue
         key = frozenset((a, b))
@@ -246,13 +278,21 @@ def graph(net: Netlist, path: str | os.PathLike) -> None:
             ax.annotate("", q * 0.3 + mid * 0.7, p * 0.3 + mid * 0.7,
                         arrowprops=dict(arrowstyle="-|>", color=color, lw=1.5,
                                         mutation_scale=16), zorder=2)
-        ax.annotate(el.name, mid, fontsize=7, color=color, ha="center", va="center",
+        ax.annotate(short(el.name), mid, fontsize=7, color=color, ha="center", va="center",
                     bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8),
                     zorder=3)
+    margin = 0.03 * span
+    for instance, members in boxes.items():
+        pts = np.array([pos[n] for n in members])
+        lo, hi = pts.min(axis=0) - margin, pts.max(axis=0) + margin
+        ax.add_patch(FancyBboxPatch(lo, *(hi - lo), boxstyle=f"round,pad={margin / 2}",
+                                    fc="#f2f2f2", ec="#9a9a9a", ls="--", lw=1.0, zorder=0))
+        ax.annotate(instance, (lo[0], hi[1]), xytext=(2, 4), textcoords="offset points",
+                    fontsize=9, color="#555555", style="italic", zorder=5)
     xy = np.array([pos[n] for n in nodes])
     ax.scatter(xy[:, 0], xy[:, 1], s=28, color="#1f5fa8", zorder=4)
     for n in nodes:
-        ax.annotate(n, pos[n], xytext=(4, 4), textcoords="offset points", fontsize=8,
+        ax.annotate(short(n), pos[n], xytext=(4, 4), textcoords="offset points", fontsize=8,
                     color="#1f5fa8", weight="bold", zorder=5)
     families = [f for f in COLORS if any(symbol(el) == f for el in net.elements.values())]
     handles = [Line2D([], [], color=COLORS[f], lw=2.2, label=f.replace("_", " "))
@@ -262,7 +302,9 @@ def graph(net: Netlist, path: str | os.PathLike) -> None:
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=10,
               title="elements")
     ax.set_title(f"{net.name}: {len(net.elements)} elements, {len(nodes) + 1} nodes "
-                 "(valve arrows point a → b)")
+                 "(valve arrows point a → b"
+                 + ("; in a dashed box, names are within its subcircuit instance)" if boxes
+                    else ")"))
     ax.set_aspect("equal")
     ax.axis("off")
     fig.savefig(os.fspath(path), dpi=130)

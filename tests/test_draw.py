@@ -79,3 +79,14 @@ def test_a_bad_picture_name_is_refused(tmp_path):
         net.draw(tmp_path / "x.jpg")
     with pytest.raises(e2h.NetlistError, match="unknown style"):
         net.draw(tmp_path / "x.svg", style="pretty")
+
+
+def test_subcircuit_instances_are_boxes(tmp_path):
+    net = e2h.load(circuit("windkessel_pair.yaml"))
+    assert draw.instances(net) == {"left": ["left.p"], "right": ["right.p"]}
+    path = tmp_path / "pair.svg"
+    assert net.draw(path) == "schematic"
+    svg = path.read_text()
+    assert svg.count("stroke-dasharray") >= 8  # two dashed boxes, four sides each
+    assert "left" in svg and "right" in svg
+    assert draw.instances(e2h.load(circuit("windkessel3.yaml"))) == {}

@@ -1,4 +1,4 @@
-"""Subcircuits (CONTRACT.md section 5): flattening is exact, names are instance paths, and
+"""Subcircuits (docs/subcircuits.md): flattening is exact, names are instance paths, and
 every mistake in a hierarchy is one located error with a stable code.
 
 Exactness is checked the strong way: the hierarchical netlist and a flat text written
@@ -614,7 +614,7 @@ def test_every_code_is_documented():
 
 
 def test_the_unilateral_study_file_names_what_the_bilateral_model_has(bilateral):
-    """The study file (CONTRACT.md section 6) points at the bilateral netlist and names only
+    """The study file (as e2h-study reads it) points at the bilateral netlist and names only
     its parameters and results."""
     path = os.path.join(ROOT, "e2h_netlist", "studies", "eye2heart", "unilateral_glaucoma.yaml")
     with open(path) as fh:

@@ -1,17 +1,17 @@
 # The Eye2Heart systemic and pulmonary circulation (Avanzolini 1988): aorta, body and vena
 # cava; pulmonary artery, lungs and pulmonary veins, each a compliance with resistances and
 # inertances. Values as in circuits/eye2heart.yaml (Sala et al., Table 2, as corrected by
-# MODEL.md). Ports: aorta, vc, pa, pv (the heart's).
+# docs/eye2heart-model.md). Ports: aorta, vc, pa, pv (the heart's).
 
 subcircuits:
   circulation:
     ports: [aorta, vc, pa, pv]
     parameters:
-      R_aorta2: 6.93e-2             # mmHg*s/ml; aortic resistance (Table 2, this work). Correction (MODEL.md 4): the
+      R_aorta2: 6.93e-2             # mmHg*s/ml; aortic resistance (Table 2, this work). Correction (docs/eye2heart-model.md §4): the
                                     #   paper's text says R_body was changed 6.75e-2 -> 6.93e-2; the value belongs to R_aorta2
       C_aorta: 0.22                 # ml/mmHg; aortic compliance (Table 2, Avanzolini 1988)
       L_aorta: 8.25e-4              # mmHg*s^2/ml; aortic inertance (Table 2, Avanzolini 1988)
-      R_body: 1.0                   # mmHg*s/ml; body (peripheral) resistance (Table 2, Avanzolini 1988); stays 1.0 (MODEL.md 4)
+      R_body: 1.0                   # mmHg*s/ml; body (peripheral) resistance (Table 2, Avanzolini 1988); stays 1.0 (docs/eye2heart-model.md §4)
       C_body: 1.46                  # ml/mmHg; body compliance (Table 2, Avanzolini 1988)
       L_body: 3.6e-3                # mmHg*s^2/ml; body inertance (Table 2, Avanzolini 1988)
       C_vc: 20.0                    # ml/mmHg; vena cava compliance (Table 2, Avanzolini 1988)

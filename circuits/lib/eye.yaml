@@ -1,22 +1,22 @@
 # The Eye2Heart eye: the CRA inlet, the retinal network of Guidoboni et al. 2014 with its
 # IOP- and RLTp-dependent Laplace/Starling tube laws, and the CRV outlet (Sala et al., Table 2,
-# as corrected by MODEL.md). Ports: inlet (the ophthalmic branch's a2e2), outlet (its e2v1).
+# as corrected by docs/eye2heart-model.md). Ports: inlet (the ophthalmic branch's a2e2), outlet (its e2v1).
 
 subcircuits:
   eye:
     ports: [inlet, outlet]
     parameters:
-      IOP: 15                       # mmHg; intraocular pressure (Table 2, no citation given; MODEL.md 3)
-      RLTp: 7                       # mmHg; retrolaminar tissue pressure (not in Table 2; MODEL.md 3, Guidoboni 2014)
-      P_LC: RLTp                    # mmHg; lamina pressure on the translaminar segments (derived, defaults to RLTp; MODEL.md 3)
+      IOP: 15                       # mmHg; intraocular pressure (Table 2, no citation given; docs/eye2heart-model.md §3)
+      RLTp: 7                       # mmHg; retrolaminar tissue pressure (not in Table 2; docs/eye2heart-model.md §3, Guidoboni 2014)
+      P_LC: RLTp                    # mmHg; lamina pressure on the translaminar segments (derived, defaults to RLTp; docs/eye2heart-model.md §3)
       R_crain1: 5254.828            # mmHg*s/ml; pre-laminar CRA resistance 1, R_cra,in,1 (Table 2, this work)
       C_crain: 1.72e-5              # ml/mmHg; pre-laminar CRA compliance, C_cra,in (Table 2, this work)
       R_crain2: 5254.828            # mmHg*s/ml; pre-laminar CRA resistance 2, R_cra,in,2 (Table 2, this work)
       R_crvout1: 16331.607          # mmHg*s/ml; CRV outflow resistance 1, R_crv,out,1 (Table 2, this work; as printed,
-                                    #   MODEL.md 4; see variant H1)
+                                    #   docs/eye2heart-model.md §4; see variant H1)
       C_crvout: 1.6125e-4           # ml/mmHg; CRV outflow compliance, C_crv,out (Table 2, this work)
       R_crvout2: 16331.607          # mmHg*s/ml; CRV outflow resistance 2, R_crv,out,2 (Table 2, this work; as printed,
-                                    #   MODEL.md 4; see variant H1)
+                                    #   docs/eye2heart-model.md §4; see variant H1)
       R_cra1a: 2.68e+4              # mmHg*s/ml; CRA resistance 1a (Table 2, Guidoboni 2014)
       C_cra1: 7.22e-7               # ml/mmHg; CRA compliance, referenced to RLTp (Table 2, Guidoboni 2014)
       R_cra1b: 4.3e+3               # mmHg*s/ml; CRA resistance 1b (Table 2, Guidoboni 2014)
@@ -28,11 +28,11 @@ subcircuits:
       C_ven: 1.67e-5                # ml/mmHg; venules compliance, referenced to IOP (Table 2, Guidoboni 2014)
       R_crv2a: 1.35e+3              # mmHg*s/ml; CRV resistance 2a (Table 2, Guidoboni 2014)
       C_crv2: 1.07e-5               # ml/mmHg; CRV compliance, referenced to RLTp (Table 2, Guidoboni 2014)
-      R_crv2b: 22.09e+3             # mmHg*s/ml; CRV resistance 2b (Table 2, Guidoboni 2014; as printed, MODEL.md 4;
+      R_crv2b: 22.09e+3             # mmHg*s/ml; CRV resistance 2b (Table 2, Guidoboni 2014; as printed, docs/eye2heart-model.md §4;
                                     #   see variant H1)
-      # Tube laws (MODEL.md 3). Table 2 lists Kp, Kl per segment (cra2a/cra2b, ven1/ven2, crv1a/crv1b)
-      # with equal values; MODEL.md names one shared Kp, Kl per vessel. Table 2 labels k0 "[-]"; it is a
-      # reference conductance in ml/(mmHg*s) (MODEL.md 3).
+      # Tube laws (docs/eye2heart-model.md §3). Table 2 lists Kp, Kl per segment (cra2a/cra2b, ven1/ven2, crv1a/crv1b)
+      # with equal values; docs/eye2heart-model.md names one shared Kp, Kl per vessel. Table 2 labels k0 "[-]"; it is a
+      # reference conductance in ml/(mmHg*s) (docs/eye2heart-model.md §3).
       k0_cra2a: 0.005115            # ml/(mmHg*s); translaminar CRA reference conductance (Table 2, Guidoboni 2014)
       k0_cra2b: 0.001023            # ml/(mmHg*s); intraocular CRA reference conductance (Table 2, Guidoboni 2014)
       Kp_cra: 23.0894               # mmHg; CRA tube-law stiffness, Kp_cra,2a = Kp_cra,2b (Table 2, Guidoboni 2014)

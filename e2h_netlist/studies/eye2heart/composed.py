@@ -130,7 +130,7 @@ def markdown(numbers: dict[str, Any], figure: str | None = None) -> str:
     for label, flows in numbers["eyes"].items():
         out.append(f"| {label} | {flows['CRA']:.3f} | {flows['CRV']:.3f} |")
     out += ["", "## Unilateral glaucoma: the left eye's IOP raised, the right at 15 mmHg", "",
-            "Scenario A of MODEL.md section 9 in one eye (the study file "
+            "Scenario A of docs/eye2heart-model.md §9 in one eye (the study file "
             "`e2h_netlist/studies/eye2heart/unilateral_glaucoma.yaml`), beside the one-eye "
             "model at the same IOP. Flows in µl/min.", "",
             "| IOP left (mmHg) | left CRA | left CRV | one-eye CRA | one-eye CRV | right CRA | "

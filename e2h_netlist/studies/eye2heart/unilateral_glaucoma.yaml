@@ -1,6 +1,6 @@
 # Unilateral glaucoma in the two-eye Eye2Heart (circuits/eye2heart_bilateral.yaml): scenario A
-# of MODEL.md section 9 (IOP raised from 15 to 30 mmHg) in the left eye alone, the right eye
-# held at 15 mmHg. A study file in the format of CONTRACT.md section 6 (e2h-study).
+# of docs/eye2heart-model.md §9 (IOP raised from 15 to 30 mmHg) in the left eye alone, the right eye
+# held at 15 mmHg. A study file, as e2h-study reads it.
 #
 # Expected (tests/test_subcircuits.py checks it on the model directly): the left CRA and CRV
 # flows fall as the one-eye model's do in scenario A (by about 2 % from 15 to 30 mmHg with the

@@ -101,7 +101,7 @@ def row_order(net: Netlist) -> list[str]:
 
 def instances(net: Netlist) -> dict[str, list[str]]:
     """The subcircuit instances of a flattened netlist, by the path its nodes are named with
-    (``left_eye.cra1`` belongs to ``left_eye``): instance -> its nodes, in netlist order."""
+    (``left.p`` belongs to ``left``): instance -> its nodes, in netlist order."""
     found: dict[str, list[str]] = {}
     for node in net.nodes:
         if "." in node and node != net.ground:

@@ -8,6 +8,7 @@ import pytest
 from e2h_netlist import expressions as ex
 from e2h_netlist.codegen.sheet import equations_sheet, number_text, unit_in_comment
 from e2h_netlist.compiler import load, program
+from conftest import circuit
 
 NUMBERS = [math.pi, 2 * math.pi, -math.pi / 2, 2 * math.pi / 0.36, 1 / 0.36, 0.36, 0.1 + 0.2,
            1e-9, 3.0, -2.5, 60 / 0.8, math.e, 1 / 3, 22.09e3]
@@ -61,3 +62,12 @@ elements:
         in sheet
     assert "| Tc | 0.8 | s |  |" in sheet and "| R | 1.2 | mmHg s/ml |  |" in sheet
     assert "| C | 1.5 |  |  |" in sheet
+
+
+def test_units_of_a_part_come_from_the_part_file():
+    # left.Rp and left.C are defined in circuits/lib/windkessel.yaml, not in the top file
+    net = load(circuit("windkessel_pair.yaml"))
+    sheet = equations_sheet(net, program(net))
+    assert "| left.Rp | 0.05 | mmHg s/ml |  |" in sheet
+    assert "| left.C | 1.5 | ml/mmHg |  |" in sheet
+    assert "| HR | 75.0 | beats/min |  |" in sheet

@@ -32,12 +32,32 @@ def generated(net) -> dict[str, str]:
     return writer.generated_files(net, programs.build(equations.derive(analysis.analyse(net))))
 
 
+def without_unit_column(sheet: str) -> str:
+    """The equation sheet without its tables' "unit" column: what the comments beside the
+    parameters say (documentation read from the files, not the program), which a flat text
+    written without those comments does not have."""
+    out, column = [], None
+    for line in sheet.splitlines():
+        cells = line.split("|")
+        if line.startswith("|") and "| unit |" in line:
+            column = [c.strip() for c in cells].index("unit")
+        if column is not None and line.startswith("|"):
+            line = "|".join(cells[:column] + cells[column + 1:])
+        elif not line.startswith("|"):
+            column = None
+        out.append(line)
+    return "\n".join(out)
+
+
 def assert_same_program(hierarchical, flat):
     a, b = e2h.load(hierarchical), e2h.load(flat)
     assert list(a.parameters) == list(b.parameters)
     assert list(a.elements) == list(b.elements)
     assert cache.netlist_key(a) == cache.netlist_key(b)
-    assert generated(a) == generated(b)
+    files_a, files_b = generated(a), generated(b)
+    for files in (files_a, files_b):
+        files["equations.md"] = without_unit_column(files["equations.md"])
+    assert files_a == files_b
 
 
 def error_of(text_or_path) -> e2h.NetlistError:

@@ -80,13 +80,10 @@ def unit_in_comment(comment: str) -> str:
     return ""
 
 
-def comment_units(net: Netlist) -> dict[int, str]:
-    """Line -> the unit its comment gives, from the netlist's file (none for a netlist
-    loaded from text)."""
-    if not net.file:
-        return {}
+def _file_units(path: str) -> dict[int, str]:
+    """Line -> the unit its comment gives, in one file (none if it cannot be read)."""
     try:
-        with open(net.file, encoding="utf-8") as fh:
+        with open(path, encoding="utf-8") as fh:
             lines = fh.read().splitlines()
     except (OSError, UnicodeDecodeError):
         return {}
@@ -98,6 +95,24 @@ def comment_units(net: Netlist) -> dict[int, str]:
             if unit:
                 units[number] = unit
     return units
+
+
+class CommentUnits:
+    """The unit the comment on a netlist line gives: ``units.of(line)``. A line that knows
+    its file (a subcircuit's, ``subcircuits.SourceLine``) is read in that file; any other in
+    the netlist's own (none for a netlist loaded from text)."""
+
+    def __init__(self, net: Netlist) -> None:
+        self.default = net.file
+        self.files: dict[str, dict[int, str]] = {}
+
+    def of(self, line: int | None) -> str:
+        path = getattr(line, "file", None) or self.default
+        if line is None or not path:
+            return ""
+        if path not in self.files:
+            self.files[path] = _file_units(path)
+        return self.files[path].get(int(line), "")
 
 
 def _table_summary(sig) -> str:
@@ -248,12 +263,12 @@ def equations_sheet(net: Netlist, prog: Program) -> str:
             "`starling_tube(dp, k0, Kp, Kl)` is `laplace_tube` for dp ≥ 0 and "
             "`(1/k0)*(1 - dp/Kp)**(4/3)` for dp < 0.", ""]
 
-    units = comment_units(net)
+    units = CommentUnits(net)
     if net.signals:
         out += ["## Signals", "", "| signal | unit | definition |", "|---|---|---|"]
         table_of = {names[s]: int(e.args[0]) for s, e in eq.assignments if isinstance(e, Table)}
         for name, sig in net.signals.items():
-            unit = _cell(units.get(sig.line, ""))
+            unit = _cell(units.of(sig.line))
             if sig.is_table:
                 out.append(f"| {name} | {unit} | `table_{table_of[name]}(t)`: "
                            f"{_table_summary(sig)} |")
@@ -265,7 +280,7 @@ def equations_sheet(net: Netlist, prog: Program) -> str:
             "|---|---|---|---|"]
     for name, par in net.parameters.items():
         definition = "" if par.expr.is_number else f"`{_cell(par.expr.text.strip())}`"
-        out.append(f"| {name} | {defaults[name]!r} | {_cell(units.get(par.line, ''))} | "
+        out.append(f"| {name} | {defaults[name]!r} | {_cell(units.of(par.line))} | "
                    f"{definition} |")
     if net.period is not None:
         out += ["", f"Period: `{_cell(net.period.text)}`."]

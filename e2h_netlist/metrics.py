@@ -26,6 +26,7 @@ Conventions:
 from __future__ import annotations
 
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -340,24 +341,71 @@ def outflow_node(netlist: Any, valve: str) -> str:
 
 # --- everything at once -------------------------------------------------------------------
 
-UNITS = {"t": "s", "P": "mmHg", "Q": "ml/s", "V": "ml"}  # the convention (docs/netlist-format.md)
-CHAMBER_UNITS = {"EDV": "ml", "ESV": "ml", "SV": "ml", "CO": "l/min", "EF": "%", "t_ee": "s",
-                 "E_es": "mmHg/ml", "E_a": "mmHg/ml", "ejection_time": "s",
-                 "filling_time": "s"}
+CONVENTION = {"pressure": "mmHg", "volume": "ml", "time": "s"}  # docs/netlist-format.md
 
 
-def summary_table(run: Any, ground: str | None = None
+def unit_text(system: Mapping[str, str] | None, pressure: float = 0, volume: float = 0,
+              time: float = 0) -> str:
+    """The unit of pressure**p * volume**v * time**t in a netlist's system (``net.units``;
+    None: the convention, mmHg, ml, s): ``unit_text(None, volume=1, time=-1) == "ml/s"``."""
+    chosen = {**CONVENTION, **(system or {})}
+
+    def name(base: str, n: int) -> str:
+        text = chosen[base]
+        text = f"({text})" if any(c in text for c in "*/^ ") else text
+        if n == 1:
+            return text
+        return f"{text}**{n}" if getattr(n, "denominator", 1) == 1 else f"{text}**({n})"
+
+    powers = (("pressure", pressure), ("volume", volume), ("time", time))
+    alone = [(b, n) for b, n in powers if n]
+    if len(alone) == 1 and alone[0][1] == 1:  # one unit as the system writes it
+        return chosen[alone[0][0]]
+    up = [name(b, n) for b, n in powers if n > 0]
+    down = [name(b, -n) for b, n in powers if n < 0]
+    text = "*".join(up) or ("1" if down else "-")
+    if down:
+        text += "/" + (down[0] if len(down) == 1 else "(" + "*".join(down) + ")")
+    return text
+
+
+def quantity_units(system: Mapping[str, str] | None = None) -> dict[str, str]:
+    """The unit of times (t), node pressures (P), flows (Q) and volumes (V) in a netlist's
+    unit system (``net.units``; None: the convention)."""
+    return {"t": unit_text(system, time=1), "P": unit_text(system, pressure=1),
+            "Q": unit_text(system, volume=1, time=-1), "V": unit_text(system, volume=1)}
+
+
+def chamber_units(system: Mapping[str, str] | None = None) -> dict[str, str]:
+    """The unit of each chamber metric (:func:`ventricle_metrics`) in a netlist's system.
+    CO is SV * 60 / period / 1000: l/min in the convention."""
+    chosen = {**CONVENTION, **(system or {})}
+    volume, time = unit_text(system, volume=1), unit_text(system, time=1)
+    co = "l/min" if (chosen["volume"], chosen["time"]) == ("ml", "s") \
+        else f"1000 {volume} per 60 {time}"
+    elastance = unit_text(system, pressure=1, volume=-1)
+    return {"EDV": volume, "ESV": volume, "SV": volume, "CO": co, "EF": "%", "t_ee": time,
+            "E_es": elastance, "E_a": elastance, "ejection_time": time, "filling_time": time}
+
+
+UNITS = quantity_units()  # t: s, P: mmHg, Q: ml/s, V: ml
+CHAMBER_UNITS = chamber_units()
+
+
+def summary_table(run: Any, ground: str | None = None,
+                  units: Mapping[str, str] | None = None
                   ) -> list[tuple[str, str, float, float, float]]:
     """(name, unit, mean, max, min) of every node pressure (the ``ground`` node's aside),
     element flow and volume of the run, as named in the results (``P[node]``,
-    ``Q[element]``, ``V[element]``)."""
+    ``Q[element]``, ``V[element]``); ``units`` by letter (:func:`quantity_units`)."""
+    units = units or UNITS
     rows = []
     for kind in ("P", "Q", "V"):
         for name, values in getattr(run, kind).items():
             if kind == "P" and name == ground:
                 continue
             values = np.asarray(values, dtype=float)
-            rows.append((f"{kind}[{name}]", UNITS[kind], beat_mean(run, values),
+            rows.append((f"{kind}[{name}]", units[kind], beat_mean(run, values),
                          float(values.max()), float(values.min())))
     return rows
 

@@ -28,7 +28,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from .errors import NetlistError
-from .metrics import UNITS, beat_mean, chamber_valves, quantity, valve_transitions
+from .metrics import UNITS, beat_mean, chamber_valves, quantity, quantity_units, valve_transitions
 
 DPI = 150
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
@@ -48,18 +48,27 @@ def samples(beat: Any, name: str) -> np.ndarray:
     return quantity(beat, match.group(1), match.group(2))
 
 
-def unit(name: str) -> str:
-    """The unit of a named quantity in the convention (mmHg, ml/s, ml)."""
+def units_of(beat: Any, netlist: Any = None) -> dict[str, str]:
+    """The units of t, P, Q and V of a beat: its netlist's system (``units:``), from the
+    netlist given, the beat's model or a CSV's sidecar; else the convention (mmHg, ml, s)."""
+    if netlist is not None:
+        return quantity_units(getattr(getattr(netlist, "netlist", netlist), "units", None))
+    return getattr(beat, "units", None) or dict(UNITS)
+
+
+def unit(name: str, units: Mapping[str, str] | None = None) -> str:
+    """The unit of a named quantity (by default in the convention: mmHg, ml/s, ml)."""
     match = _NAME.match(name.strip())
-    return UNITS[match.group(1)] if match else ""
+    return (units or UNITS)[match.group(1)] if match else ""
 
 
-def axis_label(names: Sequence[str]) -> str:
+def axis_label(names: Sequence[str], units: Mapping[str, str] | None = None) -> str:
     """``"pressure (mmHg)"`` for pressures, ...; for a mix, the units side by side."""
+    units = units or UNITS
     kinds = sorted({n.strip()[0] for n in names if _NAME.match(n.strip())})
     if len(kinds) == 1:
-        return f"{WORDS[kinds[0]]} ({UNITS[kinds[0]]})"
-    return " / ".join(f"{WORDS[k]} ({UNITS[k]})" for k in kinds)
+        return f"{WORDS[kinds[0]]} ({units[kinds[0]]})"
+    return " / ".join(f"{WORDS[k]} ({units[k]})" for k in kinds)
 
 
 def _netlist_of(beat: Any, netlist: Any) -> Any:
@@ -194,11 +203,12 @@ def valve_events(beat: Any, model: Any, valves: Mapping[str, str]) -> dict[str, 
 def wiggers(beat: Any, path: PathLike, pressures: Named | None = None,
             volumes: Named | None = None, flows: Named | None = None,
             events: Mapping[str, float] | None = None, title: str = "Wiggers diagram",
-            flow_scale: float = 1.0, flow_unit: str = "ml/s",
+            flow_scale: float = 1.0, flow_unit: str | None = None,
             time_label: str = "time from the start of the beat (s)",
             netlist: Any = None, chambers: Sequence[str] | None = None) -> Figure:
     """A Wiggers diagram: the named pressures over one beat, under them the named volumes
-    and flows (``flow_scale`` times, in ``flow_unit``), one panel each, with ``events``
+    and flows (``flow_scale`` times, in ``flow_unit``: by default the netlist's unit of
+    flow), one panel each, with ``events``
     (label -> s from the beat's start, e.g. :func:`valve_events`) marked on every panel.
 
     Left out (None), the pressures, volumes, flows and valve events are those of every
@@ -218,9 +228,11 @@ def wiggers(beat: Any, path: PathLike, pressures: Named | None = None,
         raise NetlistError("a Wiggers diagram needs pressures: the circuit has no chamber; "
                            "name the pressures to draw")
     t = _times(beat)
-    panels = [("pressure (mmHg)", _labelled(pressures), 1.0)]
+    units = units_of(beat, netlist)
+    flow_unit = units["Q"] if flow_unit is None else flow_unit
+    panels = [(f"pressure ({units['P']})", _labelled(pressures), 1.0)]
     if volumes:
-        panels.append(("volume (ml)", _labelled(volumes), 1.0))
+        panels.append((f"volume ({units['V']})", _labelled(volumes), 1.0))
     if flows:
         panels.append((f"flow ({flow_unit})", _labelled(flows), flow_scale))
     ratios = (2,) + (1,) * (len(panels) - 1)
@@ -253,6 +265,7 @@ def pv_loops(beat: Any, path: PathLike, loops: Mapping[str, tuple[str, str]] | N
         loops = heart_quantities(_netlist_of(beat, netlist)).loops
     if not loops:
         raise NetlistError("no pressure-volume loop to draw: the circuit has no chamber")
+    units = units_of(beat, netlist)
     fig, axes = _figure(4.5 * len(loops), 4.4, cols=len(loops))
     for k, (label, (volume, pressure)) in enumerate(loops.items()):
         ax, color = axes[0, k], COLORS[k % len(COLORS)]
@@ -261,12 +274,12 @@ def pv_loops(beat: Any, path: PathLike, loops: Mapping[str, tuple[str, str]] | N
         i_ed, i_es = int(np.argmax(v)), int(np.argmin(v))
         ax.plot(v[i_ed], p[i_ed], "o", color=color, ms=5)
         ax.plot(v[i_es], p[i_es], "s", color=color, ms=5)
-        ax.annotate(f"EDV {v[i_ed]:.1f} ml", (v[i_ed], p[i_ed]), xytext=(-6, 8),
+        ax.annotate(f"EDV {v[i_ed]:.1f} {units['V']}", (v[i_ed], p[i_ed]), xytext=(-6, 8),
                     textcoords="offset points", ha="right", fontsize=8)
-        ax.annotate(f"ESV {v[i_es]:.1f} ml", (v[i_es], p[i_es]), xytext=(6, 6),
+        ax.annotate(f"ESV {v[i_es]:.1f} {units['V']}", (v[i_es], p[i_es]), xytext=(6, 6),
                     textcoords="offset points", ha="left", fontsize=8)
-        ax.set_xlabel(f"volume, {volume} (ml)")
-        ax.set_ylabel(f"pressure, {pressure} (mmHg)")
+        ax.set_xlabel(f"volume, {volume} ({units['V']})")
+        ax.set_ylabel(f"pressure, {pressure} ({units['P']})")
         ax.set_title(label)
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
@@ -284,10 +297,11 @@ def waveforms(beat: Any, path: PathLike, quantities: Named, ylabel: str | None =
     ``title``, the names. Means that come out equal are drawn once, labelled for all."""
     lines = _labelled(quantities)
     names = [name for _, name in lines]
+    units = units_of(beat)
     if unit is None:
-        units = {globals()["unit"](n) for n in names}
-        unit = units.pop() if len(units) == 1 and scale == 1.0 else ""
-    ylabel = axis_label(names) if ylabel is None else ylabel
+        found = {globals()["unit"](n, units) for n in names}
+        unit = found.pop() if len(found) == 1 and scale == 1.0 else ""
+    ylabel = axis_label(names, units) if ylabel is None else ylabel
     title = ", ".join(names) if title is None else title
     t = _times(beat)
     fig, axes = _figure()
@@ -347,8 +361,9 @@ def pv_loops_by_run(runs: Mapping[str, Any], path: PathLike, volume: str, pressu
     for k, (label, beat) in enumerate(runs.items()):
         ax.plot(samples(beat, volume), samples(beat, pressure), color=COLORS[k % len(COLORS)],
                 lw=1.6, label=label)
-    ax.set_xlabel(f"volume, {volume} (ml)")
-    ax.set_ylabel(f"pressure, {pressure} (mmHg)")
+    units = units_of(next(iter(runs.values()))) if runs else dict(UNITS)
+    ax.set_xlabel(f"volume, {volume} ({units['V']})")
+    ax.set_ylabel(f"pressure, {pressure} ({units['P']})")
     ax.set_title(title)
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(alpha=0.3)

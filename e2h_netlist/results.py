@@ -5,8 +5,9 @@ integrators (``integrators/``) all return a :class:`Result`; this module imports
 only :mod:`e2h_netlist.metrics` for the summaries, so that they can all use it without
 importing one another in a circle.
 
-A result is by name: ``res.P[node]``, ``res.Q[element]``, ``res.V[element]``, in the unit
-convention of ``docs/netlist-format.md`` (mmHg, ml, s; flows in ml/s). For a reader it
+A result is by name: ``res.P[node]``, ``res.Q[element]``, ``res.V[element]``, in the
+netlist's unit system (``docs/netlist-format.md``, "Units"; by convention mmHg, ml, s, flows
+in ml/s): ``res.units`` says which. For a reader it
 offers a short ``repr``, :meth:`Result.to_dataframe` (pandas, the units in ``df.attrs``),
 :meth:`Result.summary` (mean, max and min of everything, and every chamber's metrics) and
 :meth:`Result.to_csv` / :meth:`Result.from_csv`.
@@ -41,15 +42,17 @@ UNITS = metrics.UNITS  # t: s, P: mmHg, Q: ml/s, V: ml
 _COLUMN = re.compile(r"([PQV])\[([^\[\]]+)\]\Z")
 
 
-def unit_of(column: str) -> str:
-    """The unit of a result column: ``"t"``, ``"P[node]"``, ``"Q[element]"``, ``"V[element]"``."""
+def unit_of(column: str, units: dict[str, str] | None = None) -> str:
+    """The unit of a result column: ``"t"``, ``"P[node]"``, ``"Q[element]"``, ``"V[element]"``,
+    ``units`` by letter (:func:`~e2h_netlist.metrics.quantity_units`; default the convention)."""
+    units = units or UNITS
     if column == "t":
-        return UNITS["t"]
+        return units["t"]
     match = _COLUMN.match(column)
     if match is None:
         raise NetlistError(f"{column!r} names no quantity: expected t, P[node], Q[element] or "
                            "V[element]")
-    return UNITS[match.group(1)]
+    return units[match.group(1)]
 
 
 def meta_path(csv_path: str | os.PathLike) -> Path:
@@ -69,6 +72,7 @@ class Summary:
     quantities: pd.DataFrame
     chambers: pd.DataFrame
     periodic: bool
+    chamber_units: dict[str, str] = field(default_factory=lambda: dict(metrics.CHAMBER_UNITS))
 
     def flat(self, means_only: bool = False) -> dict[str, float]:
         """One dict: ``"mean P[aorta]"``, ``"max P[aorta]"``, ... and ``"<chamber> EDV"``, ...
@@ -93,7 +97,7 @@ class Summary:
                                "display.width", 120, "display.max_rows", 10000):
             lines.append(self.quantities.to_string())
             if len(self.chambers):
-                units = metrics.CHAMBER_UNITS
+                units = self.chamber_units
                 shown = self.chambers.rename(columns=lambda c: f"{c} ({units[c]})"
                                              if c in units else c)
                 lines += ["", "chambers (valves found from the circuit):",
@@ -150,6 +154,18 @@ class Result:
 
     # --- tables -----------------------------------------------------------------------
     @property
+    def system(self) -> dict[str, str] | None:
+        """The netlist's unit system (``units:``), None for the convention (mmHg, ml, s)."""
+        if self.model is not None:
+            return getattr(self.model.netlist, "units", None)
+        return self.stats.get("system")
+
+    @property
+    def units(self) -> dict[str, str]:
+        """The unit of t, P, Q and V in this result (the netlist's system)."""
+        return metrics.quantity_units(self.system)
+
+    @property
     def ground(self) -> str | None:
         """The ground node's name, when the model is known."""
         return self.model.netlist.ground if self.model is not None else None
@@ -194,7 +210,7 @@ class Result:
             values = np.asarray(self.column(name), dtype=float)
             data[name] = values - t_start if (name == "t" and from_start) else values
         df = pd.DataFrame(data)
-        df.attrs["units"] = {name: unit_of(name) for name in chosen}
+        df.attrs["units"] = {name: unit_of(name, self.units) for name in chosen}
         df.attrs["t_start"] = t_start
         df.attrs["time"] = "from t_start" if from_start else "absolute"
         return df
@@ -223,7 +239,8 @@ class Result:
         if not own:
             return None
         meta = {"netlist": self.model.name if self.model is not None else None,
-                "units": {name: unit_of(name) for name in chosen},
+                "units": {name: unit_of(name, self.units) for name in chosen},
+                "system": {**metrics.CONVENTION, **(self.system or {})},
                 "t_start": t_start,
                 "time": "from t_start" if from_start else "absolute",
                 "params": {k: float(v) for k, v in self.params.items()}}
@@ -261,6 +278,7 @@ class Result:
             raise NetlistError(f"{path}: rows do not have {len(header)} values")
         t = data[:, 0]
         params: dict[str, float] = {}
+        system = None
         side = meta_path(path)
         if side.is_file():
             try:
@@ -271,12 +289,13 @@ class Result:
                 if meta.get("time") == "from t_start":
                     t = t + float(meta.get("t_start", 0.0))
                 params = {k: float(v) for k, v in meta.get("params", {}).items()}
+                system = meta.get("system")
         tables: dict[str, dict[str, np.ndarray]] = {"P": {}, "Q": {}, "V": {}}
         for j, name in enumerate(header[1:], start=1):
             match = _COLUMN.match(name)
             tables[match.group(1)][match.group(2)] = data[:, j]
         return cls(t, np.zeros((0, len(t))), [], tables["P"], tables["Q"], tables["V"], params,
-                   {"source": os.fspath(path)})
+                   {"source": os.fspath(path), "system": system})
 
     # --- metrics ----------------------------------------------------------------------
     def summary(self) -> Summary:
@@ -291,7 +310,7 @@ class Result:
         change = metrics.periodic_change(self)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", metrics.NotPeriodicWarning)
-            rows = metrics.summary_table(self, self.ground)
+            rows = metrics.summary_table(self, self.ground, self.units)
             chambers = metrics.chamber_summary(self, self.model) if self.model is not None \
                 else {}
         quantities = pd.DataFrame([r[1:] for r in rows], index=[r[0] for r in rows],
@@ -300,4 +319,5 @@ class Result:
         name = self.model.name if self.model is not None else "result"
         span = (float(self.t[0]), float(self.t[-1]))
         return Summary(name, span, quantities, table,
-                       change is not None and change <= metrics.PERIODIC_TOL)
+                       change is not None and change <= metrics.PERIODIC_TOL,
+                       metrics.chamber_units(self.system))

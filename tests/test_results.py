@@ -160,3 +160,27 @@ def test_a_result_pickles_without_its_model(heart):
     assert back.model is None and back.beats == beat.beats
     np.testing.assert_array_equal(back.P["art"], beat.P["art"])
     assert math.isclose(back.period, beat.period)
+
+
+def test_units_follow_the_netlists_system(tmp_path):
+    model = e2h.compile(netlist("""
+        name: kpa
+        units: {pressure: kPa, time: ms}
+        parameters:
+          R: {value: 1.0, unit: mmHg*s/ml}
+        elements:
+          C1: {type: capacitor, nodes: [a, ground], C: 1, p0: 10}
+          R1: {type: resistor, nodes: [a, ground], R: R}
+        """))
+    res = model.simulate(t_end=1.0, t_eval=[0.0, 0.5, 1.0])
+    assert res.units == {"t": "ms", "P": "kPa", "Q": "ml/ms", "V": "ml"}
+    df = res.to_dataframe()
+    assert df.attrs["units"]["P[a]"] == "kPa" and df.attrs["units"]["Q[R1]"] == "ml/ms"
+    with pytest.warns(metrics.NotPeriodicWarning):  # a decay, not a beat
+        summary = res.summary()
+    assert summary.quantities.loc["P[a]", "unit"] == "kPa"
+    side = res.to_csv(tmp_path / "kpa.csv")
+    assert json.loads(side.read_text())["system"] == {"pressure": "kPa", "volume": "ml",
+                                                     "time": "ms"}
+    assert Result.from_csv(tmp_path / "kpa.csv").units["Q"] == "ml/ms"
+    assert metrics.chamber_units(model.netlist.units)["CO"] == "1000 ml per 60 ms"

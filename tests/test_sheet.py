@@ -71,3 +71,18 @@ def test_units_of_a_part_come_from_the_part_file():
     assert "| left.Rp | 0.05 | mmHg s/ml |  |" in sheet
     assert "| left.C | 1.5 | ml/mmHg |  |" in sheet
     assert "| HR | 75.0 | beats/min |  |" in sheet
+
+
+def test_a_declared_unit_is_shown_in_the_netlists_system():
+    net = load("""name: cgs
+units: {pressure: dyn/cm**2, volume: cm**3, time: s}
+parameters:
+  R: {value: 1, unit: mmHg*s/ml}
+  HR: {value: 75, unit: 1/min}
+elements:
+  C1: {type: capacitor, nodes: [a, ground], C: 1, p0: 1}
+  R1: {type: resistor, nodes: [a, ground], R: R}
+""")
+    sheet = equations_sheet(net, program(net))
+    assert "| R | 1333.2238741499998 | (dyn/cm**2)*s/(cm**3) |  |" in sheet  # converted
+    assert "| HR | 1.25 | 1/s |  |" in sheet

@@ -424,5 +424,7 @@ elements:
     assert values["right.C"] == pytest.approx(2.0 / MMHG, rel=1e-14)
     with pytest.raises(e2h.NetlistError) as info:
         e2h.load(text.replace("C: {value: 2.0, unit: ml/mmHg}", "C: {value: 2.0, unit: ml}"))
-    (issue,) = info.value.issues
+    # all problems at once: the two beds' capacitors in parallel are also a pressure loop
+    assert [i.code for i in info.value.issues] == ["wrong-dimension", "pressure-loop"]
+    issue = info.value.issues[0]
     assert issue.code == "wrong-dimension" and issue.element == "right.Cw"

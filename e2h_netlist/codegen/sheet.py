@@ -12,7 +12,8 @@ double (``0.36``), ``pi`` and ``e`` by name, exact multiples of pi as such (``(2
 a long number whose reciprocal is short as that division (``(1/0.36)``). A table signal is
 summarised (points, ranges, periodic), not listed. The unit a netlist writes in a comment
 beside a parameter or signal (``Rd: 1.0  # mmHg s/ml``, ``HR: 75  # heart rate, beats/min``)
-is kept in their tables.
+is kept in their tables; a parameter that declares its ``unit:`` shows the unit of its value
+in the netlist's system (``units:``, ``docs/netlist-format.md``), to which it was converted.
 """
 from __future__ import annotations
 
@@ -24,8 +25,10 @@ from fractions import Fraction
 import sympy as sp
 from sympy.printing.str import StrPrinter
 
+from .. import units as unit_systems
+from ..metrics import unit_text
+from ..netlist import Netlist, Parameter
 from ..version import __version__
-from ..netlist import Netlist
 from ..symbolic import FlooredMod, Table, TableSlope
 from .program import Program
 
@@ -113,6 +116,21 @@ class CommentUnits:
         if path not in self.files:
             self.files[path] = _file_units(path)
         return self.files[path].get(int(line), "")
+
+
+def parameter_unit(net: Netlist, par: Parameter, comments: CommentUnits) -> str:
+    """The unit of a parameter's value: the declared one, in the netlist's system (its value
+    was converted to it), else what the comment beside it says."""
+    if par.unit:
+        try:
+            dim = unit_systems.unit_dimension(par.unit)
+        except unit_systems.UnitError:  # refused at load already; nothing to show
+            return ""
+        if dim.dimensionless:
+            return "-"
+        p, v, t = dim.exponents
+        return unit_text(net.units, p, v, t)
+    return comments.of(par.line)
 
 
 def _table_summary(sig) -> str:
@@ -289,7 +307,7 @@ def equations_sheet(net: Netlist, prog: Program) -> str:
             "|---|---|---|---|"]
     for name, par in net.parameters.items():
         definition = "" if par.expr.is_number else f"`{_cell(par.expr.text.strip())}`"
-        out.append(f"| {name} | {defaults[name]!r} | {_cell(units.of(par.line))} | "
+        out.append(f"| {name} | {defaults[name]!r} | {_cell(parameter_unit(net, par, units))} | "
                    f"{definition} |")
     if net.period is not None:
         out += ["", f"Period: `{_cell(net.period.text)}`."]

@@ -153,17 +153,21 @@ class _BeatProgress:
             self.shown = False
 
 
+def periodic_beat(model: Model, **options: Any) -> Result:
+    """``model.periodic_steady_state(**options)`` with its progress on one line."""
+    progress = _BeatProgress()
+    try:
+        return model.periodic_steady_state(progress=progress, **options)
+    finally:
+        progress.done()
+
+
 def _run(model: Model, args: argparse.Namespace, params: dict[str, float], t_eval: bool = True
          ) -> Result:
     """One run as the options say: a periodic beat (sampled as asked) or a simulation."""
     if args.periodic:
-        progress = _BeatProgress()
-        try:
-            beat = model.periodic_steady_state(params=params, tol=args.tol, rtol=args.rtol,
-                                               atol=args.atol, method=args.pss_method,
-                                               progress=progress)
-        finally:
-            progress.done()
+        beat = periodic_beat(model, params=params, tol=args.tol, rtol=args.rtol,
+                             atol=args.atol, method=args.pss_method)
         times = sample_times(float(beat.t[0]), float(beat.t[-1]), args.dt, args.points) \
             if t_eval else None
         if times is None:
@@ -383,11 +387,7 @@ def plot_main(argv: list[str] | None = None) -> int:
             params = dict(parse_assignment(item) for item in args.set)
             model = compile_model(net)
             if net.period is not None:
-                progress = _BeatProgress()
-                try:
-                    result = model.periodic_steady_state(params=params, progress=progress)
-                finally:
-                    progress.done()
+                result = periodic_beat(model, params=params)
                 time_label = "time from the start of the beat (s)"
             else:
                 if args.t_end is None:

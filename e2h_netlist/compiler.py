@@ -12,18 +12,25 @@ from . import analysis, c_runtime, cache, equations
 from .codegen import program as programs
 from .codegen.numpy_backend import NumpyFunctions
 from .errors import NetlistError
-from .netlist import Netlist, parse, source_text
+from .errors import Issue
+from .netlist import Netlist, in_line_order, parse
 from .solve import Model
 
 BACKENDS = ("numpy", "c")
 
 
-def program(net: Netlist, key: str | None = None) -> programs.Program:
-    """Verdict, equations and their split into a program; from the cache when done before."""
-    def derive() -> programs.Program:
-        return programs.build(equations.derive(analysis.analyse(net)))
-
-    return cache.derived(key or cache.netlist_key(net), derive)
+def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
+    """Load a netlist (``e2h.load``): a path or YAML text; raises :class:`NetlistError` with
+    every problem of the file at once, in line order, the analyser's structural ones
+    (``analysis.py``) included when the elements loaded whole beside other problems (a
+    netlist without other problems is analysed when it is compiled)."""
+    net, issues, sound = parse(source, file=file)
+    if issues:
+        found: list[Issue] = list(issues)
+        if sound and net is not None:
+            found += analysis.analyse(net).issues
+        raise NetlistError(in_line_order(found))
+    return net
 
 
 # Netlists of this many characters or more (vessel trees of a few hundred vessels) are kept
@@ -35,11 +42,29 @@ _INCLUDES = re.compile(r"^include\s*:", re.MULTILINE)
 
 
 def read(source: str | os.PathLike) -> Netlist:
-    """The netlist of a path or YAML text, as ``load`` reads it; a big one from the cache."""
-    text, file = source_text(source)
-    if len(text) >= CACHED_FROM and not _INCLUDES.search(text):
-        return cache.parsed(text, file, lambda: parse(text, file))
-    return parse(text, file)
+    """The netlist of a path or YAML text, as :func:`load` reads it; a big one from the cache."""
+    text, file = None, None
+    if isinstance(source, os.PathLike) or (isinstance(source, str) and "\n" not in source
+                                             and os.path.isfile(source)):
+        file = os.fspath(source)
+        try:
+            with open(file, encoding="utf-8") as fh:
+                text = fh.read()
+        except (OSError, UnicodeDecodeError):
+            text = None  # load() says why
+    elif isinstance(source, str):
+        text = source
+    if text is None or len(text) < CACHED_FROM or _INCLUDES.search(text):
+        return load(source)
+    return cache.parsed(text, file, lambda: load(text, file=file))
+
+
+def program(net: Netlist, key: str | None = None) -> programs.Program:
+    """Verdict, equations and their split into a program; from the cache when done before."""
+    def derive() -> programs.Program:
+        return programs.build(equations.derive(analysis.analyse(net)))
+
+    return cache.derived(key or cache.netlist_key(net), derive)
 
 
 def compile(net: Netlist | str | os.PathLike, backend: str = "numpy") -> Model:  # noqa: A001 - the contract's name

@@ -235,21 +235,21 @@ def test_flow_depth_scan_agrees_with_the_character_scan():
 def test_a_big_netlist_is_read_once(tmp_path, monkeypatch):
     """compile() of a big netlist's text keeps what it read: a second compile parses no YAML;
     one that includes other files is read again (its key would not see them change)."""
-    from e2h_netlist import compiler, netlist
+    from e2h_netlist import compiler
 
     monkeypatch.setattr(compiler, "CACHED_FROM", 20_000)  # a small tree stands for a big one
     text = vt.tree_netlist(vt.make_tree(127))
     assert len(text) >= compiler.CACHED_FROM
     first = e2h.compile(text)
-    monkeypatch.setattr(compiler, "parse", lambda *a: pytest.fail("parsed again"))
+    monkeypatch.setattr(compiler, "load", lambda *a, **k: pytest.fail("parsed again"))
     second = e2h.compile(text)
     assert list(second.netlist.elements) == list(first.netlist.elements)
     assert second.parameters == first.parameters
     monkeypatch.undo()
     monkeypatch.setattr(compiler, "CACHED_FROM", 20_000)
     monkeypatch.setenv("E2H_CACHE_DIR", str(tmp_path / "cache"))
-    parsed = []
-    monkeypatch.setattr(compiler, "parse", lambda *a: parsed.append(a) or netlist.parse(*a))
+    parsed, load = [], compiler.load
+    monkeypatch.setattr(compiler, "load", lambda *a, **k: parsed.append(a) or load(*a, **k))
     including = "include: []\n" + text
     compiler.read(including)
     compiler.read(including)

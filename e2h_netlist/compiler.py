@@ -13,7 +13,7 @@ from .codegen import program as programs
 from .codegen.numpy_backend import NumpyFunctions
 from .errors import NetlistError
 from .errors import Issue
-from .netlist import Netlist, in_line_order, parse
+from .netlist import Netlist, in_line_order, parse, source_text
 from .solve import Model
 
 BACKENDS = ("numpy", "c")
@@ -43,18 +43,8 @@ _INCLUDES = re.compile(r"^include\s*:", re.MULTILINE)
 
 def read(source: str | os.PathLike) -> Netlist:
     """The netlist of a path or YAML text, as :func:`load` reads it; a big one from the cache."""
-    text, file = None, None
-    if isinstance(source, os.PathLike) or (isinstance(source, str) and "\n" not in source
-                                             and os.path.isfile(source)):
-        file = os.fspath(source)
-        try:
-            with open(file, encoding="utf-8") as fh:
-                text = fh.read()
-        except (OSError, UnicodeDecodeError):
-            text = None  # load() says why
-    elif isinstance(source, str):
-        text = source
-    if text is None or len(text) < CACHED_FROM or _INCLUDES.search(text):
+    text, file = source_text(source)
+    if len(text) < CACHED_FROM or _INCLUDES.search(text):
         return load(source)
     return cache.parsed(text, file, lambda: load(text, file=file))
 

@@ -310,31 +310,36 @@ def in_line_order(issues: list[Issue]) -> list[Issue]:
     return sorted(issues, key=lambda i: -1 if i.line is None else i.line)
 
 
+def source_text(source: str | os.PathLike, file: str | None = None
+                ) -> tuple[str, str | None]:
+    """(YAML text, file name) of a path or of YAML text; raises :class:`NetlistError` for a
+    source that is neither."""
+    if isinstance(source, os.PathLike) or (isinstance(source, str) and "\n" not in source
+                                             and os.path.isfile(source)):
+        path = os.fspath(source)
+        try:
+            with open(path, encoding="utf-8") as fh:
+                return fh.read(), file or path
+        except (OSError, UnicodeDecodeError) as exc:
+            raise NetlistError(Issue(f"cannot read the netlist: {exc}", path,
+                                     code="cannot-read")) from None
+    if isinstance(source, str):
+        # one line without a colon cannot be a netlist mapping: it was meant as a path
+        if "\n" not in source and (source.strip().endswith((".yaml", ".yml"))
+                                   or ":" not in source):
+            raise NetlistError(Issue("no such netlist file", source, code="cannot-read"))
+        return source, file
+    raise NetlistError(Issue(f"expected a path or YAML text, got {type(source).__name__}",
+                             code="cannot-read"))
+
+
 def parse(source: str | os.PathLike, *, file: str | None = None
           ) -> tuple[Netlist | None, list[Issue], bool]:
     """What of a netlist loaded, the problems found, and whether its elements all loaded
     whole (every element built, every field parsed, every node known), so that its
     structure can be analysed even though it has other problems. Raises
     :class:`NetlistError` only for a source that is no netlist at all."""
-    if isinstance(source, os.PathLike) or (isinstance(source, str) and "\n" not in source
-                                             and os.path.isfile(source)):
-        path = os.fspath(source)
-        try:
-            with open(path, encoding="utf-8") as fh:
-                text = fh.read()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise NetlistError(Issue(f"cannot read the netlist: {exc}", path,
-                                     code="cannot-read")) from None
-        file = file or path
-    elif isinstance(source, str):
-        text = source
-        # one line without a colon cannot be a netlist mapping: it was meant as a path
-        if "\n" not in source and (source.strip().endswith((".yaml", ".yml"))
-                                   or ":" not in source):
-            raise NetlistError(Issue("no such netlist file", source, code="cannot-read"))
-    else:
-        raise NetlistError(Issue(f"expected a path or YAML text, got {type(source).__name__}",
-                                 code="cannot-read"))
+    text, file = source_text(source, file)
     issues = IssueCollector(file)
     root = flatten(read(text, file, issues.issues), file, issues.issues)
     builder = _Builder(root, file, issues)

@@ -9,7 +9,8 @@ from .compiler import compile  # noqa: A004
 from .errors import Issue, NetlistError, SimulationError
 from .netlist import Netlist, load
 from .solve import Model, Result
+from .study import run_study
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",
-           "Issue"]
+           "Issue", "run_study"]
 __version__ = "0.1.0"

@@ -1,0 +1,266 @@
+"""One engine, many executors: a study's runs through the ``concurrent.futures`` interface.
+
+The engine cuts the design into batches and hands each batch to an executor's ``submit``;
+whatever implements that interface runs them: this process (:class:`InProcessExecutor`,
+one worker), a process pool on this machine (the default, one worker per core), or a Dask
+cluster (``Client.get_executor()``: the same code from a laptop to many nodes). A batch
+goes with a :class:`WorkerSpec`, everything a worker needs: the netlist (its path and its
+text, for workers that do not share this file system), the fixed overrides, the outputs,
+the solver options and the nominal periodic state. A worker compiles the netlist once (a
+process pool's initializer does it as the worker starts; a Dask worker at its first batch)
+and keeps the model for every batch after; parameters are run-time inputs, so nothing is
+recompiled between runs. Batches amortise what a submit costs (pickling, a round trip).
+
+Every run starts from the nominal periodic state (the fixed overrides alone, computed once
+here) and iterates beats until its own periodic steady state is reached to the study's
+tolerance (``periodic_steady_state``): never a fixed number of warm-up beats, never a state
+left over from another run. A run that fails keeps its row with the reason.
+
+Rows come back to this process, which writes them as they arrive (:mod:`.table`); a worker
+that dies takes only its batch with it: that batch is sent again one run at a time, and a
+run that kills a worker a second time is recorded as failed.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import multiprocessing
+import os
+import time
+from collections.abc import Callable, Iterable
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import Issue, NetlistError
+from ..metrics import beat_mean, quantity
+from .spec import Output, Study
+
+MAX_BATCH = 64  # runs per batch at most ...
+BATCHES_PER_WORKER = 8  # ... and at least this many batches for each worker, for balance
+IN_FLIGHT_PER_WORKER = 3  # batches submitted ahead, per worker
+RETRIES = 1  # how often a run may take a worker down before it is recorded as failed
+
+
+@dataclass(frozen=True)
+class WorkerSpec:
+    """Everything a worker needs to run a study's batches (small, picklable)."""
+
+    netlist: str
+    text: str
+    backend: str
+    base: tuple[tuple[str, float], ...]  # the variant's and the study's fixed overrides
+    outputs: tuple[Output, ...]
+    tol: float
+    rtol: float
+    atol: float
+    max_beats: int
+    y0: tuple[float, ...]  # the nominal periodic state, where every run starts
+
+    @property
+    def key(self) -> str:
+        return hashlib.sha256(f"{self.netlist}\n{self.backend}\n{self.text}".encode()
+                              ).hexdigest()
+
+
+# --- in a worker ---------------------------------------------------------------------------
+
+_models: dict = {}  # WorkerSpec.key -> compiled model, one per netlist and backend
+
+
+def worker_model(spec: WorkerSpec):
+    """The worker's compiled model for this spec (compiled at the first call)."""
+    model = _models.get(spec.key)
+    if model is None:
+        from ..compiler import compile as compile_model
+        from ..netlist import load
+
+        if os.path.isfile(spec.netlist):
+            net = load(spec.netlist)
+        else:  # a worker on another machine: the text travelled with the spec
+            net = load(spec.text, file=spec.netlist)
+        model = _models[spec.key] = compile_model(net, backend=spec.backend)
+    return model
+
+
+def start_worker(spec: WorkerSpec) -> None:
+    """A process pool's initializer: compile before the first batch arrives."""
+    worker_model(spec)
+
+
+def output_value(beat, output: Output) -> float:
+    """One output over one beat (CONTRACT.md section 6; definitions of MODEL.md section 6)."""
+    if output.kind is not None:
+        q = quantity(beat, output.kind, output.target)
+        value = {"mean": lambda: beat_mean(beat, q), "max": lambda: float(q.max()),
+                 "min": lambda: float(q.min()),
+                 "amplitude": lambda: float(q.max() - q.min())}[output.what]()
+        return value * output.scale
+    v = quantity(beat, "V", output.target)
+    edv, esv = float(v.max()), float(v.min())
+    sv = edv - esv
+    period = float(beat.t[-1] - beat.t[0])
+    value = {"end_diastolic_volume": edv, "end_systolic_volume": esv, "stroke_volume": sv,
+             "ejection_fraction": 100.0 * sv / edv if edv else math.nan,
+             "cardiac_output": sv * 60.0 / period / 1000.0}[output.what]
+    return value * output.scale
+
+
+def run_one(model, spec: WorkerSpec, run: int, params: dict[str, float]) -> dict:
+    """One run to its periodic steady state, as a row of the table."""
+    row = {"run": run, **params}
+    overrides = dict(spec.base)
+    overrides.update(params)
+    start = time.perf_counter()
+    try:
+        beat = model.periodic_steady_state(params=overrides, tol=spec.tol, rtol=spec.rtol,
+                                           atol=spec.atol, max_beats=spec.max_beats,
+                                           y0=np.asarray(spec.y0))
+        for out in spec.outputs:
+            row[out.name] = output_value(beat, out)
+        row.update(status="ok", reason="", beats=int(beat.beats))
+    except (NetlistError, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+        for out in spec.outputs:
+            row[out.name] = math.nan
+        reason = str(exc) if isinstance(exc, NetlistError) else f"{type(exc).__name__}: {exc}"
+        row.update(status="failed", reason=" | ".join(reason.splitlines()), beats=0)
+    row["seconds"] = time.perf_counter() - start
+    return row
+
+
+def run_batch(spec: WorkerSpec, batch: list[tuple[int, dict[str, float]]]) -> list[dict]:
+    """Run a batch of (run index, varied parameters); what every executor is handed."""
+    model = worker_model(spec)
+    return [run_one(model, spec, run, params) for run, params in batch]
+
+
+# --- executors -----------------------------------------------------------------------------
+
+class InProcessExecutor(Executor):
+    """The executor interface, run here and now: one worker, no processes, no pickling."""
+
+    def submit(self, fn, /, *args, **kwargs) -> Future:
+        future: Future = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller via the future
+            if isinstance(exc, KeyboardInterrupt):
+                raise
+            future.set_exception(exc)
+        return future
+
+
+def process_pool(spec: WorkerSpec, workers: int) -> ProcessPoolExecutor:
+    """A pool of ``workers`` processes, each compiling the netlist as it starts.
+
+    Forked where the platform allows it: a worker then starts with the modules (and the
+    compiled code's cache) of this process, in milliseconds rather than seconds.
+    """
+    methods = multiprocessing.get_all_start_methods()
+    context = multiprocessing.get_context("fork" if "fork" in methods else None)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                               initializer=start_worker, initargs=(spec,))
+
+
+def batch_size(remaining: int, workers: int) -> int:
+    return max(1, min(MAX_BATCH, math.ceil(remaining / (workers * BATCHES_PER_WORKER))))
+
+
+def batches(runs: list[tuple[int, dict]], size: int) -> list[list[tuple[int, dict]]]:
+    return [runs[i:i + size] for i in range(0, len(runs), size)]
+
+
+def dispatch(executor: Executor, spec: WorkerSpec, work: Iterable[list[tuple[int, dict]]],
+             record: Callable[[list[dict]], None], workers: int,
+             restart: Callable[[], Executor] | None = None) -> Executor:
+    """Send every batch of ``work`` through ``executor`` and ``record`` the rows of each
+    as it comes back. At most a few batches per worker are in flight, so that an
+    interruption loses little and memory stays flat. ``restart`` makes a new executor
+    when a worker process died (a broken process pool); the batches lost with it are sent
+    again one run at a time. Returns the executor in use at the end."""
+    queue = list(work)[::-1]  # pop() takes the first batch
+    strikes: dict[int, int] = {}
+    inflight: dict[Future, list] = {}
+
+    def fill():
+        while queue and len(inflight) < IN_FLIGHT_PER_WORKER * workers:
+            batch = queue.pop()
+            inflight[executor.submit(run_batch, spec, batch)] = batch
+
+    fill()
+    while inflight:
+        done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
+        lost = []
+        for future in done:
+            batch = inflight.pop(future)
+            try:
+                rows = future.result()
+            except BrokenProcessPool:
+                lost.append(batch)
+                continue
+            record(rows)
+        if lost:
+            if restart is None:
+                raise NetlistError("a worker died, and this executor cannot be restarted; run "
+                                   "the study again to resume")
+            lost += list(inflight.values())  # a broken pool fails every pending future
+            inflight.clear()
+            executor.shutdown(wait=False, cancel_futures=True)
+            executor = restart()
+            failed = []
+            for batch in lost:
+                for run, params in batch:
+                    strikes[run] = strikes.get(run, 0) + (1 if len(batch) == 1 else 0)
+                    if strikes[run] > RETRIES:
+                        failed.append(_died(spec, run, params))
+                    else:
+                        queue.append([(run, params)])
+            if failed:
+                record(failed)
+        fill()
+    return executor
+
+
+def _died(spec: WorkerSpec, run: int, params: dict) -> dict:
+    row = {"run": run, **params, **{o.name: math.nan for o in spec.outputs}}
+    row.update(status="failed", reason="the worker process died during this run (twice)",
+               beats=0, seconds=math.nan)
+    return row
+
+
+# --- the nominal point ------------------------------------------------------------------------
+
+def prepare(study: Study):
+    """Load and compile the netlist here, check the study's names against it, and find
+    the nominal periodic state. Returns (model, base overrides, WorkerSpec)."""
+    from ..compiler import compile as compile_model
+    from ..netlist import load
+    from .spec import check_against
+
+    net = load(study.netlist)
+    model = compile_model(net, backend=study.solver["backend"])
+    check_against(study, net, model.program.output_names)
+    base = dict(net.variants[study.variant].parameters) if study.variant else {}
+    base.update(study.fixed)
+    if net.period is None:
+        raise NetlistError(Issue(f"the netlist {study.netlist} has no 'period': a study's "
+                                 "outputs are taken at the periodic steady state", study.file))
+    solver = study.solver
+    try:
+        nominal = model.periodic_steady_state(params=base, tol=solver["tol"],
+                                              rtol=solver["rtol"], atol=solver["atol"],
+                                              max_beats=solver["max_beats"])
+    except NetlistError as exc:
+        raise NetlistError(Issue(f"the nominal point (the netlist's parameters with the "
+                                 f"variant and set: of the study) has no periodic steady state,"
+                                 f" where every run would start: {exc}", study.file)) from None
+    with open(study.netlist, encoding="utf-8") as fh:
+        text = fh.read()
+    spec = WorkerSpec(study.netlist, text, study.solver["backend"], tuple(base.items()),
+                      tuple(study.outputs.values()), solver["tol"], solver["rtol"],
+                      solver["atol"], solver["max_beats"],
+                      tuple(float(v) for v in nominal.y[:, 0]))
+    _models[spec.key] = model  # an in-process worker uses this one
+    return model, base, spec

@@ -1,0 +1,160 @@
+"""The study's table, written row by row as runs finish, and read back to resume.
+
+The journal is a CSV file (``runs.csv`` in the study's directory), one row per run, keyed
+by the run's index in the design. Rows are appended and flushed as each batch of runs comes
+back, so a study that is interrupted (Ctrl-C, ``kill -9``, a machine that goes down) keeps
+every run that finished; numbers are written with ``repr`` and so read back bit for bit.
+A process killed in the middle of a write leaves at most one partial last line: reading
+cuts it off (and truncates the file there, so that the next row starts on a line of its
+own). A resumed study skips every run the journal holds, and a run is never written twice.
+
+``study.json`` beside it records the study's fingerprint: a directory holding another
+study (another design, other outputs, another netlist) is refused, not mixed.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from pathlib import Path
+
+import pandas as pd
+
+from ..errors import Issue, NetlistError
+from .spec import STATUS_COLUMNS, Study
+
+JOURNAL = "runs.csv"
+META = "study.json"
+TABLE = "table.parquet"
+
+
+def columns(study: Study) -> list[str]:
+    return ["run", *study.parameters, *study.outputs, *STATUS_COLUMNS]
+
+
+def _cell(value) -> str:
+    if isinstance(value, float):
+        return repr(value)
+    return "" if value is None else str(value)
+
+
+class Journal:
+    """The rows of one study: in ``directory`` (resumable), or in memory when it is None."""
+
+    def __init__(self, study: Study, directory: str | os.PathLike | None):
+        self.study = study
+        self.columns = columns(study)
+        self.floats = set(study.parameters) | set(study.outputs) | {"seconds"}
+        self.rows: dict[int, dict] = {}
+        self.directory = Path(directory) if directory is not None else None
+        self._fh = None
+        if self.directory is not None:
+            self._open()
+
+    @property
+    def path(self) -> Path | None:
+        return self.directory / JOURNAL if self.directory is not None else None
+
+    def _open(self):
+        self.directory.mkdir(parents=True, exist_ok=True)
+        meta = self.directory / META
+        fingerprint = self.study.fingerprint()
+        if meta.exists():
+            try:
+                recorded = json.loads(meta.read_text(encoding="utf-8")).get("fingerprint")
+            except (OSError, ValueError):
+                recorded = None
+            if recorded != fingerprint:
+                raise NetlistError(Issue(
+                    f"{self.directory} holds the results of another study (or of this one "
+                    "before its file, design or netlist changed): give another -o DIR, or "
+                    "delete that directory to start again", self.study.file))
+        else:
+            meta.write_text(json.dumps(self.study.summary(), indent=2, default=str) + "\n",
+                            encoding="utf-8")
+        path = self.path
+        if path.exists():
+            self._read(path)
+        else:
+            with open(path, "w", newline="", encoding="utf-8") as fh:
+                csv.writer(fh).writerow(self.columns)
+        self._fh = open(path, "a", newline="", encoding="utf-8")
+
+    def _read(self, path: Path):
+        data = path.read_bytes()
+        end = data.rfind(b"\n") + 1
+        if end < len(data):  # a partial last line: a write that was killed half-way
+            with open(path, "r+b") as fh:
+                fh.truncate(end)
+            data = data[:end]
+        reader = csv.reader(io.StringIO(data.decode("utf-8")))
+        header = next(reader, None)
+        if header != self.columns:
+            raise NetlistError(Issue(f"{path} does not have this study's columns "
+                                     f"({', '.join(self.columns)})", self.study.file))
+        for cells in reader:
+            if len(cells) != len(self.columns):
+                continue
+            row = self._parse(cells)
+            if row is not None:
+                self.rows.setdefault(row["run"], row)
+
+    def _parse(self, cells) -> dict | None:
+        row = {}
+        try:
+            for name, cell in zip(self.columns, cells):
+                if name in ("run", "beats"):
+                    row[name] = int(cell)
+                elif name in self.floats:
+                    row[name] = float(cell) if cell != "" else math.nan
+                else:
+                    row[name] = cell
+        except ValueError:
+            return None
+        return row
+
+    @property
+    def done(self) -> set[int]:
+        return set(self.rows)
+
+    def append(self, rows: list[dict]) -> None:
+        """Record finished runs (a run already recorded is not written again)."""
+        new = [r for r in rows if r["run"] not in self.rows]
+        for r in new:
+            self.rows[r["run"]] = r
+        if self._fh is not None and new:
+            buffer = io.StringIO()
+            writer = csv.writer(buffer)
+            for r in new:
+                writer.writerow([_cell(r.get(c)) for c in self.columns])
+            self._fh.write(buffer.getvalue())  # one write: at most one partial line
+            self._fh.flush()
+
+    def close(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+    def frame(self) -> pd.DataFrame:
+        """The table: one row per recorded run, in the design's order."""
+        rows = [self.rows[k] for k in sorted(self.rows)]
+        df = pd.DataFrame(rows, columns=self.columns)
+        df["run"] = df["run"].astype("int64")
+        df["beats"] = df["beats"].astype("int64")
+        for c in self.floats:
+            df[c] = df[c].astype("float64")
+        df["status"] = df["status"].astype(str)
+        df["reason"] = df["reason"].fillna("").astype(str)
+        return df
+
+    def write_table(self) -> Path | None:
+        """The table as Parquet beside the journal (rewritten whole, atomically)."""
+        if self.directory is None:
+            return None
+        path = self.directory / TABLE
+        tmp = path.with_suffix(".parquet.tmp")
+        self.frame().to_parquet(tmp, index=False)
+        os.replace(tmp, path)
+        return path

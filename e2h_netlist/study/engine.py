@@ -26,6 +26,7 @@ import hashlib
 import math
 import multiprocessing
 import os
+import threading
 import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
@@ -34,9 +35,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..compiler import compile as compile_model
 from ..errors import Issue, NetlistError
 from ..metrics import beat_mean, quantity
-from .spec import Output, Study
+from ..netlist import load
+from .spec import Output, Study, check_against
 
 MAX_BATCH = 64  # runs per batch at most ...
 BATCHES_PER_WORKER = 8  # ... and at least this many batches for each worker, for balance
@@ -67,21 +70,21 @@ class WorkerSpec:
 
 # --- in a worker ---------------------------------------------------------------------------
 
-_models: dict = {}  # WorkerSpec.key -> compiled model, one per netlist and backend
+_models: dict = {}  # (WorkerSpec.key, thread) -> compiled model
 
 
 def worker_model(spec: WorkerSpec):
-    """The worker's compiled model for this spec (compiled at the first call)."""
-    model = _models.get(spec.key)
+    """The worker's compiled model for this spec (compiled at the first call). A model
+    keeps work arrays between runs, so threads that share a process (a Dask worker with
+    several threads) each get their own; the compile cache makes that cheap."""
+    key = (spec.key, threading.get_ident())
+    model = _models.get(key)
     if model is None:
-        from ..compiler import compile as compile_model
-        from ..netlist import load
-
         if os.path.isfile(spec.netlist):
             net = load(spec.netlist)
         else:  # a worker on another machine: the text travelled with the spec
             net = load(spec.text, file=spec.netlist)
-        model = _models[spec.key] = compile_model(net, backend=spec.backend)
+        model = _models[key] = compile_model(net, backend=spec.backend)
     return model
 
 
@@ -235,10 +238,6 @@ def _died(spec: WorkerSpec, run: int, params: dict) -> dict:
 def prepare(study: Study):
     """Load and compile the netlist here, check the study's names against it, and find
     the nominal periodic state. Returns (model, base overrides, WorkerSpec)."""
-    from ..compiler import compile as compile_model
-    from ..netlist import load
-    from .spec import check_against
-
     net = load(study.netlist)
     model = compile_model(net, backend=study.solver["backend"])
     check_against(study, net, model.program.output_names)
@@ -262,5 +261,5 @@ def prepare(study: Study):
                       tuple(study.outputs.values()), solver["tol"], solver["rtol"],
                       solver["atol"], solver["max_beats"],
                       tuple(float(v) for v in nominal.y[:, 0]))
-    _models[spec.key] = model  # an in-process worker uses this one
+    _models[(spec.key, threading.get_ident())] = model  # an in-process worker uses this one
     return model, base, spec

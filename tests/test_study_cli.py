@@ -1,0 +1,271 @@
+"""e2h-study as a user meets it: bad study files (one located message, exit 2), a study
+killed with SIGKILL and started again (nothing lost, nothing twice, the same table as a
+straight run), and the same table from a Dask cluster as from the process pool."""
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pandas as pd
+import pytest
+
+from e2h_netlist.study.cli import main
+from e2h_netlist.study.run import run_study
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+# a pulsatile Windkessel: each run needs a few beats, so a kill lands in the middle
+PULSATILE = """\
+name: pulsatile
+period: Tc
+parameters:
+  HR: 75
+  Tc: 60 / HR
+  R: 1
+  C: 1.5
+signals:
+  q_in: "where(t % Tc < 0.3, 400*sin(pi*(t % Tc)/0.3), 0)"
+elements:
+  inflow: {type: flow_source, nodes: [ground, p], Q: q_in}
+  Cw: {type: capacitor, nodes: [p, ground], C: C, p0: 80}
+  Rd: {type: resistor, nodes: [p, ground], R: R}
+"""
+
+STUDY = """\
+study: pulsatile_mc
+netlist: pulsatile.yaml
+parameters:
+  R: {uniform: [0.7, 1.3]}
+  C: {lognormal: [0.4, 0.2]}
+  HR: {normal: [75, 8], bounds: [55, 95]}
+outputs:
+  P_mean: {mean: "P[p]"}
+  SP: {max: "P[p]"}
+  PP: {amplitude: "P[p]"}
+method: {monte_carlo: {n: N_RUNS, seed: 11}}
+"""
+
+VALUE_COLUMNS = ["run", "R", "C", "HR", "P_mean", "SP", "PP", "status", "reason", "beats"]
+
+
+@pytest.fixture
+def pulsatile(tmp_path):
+    (tmp_path / "pulsatile.yaml").write_text(PULSATILE)
+    return tmp_path
+
+
+def write_study(directory, runs):
+    path = directory / "study.yaml"
+    path.write_text(STUDY.replace("N_RUNS", str(runs)))
+    return path
+
+
+def cli(*args):
+    return subprocess.Popen([sys.executable, "-m", "e2h_netlist.study.cli", *map(str, args)],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+
+def journal_rows(path):
+    if not path.exists():
+        return 0
+    return max(path.read_bytes().count(b"\n") - 1, 0)
+
+
+def test_killed_study_resumes_without_losing_or_repeating_a_run(pulsatile):
+    runs = 1500
+    study = write_study(pulsatile, runs)
+    out = pulsatile / "out"
+    proc = cli(study, "-o", out, "--workers", "1", "--quiet")
+    journal = out / "runs.csv"
+    deadline = time.time() + 120
+    while journal_rows(journal) < 100 and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    partial = journal_rows(journal)
+    assert 100 <= partial < runs, "the kill should land in the middle of the study"
+    second = cli(study, "-o", out, "--workers", "2", "--quiet")
+    stdout, stderr = second.communicate(timeout=300)
+    assert second.returncode == 0, stderr.decode()
+    assert "from an earlier run" in stderr.decode()
+    table = pd.read_parquet(out / "table.parquet")
+    assert len(table) == runs and table["run"].is_unique
+    assert sorted(table["run"]) == list(range(runs))
+    journal_table = pd.read_csv(journal)
+    assert len(journal_table) == runs and journal_table["run"].is_unique
+    straight = run_study(study, workers=2).table
+    pd.testing.assert_frame_equal(table[VALUE_COLUMNS], straight[VALUE_COLUMNS])
+
+
+def test_a_finished_study_run_again_computes_nothing(pulsatile):
+    study = write_study(pulsatile, 20)
+    first = run_study(study, workers=1, output_dir=pulsatile / "o")
+    again = run_study(study, workers=1, output_dir=pulsatile / "o")
+    assert first.computed == 20 and again.computed == 0
+    pd.testing.assert_frame_equal(first.table, again.table)
+
+
+def test_a_directory_of_another_study_is_refused(pulsatile, capsys):
+    study = write_study(pulsatile, 10)
+    run_study(study, workers=1, output_dir=pulsatile / "o")
+    other = write_study(pulsatile, 12)
+    assert main([str(other), "-o", str(pulsatile / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "holds the results of another study" in err and "Traceback" not in err
+
+
+def test_dask_cluster_gives_the_process_pool_table(pulsatile):
+    distributed = pytest.importorskip("dask.distributed")
+    study = write_study(pulsatile, 60)
+    pool = run_study(study, workers=2).table
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        dask = run_study(study, client=client).table
+        # the command line's --scheduler: the same cluster by its address
+        assert main([str(study), "-o", str(pulsatile / "dask"), "--quiet",
+                     "--scheduler", cluster.scheduler_address]) == 0
+    pd.testing.assert_frame_equal(pool[VALUE_COLUMNS], dask[VALUE_COLUMNS])
+    by_address = pd.read_parquet(pulsatile / "dask" / "table.parquet")
+    pd.testing.assert_frame_equal(pool[VALUE_COLUMNS], by_address[VALUE_COLUMNS])
+    assert (pool["status"] == "ok").all()
+
+
+BAD = [
+    # (what is wrong, study text, expected file:line, words in the message)
+    ("unknown parameter", """\
+        study: s
+        netlist: pulsatile.yaml
+        parameters:
+          R: {uniform: [0.5, 2]}
+          Rx: {uniform: [0.5, 2]}
+        outputs: {P: {mean: "P[p]"}}
+        method: {monte_carlo: {n: 4}}
+        """, 5, "parameter 'Rx': the netlist has no parameter"),
+    ("reversed range", """\
+        study: s
+        netlist: pulsatile.yaml
+        parameters:
+          R: {uniform: [2, 0.5]}
+        outputs: {P: {mean: "P[p]"}}
+        method: {monte_carlo: {n: 4}}
+        """, 4, "parameter 'R': uniform: the low end must be below the high end"),
+    ("unknown node", """\
+        study: s
+        netlist: pulsatile.yaml
+        parameters:
+          R: {uniform: [0.5, 2]}
+        outputs:
+          P: {mean: "P[nowhere]"}
+        method: {monte_carlo: {n: 4}}
+        """, 6, "output 'P': mean: the netlist has no node 'nowhere'"),
+    ("not a chamber", """\
+        study: s
+        netlist: pulsatile.yaml
+        parameters:
+          R: {uniform: [0.5, 2]}
+        outputs:
+          SV: {stroke_volume: Cw}
+        method: {monte_carlo: {n: 4}}
+        """, 6, "output 'SV': stroke_volume: the netlist has no chamber 'Cw'"),
+    ("bad quantity", """\
+        study: s
+        netlist: pulsatile.yaml
+        parameters:
+          R: {uniform: [0.5, 2]}
+        outputs:
+          P: {mean: "pressure of p"}
+        method: {monte_carlo: {n: 4}}
+        """, 6, "expected P[node], Q[element] or V[element]"),
+    ("sobol N", """\
+        study: s
+        netlist: pulsatile.yaml
+        parameters:
+          R: {uniform: [0.5, 2]}
+          C: {uniform: [1, 2]}
+        outputs: {P: {mean: "P[p]"}}
+        method:
+          sobol: {N: 100}
+        """, 8, "N must be a power of two"),
+    ("grid without values", """\
+        study: s
+        netlist: pulsatile.yaml
+        parameters:
+          R: {uniform: [0.5, 2]}
+        outputs: {P: {mean: "P[p]"}}
+        method: {grid: {}}
+        """, 4, "parameter 'R': a grid crosses lists of values"),
+    ("missing netlist", """\
+        study: s
+        netlist: nothere.yaml
+        parameters:
+          R: {uniform: [0.5, 2]}
+        outputs: {P: {mean: "P[p]"}}
+        method: {grid: {}}
+        """, 2, "no netlist file 'nothere.yaml'"),
+    ("unknown method", """\
+        study: s
+        netlist: pulsatile.yaml
+        parameters:
+          R: {values: [1, 2]}
+        outputs: {P: {mean: "P[p]"}}
+        method: {fast: {}}
+        """, 6, "unknown method 'fast'"),
+    ("duplicate key", """\
+        study: s
+        netlist: pulsatile.yaml
+        parameters:
+          R: {values: [1, 2]}
+          R: {values: [3]}
+        outputs: {P: {mean: "P[p]"}}
+        method: {grid: {}}
+        """, 5, "duplicate"),
+    ("unknown variant", """\
+        study: s
+        netlist: pulsatile.yaml
+        variant: H9
+        parameters:
+          R: {values: [1, 2]}
+        outputs: {P: {mean: "P[p]"}}
+        method: {grid: {}}
+        """, 3, "the netlist has no variant 'H9'"),
+    ("varied and fixed", """\
+        study: s
+        netlist: pulsatile.yaml
+        set: {R: 2}
+        parameters:
+          R: {values: [1, 2]}
+        outputs: {P: {mean: "P[p]"}}
+        method: {grid: {}}
+        """, 5, "parameter 'R': is both varied (parameters:) and fixed (set:)"),
+    ("bounds on a uniform", """\
+        study: s
+        netlist: pulsatile.yaml
+        parameters:
+          R: {uniform: [1, 2], bounds: [1, 1.5]}
+        outputs: {P: {mean: "P[p]"}}
+        method: {monte_carlo: {n: 3}}
+        """, 4, "bounds truncate a normal or lognormal distribution"),
+]
+
+
+@pytest.mark.parametrize("what,text,line,words", BAD, ids=[b[0] for b in BAD])
+def test_bad_study_file_is_one_located_error(pulsatile, capsys, what, text, line, words):
+    path = pulsatile / "bad.yaml"
+    path.write_text(textwrap.dedent(text))
+    assert main([str(path), "-o", str(pulsatile / "never"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}:{line}:" in err, err
+    assert words in err, err
+    assert "Traceback" not in err
+    assert not (pulsatile / "never").exists()
+
+
+def test_missing_study_file_and_bad_workers(capsys, tmp_path):
+    assert main([str(tmp_path / "none.yaml")]) == 2
+    assert "cannot read the study file" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main([str(tmp_path / "none.yaml"), "--workers", "0"])
+    assert exc.value.code == 2

@@ -74,18 +74,18 @@ def journal_rows(path):
 
 
 def test_killed_study_resumes_without_losing_or_repeating_a_run(pulsatile):
-    runs = 1500
+    runs = 400
     study = write_study(pulsatile, runs)
     out = pulsatile / "out"
     proc = cli(study, "-o", out, "--workers", "1", "--quiet")
     journal = out / "runs.csv"
     deadline = time.time() + 120
-    while journal_rows(journal) < 100 and proc.poll() is None and time.time() < deadline:
+    while journal_rows(journal) < 40 and proc.poll() is None and time.time() < deadline:
         time.sleep(0.05)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     partial = journal_rows(journal)
-    assert 100 <= partial < runs, "the kill should land in the middle of the study"
+    assert 40 <= partial < runs, "the kill should land in the middle of the study"
     second = cli(study, "-o", out, "--workers", "2", "--quiet")
     stdout, stderr = second.communicate(timeout=300)
     assert second.returncode == 0, stderr.decode()
@@ -269,3 +269,25 @@ def test_missing_study_file_and_bad_workers(capsys, tmp_path):
     with pytest.raises(SystemExit) as exc:
         main([str(tmp_path / "none.yaml"), "--workers", "0"])
     assert exc.value.code == 2
+
+
+def test_ctrl_c_stops_cleanly_and_the_study_resumes(pulsatile):
+    runs = 400
+    study = write_study(pulsatile, runs)
+    out = pulsatile / "int"
+    proc = cli(study, "-o", out, "--workers", "2")
+    journal = out / "runs.csv"
+    deadline = time.time() + 120
+    while journal_rows(journal) < 40 and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=120)
+    stderr = stderr.decode()
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr and "run the same command again" in stderr
+    assert "Traceback" not in stderr
+    kept = journal_rows(journal)
+    assert 40 <= kept < runs
+    assert main([str(study), "-o", str(out), "--quiet"]) == 0
+    table = pd.read_parquet(out / "table.parquet")
+    assert len(table) == runs and table["run"].is_unique

@@ -26,6 +26,7 @@ import hashlib
 import math
 import multiprocessing
 import os
+import signal
 import threading
 import time
 from collections.abc import Callable, Iterable
@@ -89,7 +90,10 @@ def worker_model(spec: WorkerSpec):
 
 
 def start_worker(spec: WorkerSpec) -> None:
-    """A process pool's initializer: compile before the first batch arrives."""
+    """A process pool's initializer: compile before the first batch arrives. Ctrl-C is
+    the main process's to handle (it keeps what finished and stops the pool); a worker
+    that took it too would only print a traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     worker_model(spec)
 
 

@@ -42,6 +42,7 @@ METHODS = {  # method -> {option: (type, default)}; None: required
                "resamples": (int, 100), "conf_level": (float, 0.95)},
 }
 SENSITIVITY = ("sobol", "morris")
+ANALYSIS_ONLY = ("resamples", "conf_level")  # options that change no run
 SOLVER = {"tol": 1e-6, "rtol": 1e-8, "atol": 1e-8, "max_beats": 500}
 BACKENDS = ("c", "numpy")
 QUANTITY_RE = re.compile(r"^\s*([PQV])\[\s*([A-Za-z][A-Za-z0-9_.]*)\s*\]\s*$")
@@ -156,7 +157,8 @@ class Study:
             "netlist_text": _file_digest(self.netlist),
             "parameters": {k: (d.kind, d.args, d.bounds) for k, d in self.parameters.items()},
             "outputs": {k: (o.what, o.target, o.kind, o.scale) for k, o in self.outputs.items()},
-            "method": (self.method.kind, sorted(self.method.options.items())),
+            "method": (self.method.kind, sorted((k, v) for k, v in self.method.options.items()
+                                                if k not in ANALYSIS_ONLY)),
             "variant": self.variant, "set": sorted(self.fixed.items()),
             "solver": sorted(self.solver.items()),
         }

@@ -10,7 +10,7 @@ from .errors import Issue, NetlistError, SimulationError
 from .netlist import Netlist, load
 from .solve import Model, Result
 from .study import run_study
+from .version import __version__
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",
            "Issue", "run_study"]
-__version__ = "0.1.0"

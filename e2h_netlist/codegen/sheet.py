@@ -14,7 +14,7 @@ import inspect
 import sympy as sp
 from sympy.printing.str import StrPrinter
 
-from .. import __version__
+from ..version import __version__
 from ..netlist import Netlist
 from ..symbolic import FlooredMod, Table
 from .program import Program
@@ -62,8 +62,10 @@ def readable_names(net: Netlist, prog: Program) -> dict[sp.Symbol, str]:
     return names
 
 
-class _Printer(StrPrinter):
-    def __init__(self, names):
+class ReadablePrinter(StrPrinter):
+    """sympy's str printer with the readable names of :func:`readable_names`."""
+
+    def __init__(self, names: dict[sp.Symbol, str]):
         super().__init__()
         self.names = names
 
@@ -106,7 +108,7 @@ def _cell(text) -> str:
 def equations_sheet(net: Netlist, prog: Program) -> str:
     eq = prog.eq
     names = readable_names(net, prog)
-    pr = _Printer(names)
+    pr = ReadablePrinter(names)
     defaults = net.resolve_parameters()
     constant_syms = {s for s, _ in prog.constants}
     out = [f"# {eq.name}: the derived equations", "",

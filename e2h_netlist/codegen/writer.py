@@ -14,9 +14,12 @@ import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 
+from .. import c_runtime, cache
+from ..compiler import BACKENDS, program
 from ..errors import NetlistError
 from ..netlist import Netlist
 from . import c_backend, sheet, standalone
@@ -50,10 +53,9 @@ def _write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def write_codegen(net: Netlist, outdir=None, backend: str = "c") -> Written:
+def write_codegen(net: Netlist, outdir: str | os.PathLike | None = None,
+                  backend: str = "c") -> Written:
     """Write the generated files of ``net`` and check them with ``backend`` ("c" or "numpy")."""
-    from ..compiler import BACKENDS, program
-
     if backend not in BACKENDS:
         raise NetlistError(f"unknown backend {backend!r} (one of: {', '.join(BACKENDS)})")
     prog = program(net)
@@ -75,16 +77,14 @@ def write_codegen(net: Netlist, outdir=None, backend: str = "c") -> Written:
 
 def _check_c(prog: Program, source: str) -> None:
     """Build and load the library of the source just written (a cached one if built before)."""
-    from .. import cache
-
     try:
-        c_backend.load(prog, source)
+        c_runtime.load(prog, source)
     except (cache.CompilerError, OSError) as exc:
         warnings.warn(f"{prog.eq.name}: the C source was written but not built ({exc})",
-                      c_backend.CBackendWarning, stacklevel=3)
+                      c_runtime.CBackendWarning, stacklevel=3)
 
 
-def import_module(path: Path, name: str):
+def import_module(path: Path, name: str) -> ModuleType:
     """Import a generated module from its file, under a private module name."""
     spec = importlib.util.spec_from_file_location(f"_e2h_generated_{name}", path)
     module = importlib.util.module_from_spec(spec)

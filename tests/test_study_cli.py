@@ -2,19 +2,22 @@
 killed with SIGKILL and started again (nothing lost, nothing twice, the same table as a
 straight run), and the same table from a Dask cluster as from the process pool."""
 import os
+import re
 import signal
 import subprocess
 import sys
 import textwrap
 import time
+from pathlib import Path
 
 import pandas as pd
 import pytest
 
+from e2h_netlist.errors import NetlistError
 from e2h_netlist.study.cli import main
 from e2h_netlist.study.run import run_study
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = Path(__file__).resolve().parent.parent
 
 # a pulsatile Windkessel: each run needs a few beats, so a kill lands in the middle
 PULSATILE = """\
@@ -134,7 +137,7 @@ def test_dask_cluster_gives_the_process_pool_table(pulsatile):
 
 
 BAD = [
-    # (what is wrong, study text, expected file:line, words in the message)
+    # (what is wrong, study text, expected file:line, words in the message, issue code)
     ("unknown parameter", """\
         study: s
         netlist: pulsatile.yaml
@@ -143,7 +146,7 @@ BAD = [
           Rx: {uniform: [0.5, 2]}
         outputs: {P: {mean: "P[p]"}}
         method: {monte_carlo: {n: 4}}
-        """, 5, "parameter 'Rx': the netlist has no parameter"),
+        """, 5, "parameter 'Rx': the netlist has no parameter", "study-unknown-parameter"),
     ("reversed range", """\
         study: s
         netlist: pulsatile.yaml
@@ -151,7 +154,7 @@ BAD = [
           R: {uniform: [2, 0.5]}
         outputs: {P: {mean: "P[p]"}}
         method: {monte_carlo: {n: 4}}
-        """, 4, "parameter 'R': uniform: the low end must be below the high end"),
+        """, 4, "parameter 'R': uniform: the low end must be below the high end", "study-bad-distribution"),
     ("unknown node", """\
         study: s
         netlist: pulsatile.yaml
@@ -160,7 +163,7 @@ BAD = [
         outputs:
           P: {mean: "P[nowhere]"}
         method: {monte_carlo: {n: 4}}
-        """, 6, "output 'P': mean: the netlist has no node 'nowhere'"),
+        """, 6, "output 'P': mean: the netlist has no node 'nowhere'", "study-unknown-quantity"),
     ("not a chamber", """\
         study: s
         netlist: pulsatile.yaml
@@ -169,7 +172,7 @@ BAD = [
         outputs:
           SV: {stroke_volume: Cw}
         method: {monte_carlo: {n: 4}}
-        """, 6, "output 'SV': stroke_volume: the netlist has no chamber 'Cw'"),
+        """, 6, "output 'SV': stroke_volume: the netlist has no chamber 'Cw'", "study-not-a-chamber"),
     ("bad quantity", """\
         study: s
         netlist: pulsatile.yaml
@@ -178,7 +181,7 @@ BAD = [
         outputs:
           P: {mean: "pressure of p"}
         method: {monte_carlo: {n: 4}}
-        """, 6, "expected P[node], Q[element] or V[element]"),
+        """, 6, "expected P[node], Q[element] or V[element]", "study-bad-output"),
     ("sobol N", """\
         study: s
         netlist: pulsatile.yaml
@@ -188,7 +191,7 @@ BAD = [
         outputs: {P: {mean: "P[p]"}}
         method:
           sobol: {N: 100}
-        """, 8, "N must be a power of two"),
+        """, 8, "N must be a power of two", "study-bad-method"),
     ("grid without values", """\
         study: s
         netlist: pulsatile.yaml
@@ -196,15 +199,15 @@ BAD = [
           R: {uniform: [0.5, 2]}
         outputs: {P: {mean: "P[p]"}}
         method: {grid: {}}
-        """, 4, "parameter 'R': a grid crosses lists of values"),
+        """, 4, "parameter 'R': a grid crosses lists of values", "study-grid-needs-values"),
     ("missing netlist", """\
         study: s
         netlist: nothere.yaml
         parameters:
           R: {uniform: [0.5, 2]}
         outputs: {P: {mean: "P[p]"}}
-        method: {grid: {}}
-        """, 2, "no netlist file 'nothere.yaml'"),
+        method: {monte_carlo: {n: 4}}
+        """, 2, "no netlist file 'nothere.yaml'", "study-no-netlist"),
     ("unknown method", """\
         study: s
         netlist: pulsatile.yaml
@@ -212,7 +215,7 @@ BAD = [
           R: {values: [1, 2]}
         outputs: {P: {mean: "P[p]"}}
         method: {fast: {}}
-        """, 6, "unknown method 'fast'"),
+        """, 6, "unknown method 'fast'", "study-bad-method"),
     ("duplicate key", """\
         study: s
         netlist: pulsatile.yaml
@@ -221,7 +224,7 @@ BAD = [
           R: {values: [3]}
         outputs: {P: {mean: "P[p]"}}
         method: {grid: {}}
-        """, 5, "duplicate"),
+        """, 5, "duplicate", "duplicate-name"),
     ("unknown variant", """\
         study: s
         netlist: pulsatile.yaml
@@ -230,7 +233,7 @@ BAD = [
           R: {values: [1, 2]}
         outputs: {P: {mean: "P[p]"}}
         method: {grid: {}}
-        """, 3, "the netlist has no variant 'H9'"),
+        """, 3, "the netlist has no variant 'H9'", "study-unknown-variant"),
     ("varied and fixed", """\
         study: s
         netlist: pulsatile.yaml
@@ -239,7 +242,7 @@ BAD = [
           R: {values: [1, 2]}
         outputs: {P: {mean: "P[p]"}}
         method: {grid: {}}
-        """, 5, "parameter 'R': is both varied (parameters:) and fixed (set:)"),
+        """, 5, "parameter 'R': is both varied (parameters:) and fixed (set:)", "study-varied-and-fixed"),
     ("bounds on a uniform", """\
         study: s
         netlist: pulsatile.yaml
@@ -247,12 +250,12 @@ BAD = [
           R: {uniform: [1, 2], bounds: [1, 1.5]}
         outputs: {P: {mean: "P[p]"}}
         method: {monte_carlo: {n: 3}}
-        """, 4, "bounds truncate a normal or lognormal distribution"),
+        """, 4, "bounds truncate a normal or lognormal distribution", "study-bad-distribution"),
 ]
 
 
-@pytest.mark.parametrize("what,text,line,words", BAD, ids=[b[0] for b in BAD])
-def test_bad_study_file_is_one_located_error(pulsatile, capsys, what, text, line, words):
+@pytest.mark.parametrize("what,text,line,words,code", BAD, ids=[b[0] for b in BAD])
+def test_bad_study_file_is_one_located_error(pulsatile, capsys, what, text, line, words, code):
     path = pulsatile / "bad.yaml"
     path.write_text(textwrap.dedent(text))
     assert main([str(path), "-o", str(pulsatile / "never"), "--quiet"]) == 2
@@ -261,6 +264,20 @@ def test_bad_study_file_is_one_located_error(pulsatile, capsys, what, text, line
     assert words in err, err
     assert "Traceback" not in err
     assert not (pulsatile / "never").exists()
+    with pytest.raises(NetlistError) as info:  # the API: the same issue, with its code
+        run_study(path, workers=1)
+    assert [i.code for i in info.value.issues] == [code]
+    assert info.value.line == line
+
+
+def test_every_study_issue_code_is_documented():
+    used = set()
+    for module in (ROOT / "e2h_netlist" / "study").glob("*.py"):
+        used |= set(re.findall(r'"(study-[a-z-]+)"', module.read_text()))
+    documented = set(re.findall(r"^\| `(study-[a-z-]+)` \|",
+                                (ROOT / "docs" / "studies.md").read_text(), re.M))
+    assert used and used == documented
+    assert {b[4] for b in BAD if b[4].startswith("study-")} <= used
 
 
 def test_missing_study_file_and_bad_workers(capsys, tmp_path):

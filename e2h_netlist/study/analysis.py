@@ -68,13 +68,13 @@ def indices(study: Study, design: Design, table: pd.DataFrame,
     unless ``allow_incomplete``."""
     done = completeness(design, table)
     if not done.complete and not allow_incomplete:
-        raise NetlistError(Issue(refusal(done), study.file))
+        raise NetlistError(Issue(refusal(done), study.file, code="study-incomplete"))
     ok_runs = set(table.loc[table["status"] == "ok", "run"])
     keep = [b for b in range(done.blocks)
             if all(r in ok_runs for r in range(b * design.group, (b + 1) * design.group))]
     if not keep:
         raise NetlistError(Issue("no complete block of the design to analyse: "
-                                 + refusal(done), study.file))
+                                 + refusal(done), study.file, code="study-incomplete"))
     rows, outputs = _outputs_matrix(study, design, table, keep)
     prob = problem(study)
     opts = study.method.options

@@ -249,7 +249,8 @@ def prepare(study: Study):
     base.update(study.fixed)
     if net.period is None:
         raise NetlistError(Issue(f"the netlist {study.netlist} has no 'period': a study's "
-                                 "outputs are taken at the periodic steady state", study.file))
+                                 "outputs are taken at the periodic steady state", study.file,
+                                 code="study-no-period"))
     solver = study.solver
     try:
         nominal = model.periodic_steady_state(params=base, tol=solver["tol"],
@@ -258,7 +259,8 @@ def prepare(study: Study):
     except NetlistError as exc:
         raise NetlistError(Issue(f"the nominal point (the netlist's parameters with the "
                                  f"variant and set: of the study) has no periodic steady state,"
-                                 f" where every run would start: {exc}", study.file)) from None
+                                 f" where every run would start: {exc}", study.file,
+                                 code="study-nominal-failed")) from None
     with open(study.netlist, encoding="utf-8") as fh:
         text = fh.read()
     spec = WorkerSpec(study.netlist, text, study.solver["backend"], tuple(base.items()),

@@ -70,7 +70,8 @@ class Journal:
                 raise NetlistError(Issue(
                     f"{self.directory} holds the results of another study (or of this one "
                     "before its file, design or netlist changed): give another -o DIR, or "
-                    "delete that directory to start again", self.study.file))
+                    "delete that directory to start again", self.study.file,
+                    code="study-other-directory"))
         else:
             meta.write_text(json.dumps(self.study.summary(), indent=2, default=str) + "\n",
                             encoding="utf-8")
@@ -93,7 +94,8 @@ class Journal:
         header = next(reader, None)
         if header != self.columns:
             raise NetlistError(Issue(f"{path} does not have this study's columns "
-                                     f"({', '.join(self.columns)})", self.study.file))
+                                     f"({', '.join(self.columns)})", self.study.file,
+                                     code="study-other-directory"))
         for cells in reader:
             if len(cells) != len(self.columns):
                 continue

@@ -70,23 +70,49 @@ def cli(*args):
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 
 
+def _stat(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+
+
+def children(pid):
+    return [int(p) for p in os.listdir("/proc") if p.isdigit() and (_stat(p) or [0, 0])[1]
+            == str(pid)]
+
+
+def alive(pid):
+    stat = _stat(pid)
+    return stat is not None and stat[0] != "Z"
+
+
 def journal_rows(path):
     if not path.exists():
         return 0
     return max(path.read_bytes().count(b"\n") - 1, 0)
 
 
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table in /proc")
 def test_killed_study_resumes_without_losing_or_repeating_a_run(pulsatile):
     runs = 400
     study = write_study(pulsatile, runs)
     out = pulsatile / "out"
-    proc = cli(study, "-o", out, "--workers", "1", "--quiet")
+    proc = cli(study, "-o", out, "--workers", "2", "--quiet")
     journal = out / "runs.csv"
     deadline = time.time() + 120
     while journal_rows(journal) < 40 and proc.poll() is None and time.time() < deadline:
         time.sleep(0.05)
+    workers = children(proc.pid)
+    assert len(workers) == 2  # the process pool
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
+    # the pool's workers notice their main process is gone and exit
+    deadline = time.time() + 30
+    while any(alive(p) for p in workers) and time.time() < deadline:
+        time.sleep(0.1)
+    assert not any(alive(p) for p in workers)
     partial = journal_rows(journal)
     assert 40 <= partial < runs, "the kill should land in the middle of the study"
     second = cli(study, "-o", out, "--workers", "2", "--quiet")

@@ -45,6 +45,7 @@ from .spec import Output, Study, check_against
 MAX_BATCH = 64  # runs per batch at most ...
 BATCHES_PER_WORKER = 8  # ... and at least this many batches for each worker, for balance
 IN_FLIGHT_PER_WORKER = 3  # batches submitted ahead, per worker
+PARENT_POLL = 0.5  # s: how often a pool worker checks that its main process is alive
 RETRIES = 1  # how often a run may take a worker down before it is recorded as failed
 
 
@@ -92,8 +93,18 @@ def worker_model(spec: WorkerSpec):
 def start_worker(spec: WorkerSpec) -> None:
     """A process pool's initializer: compile before the first batch arrives. Ctrl-C is
     the main process's to handle (it keeps what finished and stops the pool); a worker
-    that took it too would only print a traceback."""
+    that took it too would only print a traceback. A worker whose main process is gone
+    (``kill -9``) exits: its siblings hold the pool's pipes open, so it would otherwise
+    wait for work forever."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="e2h-parent-watch").start()
     worker_model(spec)
 
 

@@ -70,25 +70,29 @@ def morris_plot(indices: pd.DataFrame, output: str, path: Path) -> Path:
 
 
 def scatter(study: Study, table: pd.DataFrame, output: str, path: Path) -> Path:
-    """The output against each input, one panel per input (successful runs)."""
+    """The output against each input, one panel per input (successful runs). The panels
+    are placed by hand: a constrained layout of dozens of axes costs seconds a figure."""
     ok = table[table["status"] == "ok"]
     if len(ok) > MAX_POINTS:
         ok = ok.iloc[np.linspace(0, len(ok) - 1, MAX_POINTS).astype(int)]
     names = list(study.parameters)
-    cols = min(4, len(names))
+    cols = min(5, len(names))
     rows = int(np.ceil(len(names) / cols))
-    fig = Figure(figsize=(3.2 * cols, 2.7 * rows), layout="constrained")
-    axes = fig.subplots(rows, cols, squeeze=False)
+    fig = Figure(figsize=(2.6 * cols + 0.6, 2.2 * rows + 0.6))
+    axes = fig.subplots(rows, cols, squeeze=False, sharey=True)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.12, top=0.9, wspace=0.12, hspace=0.45)
     for ax, name in zip(axes.flat, names):
-        ax.scatter(ok[name], ok[output], s=4, alpha=0.4, rasterized=True, lw=0)
-        ax.set_xlabel(name)
+        ax.scatter(ok[name], ok[output], s=3, alpha=0.4, rasterized=True, lw=0)
+        ax.set_xlabel(name, fontsize=8)
+        ax.tick_params(labelsize=7)
         if study.parameters[name].kind == "loguniform":
             ax.set_xscale("log")
+            ax.minorticks_off()
     for ax in axes[:, 0]:
-        ax.set_ylabel(output)
+        ax.set_ylabel(output, fontsize=8)
     for ax in list(axes.flat)[len(names):]:
         ax.set_visible(False)
-    fig.suptitle(f"{output} against each input ({len(ok)} runs)")
+    fig.suptitle(f"{output} against each input ({len(ok)} runs)", fontsize=10)
     return _save(fig, path)
 
 

@@ -1,0 +1,67 @@
+"""The shipped Eye2Heart sensitivity study: valid against the netlist, and a small version of
+its design run through the engine gives outputs that obey the model's physics."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+import e2h_netlist as e2h
+from e2h_netlist.metrics import UL_PER_MIN, mean_flow, ventricle_metrics
+from e2h_netlist.study import engine
+from e2h_netlist.study import spec as specs
+from e2h_netlist.study.run import run_study
+
+ROOT = Path(__file__).resolve().parent.parent
+STUDY = ROOT / "studies" / "eye2heart" / "sensitivity.yaml"
+
+
+def small(n: int) -> dict:
+    data = yaml.safe_load(STUDY.read_text())
+    data["netlist"] = str((STUDY.parent / data["netlist"]).resolve())
+    data["method"]["sobol"]["N"] = n
+    return data
+
+
+def test_the_shipped_study_reads_and_names_what_the_netlist_has():
+    study = specs.load(STUDY)
+    assert len(study.parameters) == 10
+    assert set(study.outputs) == {"CRA_mean", "CRV_mean", "SP", "DP", "CO", "EF"}
+    assert study.method.kind == "sobol" and study.method.options["N"] == 1024
+    net = e2h.load(study.netlist)
+    model = e2h.compile(net, backend="c")
+    specs.check_against(study, net, model.program.output_names)  # raises if a name is wrong
+    nominal = {k: net.resolve_parameters()[k] for k in study.parameters}
+    for name, dist in study.parameters.items():  # every range holds the model's value
+        low, high = (dist.args if dist.kind != "values" else (min(dist.args), max(dist.args)))
+        assert low <= nominal[name] <= high, name
+
+
+def test_a_small_design_obeys_the_model():
+    res = run_study(small(2), workers=1)
+    table = res.table
+    assert len(table) == 2 * (10 + 2) and (table["status"] == "ok").all()
+    # at a periodic state the retina passes what it takes in: CRA mean = CRV mean
+    np.testing.assert_allclose(table["CRA_mean"], table["CRV_mean"], rtol=1e-3)
+    assert (table["SP"] > table["DP"]).all()
+    # one run recomputed on its own, from the netlist's initial state, with metrics.py
+    model = e2h.compile(e2h.load(res.study.netlist), backend="c")
+    row = table.iloc[5]
+    params = {k: float(row[k]) for k in res.study.parameters}
+    beat = model.periodic_steady_state(params=params, tol=1e-8)
+    lv = ventricle_metrics(beat, model, "LV", "aortic_valve", "mitral_valve")
+    assert row["CRA_mean"] == pytest.approx(mean_flow(beat, "R_cra1a", UL_PER_MIN), rel=1e-4)
+    assert row["CO"] == pytest.approx(lv["CO"], rel=1e-4)
+    assert row["EF"] == pytest.approx(lv["EF"], rel=1e-4)
+    assert row["SP"] == pytest.approx(float(beat.P["aorta"].max()), rel=1e-4)
+    # every run converged from the nominal periodic state, not from a fixed warm-up
+    assert (table["beats"] < 100).all() and table["beats"].nunique() > 1
+    assert res.indices is not None and len(res.indices) == 6 * 10
+
+
+def test_each_run_starts_from_the_nominal_periodic_state():
+    study = specs.load(small(2))
+    model, base, spec = engine.prepare(study)
+    nominal = model.periodic_steady_state(params=base, tol=study.solver["tol"],
+                                          rtol=study.solver["rtol"], atol=study.solver["atol"])
+    np.testing.assert_allclose(spec.y0, nominal.y[:, 0], rtol=0, atol=0)

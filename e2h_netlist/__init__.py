@@ -8,9 +8,10 @@
 from .compiler import compile  # noqa: A004
 from .errors import Issue, NetlistError, SimulationError
 from .netlist import Netlist, load
-from .solve import Model, Result
+from .results import Result
+from .solve import Model
 from .study import run_study
 from .version import __version__
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",
-           "Issue", "run_study"]
+           "Issue", "run_study", "__version__"]

@@ -12,7 +12,7 @@ class PressureSource(ElementKind):
     type = "pressure_source"
     role = Role.PRESSURE
     fields = {"P": Field(depends=TIME)}
-    example = "IOP: {type: pressure_source, nodes: [iop, ground], P: IOP}"
+    example = "Pin: {type: pressure_source, nodes: [src, ground], P: p_in}"
 
     def pressure_across(self, f: Values, x: sp.Expr | None) -> sp.Expr:
         return f["P"]

@@ -16,7 +16,7 @@ class Resistor(ElementKind):
     type = "resistor"
     role = Role.RESISTIVE
     fields = {"R": Field(depends=STATE, positive=True)}
-    example = "R_body: {type: resistor, nodes: [body, vc], R: R_body}"
+    example = "Rd: {type: resistor, nodes: [p, ground], R: Rd}"
 
     def resistance(self, f: Values, forward: bool) -> sp.Expr:
         return f["R"]

@@ -2,9 +2,9 @@
 
     python bench/bench_study.py [--N 1024] [--bare 150] [--n1 N1]
 
-The study is the shipped Eye2Heart sensitivity study (studies/eye2heart/sensitivity.yaml)
-with eight of its inputs (C_art and C_crv2 left at their values), first and total order:
-N (8 + 2) runs, 10,240 for N = 1024. Printed, all measured in this one process:
+The study is the shipped Eye2Heart sensitivity study
+(e2h_netlist/studies/eye2heart/sensitivity.yaml) with eight of its inputs (C_art and C_crv2
+left at their values), first and total order: N (8 + 2) runs, 10,240 for N = 1024. Printed, all measured in this one process:
 
 - a bare serial loop of ``model.periodic_steady_state`` (C backend, from the netlist's
   initial state), at the contract's default tolerance and at the study's, in runs/s;
@@ -40,13 +40,12 @@ from e2h_netlist.study import engine, sampling  # noqa: E402
 from e2h_netlist.study import spec as specs  # noqa: E402
 from e2h_netlist.study.run import run_study  # noqa: E402
 
-STUDY = ROOT / "studies" / "eye2heart" / "sensitivity.yaml"
+STUDY = ROOT / "e2h_netlist" / "studies" / "eye2heart" / "sensitivity.yaml"
 LEFT_OUT = ("C_art", "C_crv2")  # the two inputs of the shipped study the benchmark fixes
 
 
 def study_mapping(n: int) -> dict:
     data = yaml.safe_load(STUDY.read_text(encoding="utf-8"))
-    data["netlist"] = str((STUDY.parent / data["netlist"]).resolve())
     for name in LEFT_OUT:
         del data["parameters"][name]
     data["method"]["sobol"]["N"] = n

@@ -8,17 +8,16 @@ import yaml
 
 import e2h_netlist as e2h
 from e2h_netlist.metrics import UL_PER_MIN, mean_flow, ventricle_metrics
-from e2h_netlist.study import engine
+from e2h_netlist.study import engine, sampling
 from e2h_netlist.study import spec as specs
 from e2h_netlist.study.run import run_study
 
 ROOT = Path(__file__).resolve().parent.parent
-STUDY = ROOT / "studies" / "eye2heart" / "sensitivity.yaml"
+STUDY = ROOT / "e2h_netlist" / "studies" / "eye2heart" / "sensitivity.yaml"
 
 
 def small(n: int) -> dict:
     data = yaml.safe_load(STUDY.read_text())
-    data["netlist"] = str((STUDY.parent / data["netlist"]).resolve())
     data["method"]["sobol"]["N"] = n
     return data
 
@@ -65,3 +64,30 @@ def test_each_run_starts_from_the_nominal_periodic_state():
     nominal = model.periodic_steady_state(params=base, tol=study.solver["tol"],
                                           rtol=study.solver["rtol"], atol=study.solver["atol"])
     np.testing.assert_allclose(spec.y0, nominal.y[:, 0], rtol=0, atol=0)
+
+
+def test_scenario_study_files_hold_the_scenarios_points():
+    from e2h_netlist.studies.eye2heart import scenarios
+
+    for name, path in scenarios.STUDY_FILES.items():
+        study = specs.load(path)
+        design = sampling.design(study)
+        points = {(design.params(i)["IOP"], design.params(i)["E_LS_factor"])
+                  for i in range(len(design))}
+        assert points == set(scenarios.SCENARIOS[name]["points"]), name
+        assert set(study.outputs) == {"SP", "DP", "EDV", "ESV", "CO", "CRA_mean", "CRV_mean"}
+
+
+def test_scenarios_through_the_engine_match_the_direct_runs():
+    """e2h-scenarios' path (the study engine, warm starts) against runs.run_all (each point
+    from the netlist's initial state): the same periodic states, to the tolerance."""
+    from e2h_netlist.studies.eye2heart import model, scenarios
+
+    engine_runs = scenarios.run_scenarios(["B"], model.NETLIST, None, 1, 1e-6, "c")
+    direct = scenarios.run_points(model.NETLIST, scenarios.SCENARIOS["B"]["points"], {}, 1,
+                                  1e-6, "c")
+    assert list(engine_runs) == list(direct)
+    for point, run in engine_runs.items():
+        for key in ("SP", "DP", "EDV", "ESV", "CO", "CRA_mean", "CRV_mean"):
+            assert run.metrics[key] == pytest.approx(direct[point].metrics[key], rel=2e-5), key
+        np.testing.assert_allclose(run.trace.V["LV"], direct[point].trace.V["LV"], rtol=1e-4)

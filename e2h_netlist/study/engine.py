@@ -40,12 +40,14 @@ from ..compiler import compile as compile_model
 from ..errors import Issue, NetlistError
 from ..metrics import beat_mean, quantity
 from ..netlist import load
+from ..runs import Trace
 from .spec import Output, Study, check_against
 
 MAX_BATCH = 64  # runs per batch at most ...
 BATCHES_PER_WORKER = 8  # ... and at least this many batches for each worker, for balance
 IN_FLIGHT_PER_WORKER = 3  # batches submitted ahead, per worker
 PARENT_POLL = 0.5  # s: how often a pool worker checks that its main process is alive
+TRACE = "trace"  # the key of a row's waveforms (not a column of the table)
 RETRIES = 1  # how often a run may take a worker down before it is recorded as failed
 
 
@@ -63,6 +65,7 @@ class WorkerSpec:
     atol: float
     max_beats: int
     y0: tuple[float, ...]  # the nominal periodic state, where every run starts
+    keep: tuple[tuple[str, tuple[str, ...]], ...] = ()  # waveforms each run sends back
 
     @property
     def key(self) -> str:
@@ -139,6 +142,8 @@ def run_one(model, spec: WorkerSpec, run: int, params: dict[str, float]) -> dict
         for out in spec.outputs:
             row[out.name] = output_value(beat, out)
         row.update(status="ok", reason="", beats=int(beat.beats))
+        if spec.keep:
+            row[TRACE] = Trace.of(beat, dict(spec.keep))
     except (NetlistError, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
         for out in spec.outputs:
             row[out.name] = math.nan
@@ -250,12 +255,18 @@ def _died(spec: WorkerSpec, run: int, params: dict) -> dict:
 
 # --- the nominal point ------------------------------------------------------------------------
 
-def prepare(study: Study):
+def prepare(study: Study, keep: dict[str, tuple[str, ...]] | None = None):
     """Load and compile the netlist here, check the study's names against it, and find
-    the nominal periodic state. Returns (model, base overrides, WorkerSpec)."""
+    the nominal periodic state. ``keep`` names the waveforms each run sends back
+    ({"P": nodes, "Q": elements, "V": elements}). Returns (model, base overrides,
+    WorkerSpec)."""
     net = load(study.netlist)
     model = compile_model(net, backend=study.solver["backend"])
     check_against(study, net, model.program.output_names)
+    for kind, names in (keep or {}).items():
+        for name in names:
+            if f"{kind}[{name}]" not in model.program.output_names:
+                raise NetlistError(f"keep: {study.netlist} has no {kind}[{name}]")
     base = dict(net.variants[study.variant].parameters) if study.variant else {}
     base.update(study.fixed)
     if net.period is None:
@@ -277,6 +288,7 @@ def prepare(study: Study):
     spec = WorkerSpec(study.netlist, text, study.solver["backend"], tuple(base.items()),
                       tuple(study.outputs.values()), solver["tol"], solver["rtol"],
                       solver["atol"], solver["max_beats"],
-                      tuple(float(v) for v in nominal.y[:, 0]))
+                      tuple(float(v) for v in nominal.y[:, 0]),
+                      tuple((kind, tuple(names)) for kind, names in (keep or {}).items()))
     _models[(spec.key, threading.get_ident())] = model  # an in-process worker uses this one
     return model, base, spec

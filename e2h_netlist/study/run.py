@@ -11,12 +11,13 @@ import os
 import sys
 import time
 from concurrent.futures import Executor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
 
 from ..errors import NetlistError
+from ..runs import Trace
 from . import analysis, engine, report, sampling
 from . import spec as specs
 from .table import Journal
@@ -43,6 +44,7 @@ class StudyResult:
     report: Path | None = None
     computed: int = 0  # runs computed by this call (the rest were resumed)
     seconds: float = 0.0  # wall time of the runs of this call
+    traces: dict[int, Trace] = field(default_factory=dict)  # run -> waveforms, with keep=
 
     @property
     def failed(self) -> pd.DataFrame:
@@ -64,7 +66,8 @@ def _executor(spec: engine.WorkerSpec, workers: int | None, client):
 
 def run_study(source, workers: int | None = None, client=None, *,
               output_dir: str | os.PathLike | None = None, allow_incomplete: bool = False,
-              progress: bool = False, executor: Executor | None = None) -> StudyResult:
+              progress: bool = False, executor: Executor | None = None,
+              keep: dict[str, tuple[str, ...]] | None = None) -> StudyResult:
     """Run a study: a path to a study file or a mapping of the same content.
 
     ``workers``: processes on this machine (default: one per core; 1 runs here); ``client``:
@@ -72,13 +75,16 @@ def run_study(source, workers: int | None = None, client=None, *,
     ``concurrent.futures.Executor`` (its workers must be able to import e2h_netlist).
     ``output_dir``: where the table, the indices and the report go; a study run again on
     the same directory resumes, computing only what is not there. ``allow_incomplete``:
-    analyse a design with failed or missing runs from its complete blocks.
+    analyse a design with failed or missing runs from its complete blocks. ``keep``: the
+    waveforms each run computed by this call sends back ({"P": nodes, "Q": elements, "V":
+    elements}), in ``.traces`` by run (in memory only: not in DIR).
     """
     study = specs.load(source)
-    _, _, spec = engine.prepare(study)
+    _, _, spec = engine.prepare(study, keep)
     design = sampling.design(study)
     journal = Journal(study, output_dir)
     todo = [(i, design.params(i)) for i in range(len(design)) if i not in journal.done]
+    traces: dict[int, Trace] = {}
     started = time.perf_counter()
     try:
         if todo:
@@ -90,6 +96,9 @@ def run_study(source, workers: int | None = None, client=None, *,
             failed = [int((journal.frame()["status"] != "ok").sum())] if journal.rows else [0]
 
             def record(rows):
+                for row in rows:
+                    if engine.TRACE in row:
+                        traces[row["run"]] = row.pop(engine.TRACE)
                 journal.append(rows)
                 failed[0] += sum(r["status"] != "ok" for r in rows)
                 if bar is not None:
@@ -121,7 +130,7 @@ def run_study(source, workers: int | None = None, client=None, *,
     summary = analysis.summary(study, table)
     result = StudyResult(study, design, table, indices, summary, done, refused,
                          Path(output_dir) if output_dir is not None else None,
-                         computed=len(todo), seconds=seconds)
+                         computed=len(todo), seconds=seconds, traces=traces)
     if output_dir is not None:
         directory = Path(output_dir)
         if indices is not None:

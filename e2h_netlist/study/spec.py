@@ -24,6 +24,7 @@ import numpy as np
 from scipy import stats
 
 from ..errors import Issue, IssueCollector, NetlistError
+from ..packaged import circuit
 from ..yamlsource import Located, read
 
 TOP_LEVEL = ("study", "description", "netlist", "variant", "set", "parameters", "outputs",
@@ -199,7 +200,10 @@ def _located(value, line=None) -> Located:
 
 
 def load(source) -> Study:
-    """A study from a path to a study file, or from a mapping (CONTRACT.md section 6)."""
+    """A study from a path to a study file, or from a mapping (CONTRACT.md section 6); a
+    :class:`Study` is returned as it is."""
+    if isinstance(source, Study):
+        return source
     if isinstance(source, dict):
         return parse(_located(source), None, os.getcwd())
     if isinstance(source, os.PathLike) or isinstance(source, str):
@@ -253,7 +257,8 @@ class _Parser:
                 self.add("study-missing", f"'{key}' is missing", self.root.line)
             return {}
         if not isinstance(entry.value, dict) or not entry.value and required:
-            self.add("study-not-a-mapping", f"'{key}' must be a non-empty mapping, got {_shown(entry.value)}",
+            self.add("study-not-a-mapping",
+                     f"'{key}' must be a non-empty mapping, got {_shown(entry.value)}",
                      entry.line)
             return {}
         return entry.value
@@ -263,7 +268,8 @@ class _Parser:
         numbers = [_number(v) for v in values] if values is not None else None
         if numbers is None or None in numbers or (count is not None and len(numbers) != count):
             need = f"a list of {count} numbers" if count else "a list of numbers"
-            self.add("study-bad-value", f"{what} needs {need}, got {_shown(item.value)}", item.line, kind, name,
+            self.add("study-bad-value",
+                     f"{what} needs {need}, got {_shown(item.value)}", item.line, kind, name,
                      what)
             return None
         return tuple(numbers)
@@ -277,13 +283,15 @@ class _Parser:
         lines = {}
         for key, value in top.items():
             if key not in TOP_LEVEL:
-                self.add("study-unknown-key", f"unknown top-level key {key!r} (known: {', '.join(TOP_LEVEL)})",
+                self.add("study-unknown-key",
+                         f"unknown top-level key {key!r} (known: {', '.join(TOP_LEVEL)})",
                          value.key_line or value.line)
         name = "study"
         if "study" not in top:
             self.add("study-missing", "the study needs a name: 'study: NAME'", self.root.line)
         elif not isinstance(top["study"].value, str) or not NAME_RE.match(top["study"].value):
-            self.add("study-bad-name", f"study name {_shown(top['study'].value)} is not a valid name (letters, "
+            self.add("study-bad-name",
+                     f"study name {_shown(top['study'].value)} is not a valid name (letters, "
                      "digits and _, starting with a letter)", top["study"].line)
         else:
             name = top["study"].value
@@ -293,14 +301,16 @@ class _Parser:
             variant = top["variant"].value
             lines["variant"] = top["variant"].line
             if not isinstance(variant, str):
-                self.add("study-bad-value", f"variant must be a name, got {_shown(variant)}", top["variant"].line)
+                self.add("study-bad-value",
+                         f"variant must be a name, got {_shown(variant)}", top["variant"].line)
                 variant = None
         fixed = {}
         for pname, item in self.mapping("set").items():
             number = _number(item)
             lines[f"set:{pname}"] = item.key_line or item.line
             if number is None:
-                self.add("study-bad-value", f"set: a parameter is set to a number, got {_shown(item.value)}",
+                self.add("study-bad-value",
+                         f"set: a parameter is set to a number, got {_shown(item.value)}",
                          item.line, "parameter", pname)
             else:
                 fixed[pname] = number
@@ -310,7 +320,8 @@ class _Parser:
             if dist is not None:
                 parameters[pname] = dist
             if pname in fixed:
-                self.add("study-varied-and-fixed", "is both varied (parameters:) and fixed (set:)", item.key_line,
+                self.add("study-varied-and-fixed",
+                         "is both varied (parameters:) and fixed (set:)", item.key_line,
                          "parameter", pname)
         outputs = {}
         for oname, item in self.mapping("outputs", required=True).items():
@@ -321,7 +332,8 @@ class _Parser:
                        | (set(parameters) & set(STATUS_COLUMNS)) | ({"run"} & (
                            set(outputs) | set(parameters))))
         for c in clash:
-            self.add("study-column-clash", f"{c!r} names two columns of the table (a parameter, an output or one of "
+            self.add("study-column-clash",
+                     f"{c!r} names two columns of the table (a parameter, an output or one of "
                      f"run, {', '.join(STATUS_COLUMNS)})", self.root.line)
         method = self.method(top.get("method"), parameters)
         solver = self.solver(top.get("solver"))
@@ -331,29 +343,43 @@ class _Parser:
                      description, self.file, lines)
 
     def netlist(self, item: Located | None) -> str:
+        """A path relative to the study file, or ``{shipped: NAME}``: a netlist shipped with
+        the package (``circuits/``), found wherever the package is installed."""
         if item is None:
-            self.add("study-missing", "'netlist' is missing: the path of the netlist, relative to this file",
-                     self.root.line)
+            self.add("study-missing", "'netlist' is missing: the path of the netlist, "
+                     "relative to this file", self.root.line)
             return ""
-        if not isinstance(item.value, str) or not item.value.strip():
-            self.add("study-bad-value", f"netlist must be a path, got {_shown(item.value)}", item.line)
+        value = item.value
+        if isinstance(value, dict) and set(value) == {"shipped"}:
+            name = value["shipped"].value
+            try:
+                return str(circuit(str(name)))
+            except NetlistError as exc:
+                self.add("study-no-netlist", str(exc), item.line)
+                return ""
+        if not isinstance(value, str) or not value.strip():
+            self.add("study-bad-value", "netlist must be a path (relative to this file) or "
+                     f"{{shipped: NAME}}, got {_shown(value)}", item.line)
             return ""
-        path = os.path.normpath(os.path.join(self.base, item.value))
+        path = os.path.normpath(os.path.join(self.base, value))
         if not os.path.isfile(path):
-            self.add("study-no-netlist", f"no netlist file {item.value!r} (looked for {path})", item.line)
+            self.add("study-no-netlist", f"no netlist file {value!r} (looked for {path})",
+                     item.line)
         return path
 
     def distribution(self, pname, item: Located) -> Distribution | None:
         line = item.key_line or item.line
         spec = item.value
         if not isinstance(spec, dict):
-            self.add("study-bad-distribution", f"a varied parameter is a mapping such as {{uniform: [10, 30]}}, got "
+            self.add("study-bad-distribution",
+                     f"a varied parameter is a mapping such as {{uniform: [10, 30]}}, got "
                      f"{_shown(spec)}", item.line, "parameter", pname)
             return None
         kinds = [k for k in spec if k in DISTRIBUTIONS]
         unknown = [k for k in spec if k not in DISTRIBUTIONS and k != "bounds"]
         if unknown or len(kinds) != 1:
-            self.add("study-bad-distribution", f"give exactly one of {', '.join(DISTRIBUTIONS)} (and optionally bounds)"
+            self.add("study-bad-distribution",
+                     f"give exactly one of {', '.join(DISTRIBUTIONS)} (and optionally bounds)"
                      + (f"; unknown key {unknown[0]!r}" if unknown else ""), line, "parameter",
                      pname)
             return None
@@ -364,24 +390,29 @@ class _Parser:
             return None
         where = spec[kind].line
         if kind == "values" and not args:
-            self.add("study-bad-distribution", "values needs at least one value", where, "parameter", pname, kind)
+            self.add("study-bad-distribution",
+                     "values needs at least one value", where, "parameter", pname, kind)
             return None
         if kind in ("uniform", "loguniform") and not args[0] < args[1]:
-            self.add("study-bad-distribution", f"{kind}: the low end must be below the high end, got {list(args)}", where,
+            self.add("study-bad-distribution",
+                     f"{kind}: the low end must be below the high end, got {list(args)}", where,
                      "parameter", pname, kind)
             return None
         if kind == "loguniform" and not args[0] > 0:
-            self.add("study-bad-distribution", f"loguniform: both ends must be positive, got {list(args)}", where,
+            self.add("study-bad-distribution",
+                     f"loguniform: both ends must be positive, got {list(args)}", where,
                      "parameter", pname, kind)
             return None
         if kind in ("normal", "lognormal") and not args[1] > 0:
-            self.add("study-bad-distribution", f"{kind}: the standard deviation must be positive, got {args[1]:g}", where,
+            self.add("study-bad-distribution",
+                     f"{kind}: the standard deviation must be positive, got {args[1]:g}", where,
                      "parameter", pname, kind)
             return None
         bounds = None
         if "bounds" in spec:
             if kind not in ("normal", "lognormal"):
-                self.add("study-bad-distribution", f"bounds truncate a normal or lognormal distribution, not {kind}",
+                self.add("study-bad-distribution",
+                         f"bounds truncate a normal or lognormal distribution, not {kind}",
                          spec["bounds"].line, "parameter", pname, "bounds")
                 return None
             bounds = self.numbers(spec["bounds"], 2, "bounds", "parameter", pname)
@@ -389,7 +420,8 @@ class _Parser:
                 return None
             dist = Distribution(kind, args)._frozen()
             if not bounds[0] < bounds[1] or not dist.cdf(bounds[1]) - dist.cdf(bounds[0]) > 0:
-                self.add("study-bad-distribution", f"bounds {list(bounds)} leave nothing of the distribution",
+                self.add("study-bad-distribution",
+                         f"bounds {list(bounds)} leave nothing of the distribution",
                          spec["bounds"].line, "parameter", pname, "bounds")
                 return None
         return Distribution(kind, args, bounds, line)
@@ -397,17 +429,19 @@ class _Parser:
     def output(self, oname, item: Located) -> Output | None:
         line = item.key_line or item.line
         if not NAME_RE.match(oname):
-            self.add("study-bad-name", f"output name {oname!r} is not a valid name", line, "output", oname)
+            self.add("study-bad-name",
+                     f"output name {oname!r} is not a valid name", line, "output", oname)
             return None
         spec = item.value
         if not isinstance(spec, dict):
-            self.add("study-bad-output", 'an output is a mapping such as {mean: "Q[R1]"} or {stroke_volume: LV}, '
-                     f"got {_shown(spec)}", item.line, "output", oname)
+            self.add("study-bad-output", 'an output is a mapping such as {mean: "Q[R1]"} or '
+                     f"{{stroke_volume: heart}}, got {_shown(spec)}", item.line, "output", oname)
             return None
         whats = [k for k in spec if k in STATISTICS + CHAMBER_METRICS]
         unknown = [k for k in spec if k not in STATISTICS + CHAMBER_METRICS and k != "scale"]
         if unknown or len(whats) != 1:
-            self.add("study-bad-output", f"give exactly one of {', '.join(STATISTICS + CHAMBER_METRICS)} (and "
+            self.add("study-bad-output",
+                     f"give exactly one of {', '.join(STATISTICS + CHAMBER_METRICS)} (and "
                      "optionally scale)" + (f"; unknown key {unknown[0]!r}" if unknown else ""),
                      line, "output", oname)
             return None
@@ -416,30 +450,35 @@ class _Parser:
         if "scale" in spec:
             scale = _number(spec["scale"])
             if scale is None:
-                self.add("study-bad-output", f"scale must be a number, got {_shown(spec['scale'].value)}",
+                self.add("study-bad-output",
+                         f"scale must be a number, got {_shown(spec['scale'].value)}",
                          spec["scale"].line, "output", oname, "scale")
                 return None
         target = spec[what].value
         if what in STATISTICS:
             match = QUANTITY_RE.match(target) if isinstance(target, str) else None
             if match is None:
-                self.add("study-bad-output", f"{what}: expected P[node], Q[element] or V[element], got "
+                self.add("study-bad-output",
+                         f"{what}: expected P[node], Q[element] or V[element], got "
                          f"{_shown(target)}", spec[what].line, "output", oname, what)
                 return None
             return Output(oname, what, match.group(2), match.group(1), scale, spec[what].line)
         if not isinstance(target, str) or not target.strip():
-            self.add("study-bad-output", f"{what}: expected the name of a chamber, got {_shown(target)}",
+            self.add("study-bad-output",
+                     f"{what}: expected the name of a chamber, got {_shown(target)}",
                      spec[what].line, "output", oname, what)
             return None
         return Output(oname, what, target.strip(), None, scale, spec[what].line)
 
     def method(self, item: Located | None, parameters) -> Method:
         if item is None:
-            self.add("study-missing", f"'method' is missing (one of: {', '.join(METHODS)})", self.root.line)
+            self.add("study-missing",
+                     f"'method' is missing (one of: {', '.join(METHODS)})", self.root.line)
             return Method("grid")
         spec = item.value
         if not isinstance(spec, dict) or len(spec) != 1:
-            self.add("study-bad-method", f"method is a mapping with one entry, e.g. {{sobol: {{N: 1024}}}} (one of: "
+            self.add("study-bad-method",
+                     f"method is a mapping with one entry, e.g. {{sobol: {{N: 1024}}}} (one of: "
                      f"{', '.join(METHODS)})", item.line)
             return Method("grid")
         kind, options_item = next(iter(spec.items()))
@@ -449,7 +488,8 @@ class _Parser:
             return Method("grid")
         given = options_item.value if options_item.value is not None else {}
         if not isinstance(given, dict):
-            self.add("study-bad-method", f"{kind}: options are a mapping, got {_shown(given)}", options_item.line)
+            self.add("study-bad-method",
+                     f"{kind}: options are a mapping, got {_shown(given)}", options_item.line)
             return Method(kind)
         options = {}
         for key, opt in given.items():
@@ -464,29 +504,34 @@ class _Parser:
                   isinstance(value, int) and not isinstance(value, bool) if typ is int else
                   _number(opt) is not None)
             if not ok:
-                self.add("study-bad-method", f"{kind}: {key} must be {'true or false' if typ is bool else 'an integer' if typ is int else 'a number'}, "
-                         f"got {_shown(value)}", opt.line)
+                need = {bool: "true or false", int: "an integer", float: "a number"}[typ]
+                self.add("study-bad-method", f"{kind}: {key} must be {need}, got "
+                         f"{_shown(value)}", opt.line)
                 continue
             options[key] = typ(value)
         for key, (typ, default) in METHODS[kind].items():
             if key not in options:
                 if default is None:
-                    self.add("study-bad-method", f"{kind}: option {key!r} is required", options_item.line)
+                    self.add("study-bad-method",
+                             f"{kind}: option {key!r} is required", options_item.line)
                 else:
                     options[key] = default
         where = options_item.line
         if kind == "sobol" and "N" in options:
             n = options["N"]
             if n < 2 or n & (n - 1):
-                self.add("study-bad-method", f"sobol: N must be a power of two (Sobol' sequences), got {n}", where)
+                self.add("study-bad-method",
+                         f"sobol: N must be a power of two (Sobol' sequences), got {n}", where)
         if kind in ("monte_carlo", "latin_hypercube") and options.get("n", 1) < 1:
             self.add("study-bad-method", f"{kind}: n must be at least 1, got {options['n']}", where)
         if kind == "morris":
             if options.get("trajectories", 2) < 2:
-                self.add("study-bad-method", f"morris: trajectories must be at least 2, got {options['trajectories']}",
+                self.add("study-bad-method",
+                         f"morris: trajectories must be at least 2, got {options['trajectories']}",
                          where)
             if options["levels"] < 2 or options["levels"] % 2:
-                self.add("study-bad-method", f"morris: levels must be even and at least 2, got {options['levels']}",
+                self.add("study-bad-method",
+                         f"morris: levels must be even and at least 2, got {options['levels']}",
                          where)
         if kind in SENSITIVITY:
             if not 0 < options["conf_level"] < 1:
@@ -494,12 +539,14 @@ class _Parser:
             if options["resamples"] < 1:
                 self.add("study-bad-method", f"{kind}: resamples must be at least 1", where)
             if len(parameters) < 2 and kind == "sobol" or not parameters:
-                self.add("study-bad-method", f"{kind} needs at least {2 if kind == 'sobol' else 1} varied "
+                self.add("study-bad-method",
+                         f"{kind} needs at least {2 if kind == 'sobol' else 1} varied "
                          "parameters", where)
         if kind == "grid":
             for pname, dist in parameters.items():
                 if dist.kind != "values":
-                    self.add("study-grid-needs-values", "a grid crosses lists of values: give this parameter 'values: "
+                    self.add("study-grid-needs-values",
+                             "a grid crosses lists of values: give this parameter 'values: "
                              "[...]'", dist.line, "parameter", pname)
         return Method(kind, options, where)
 
@@ -508,32 +555,37 @@ class _Parser:
         if item is None:
             return solver
         if not isinstance(item.value, dict):
-            self.add("study-bad-solver", f"solver is a mapping (tol, rtol, atol, max_beats, backend), got "
+            self.add("study-bad-solver",
+                     f"solver is a mapping (tol, rtol, atol, max_beats, backend), got "
                      f"{_shown(item.value)}", item.line)
             return solver
         for key, opt in item.value.items():
             line = opt.key_line or opt.line
             if key == "backend":
                 if opt.value not in BACKENDS:
-                    self.add("study-bad-solver", f"solver: backend must be one of {', '.join(BACKENDS)}, got "
+                    self.add("study-bad-solver",
+                             f"solver: backend must be one of {', '.join(BACKENDS)}, got "
                              f"{_shown(opt.value)}", line)
                 else:
                     solver[key] = opt.value
             elif key == "max_beats":
                 if isinstance(opt.value, bool) or not isinstance(opt.value, int) or opt.value < 1:
-                    self.add("study-bad-solver", f"solver: max_beats must be a positive integer, got "
+                    self.add("study-bad-solver",
+                             f"solver: max_beats must be a positive integer, got "
                              f"{_shown(opt.value)}", line)
                 else:
                     solver[key] = opt.value
             elif key in SOLVER:
                 number = _number(opt)
                 if number is None or not number > 0:
-                    self.add("study-bad-solver", f"solver: {key} must be a positive number, got {_shown(opt.value)}",
+                    self.add("study-bad-solver",
+                             f"solver: {key} must be a positive number, got {_shown(opt.value)}",
                              line)
                 else:
                     solver[key] = number
             else:
-                self.add("study-bad-solver", f"solver: unknown option {key!r} (options: tol, rtol, atol, max_beats, "
+                self.add("study-bad-solver",
+                         f"solver: unknown option {key!r} (options: tol, rtol, atol, max_beats, "
                          "backend)", line)
         return solver
 
@@ -551,7 +603,8 @@ def check_against(study: Study, net, output_names) -> None:
     issues = IssueCollector(study.file)
     if study.variant is not None and study.variant not in net.variants:
         known = ", ".join(net.variants) or "none"
-        issues.add("study-unknown-variant", f"the netlist has no variant {study.variant!r} (variants: {known})",
+        issues.add("study-unknown-variant",
+                   f"the netlist has no variant {study.variant!r} (variants: {known})",
                    study.lines.get("variant"))
     for pname in study.fixed:
         if pname not in net.parameters:
@@ -559,18 +612,21 @@ def check_against(study: Study, net, output_names) -> None:
                        study.lines.get(f"set:{pname}"), "parameter", pname)
     for pname, dist in study.parameters.items():
         if pname not in net.parameters:
-            issues.add("study-unknown-parameter", "the netlist has no parameter of this name", dist.line, "parameter",
+            issues.add("study-unknown-parameter",
+                       "the netlist has no parameter of this name", dist.line, "parameter",
                        pname)
     names = set(output_names)
     words = {"P": "node", "Q": "element", "V": "capacitor or chamber"}
     for out in study.outputs.values():
         if out.kind is not None:
             if out.quantity not in names:
-                issues.add("study-unknown-quantity", f"{out.what}: the netlist has no {words[out.kind]} {out.target!r}",
+                issues.add("study-unknown-quantity",
+                           f"{out.what}: the netlist has no {words[out.kind]} {out.target!r}",
                            out.line, "output", out.name, out.what)
             continue
         el = net.elements.get(out.target)
         if el is None or el.kind.state != "volume" or f"V[{out.target}]" not in names:
-            issues.add("study-not-a-chamber", f"{out.what}: the netlist has no chamber {out.target!r}", out.line,
+            issues.add("study-not-a-chamber",
+                       f"{out.what}: the netlist has no chamber {out.target!r}", out.line,
                        "output", out.name, out.what)
     issues.raise_if_any()

@@ -157,10 +157,12 @@ def scenarios_main(argv: list[str] | None = None) -> int:
     def main():
         started = time.perf_counter()
         net = load(args.netlist)
-        base = variant_parameters(net, args.variant)
+        variant_parameters(net, args.variant)  # an unknown variant: the netlist's message
         names = ["A", "B", "C"] if args.scenario == "all" else [args.scenario]
-        runs = scen.run_points(args.netlist, scen.points_for(names), base, args.workers,
-                               args.tol, args.backend)
+        _say(f"running the study file of scenario {'C' if len(names) > 1 else names[0]} "
+             f"({net.name}, tol {args.tol:g}); each worker compiles the netlist once")
+        runs = scen.run_scenarios(names, args.netlist, args.variant, args.workers, args.tol,
+                                  args.backend)
         print(f"Eye2Heart scenarios, {_describe(net, args.variant)}; every value is over one "
               "beat at the periodic steady state.\nThe paper's values include its start-up "
               "transient (MODEL.md section 8).\n")

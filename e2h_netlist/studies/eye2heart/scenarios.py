@@ -1,18 +1,29 @@
 """The Eye2Heart scenarios of MODEL.md section 9 and how their points are run.
 
 A raises IOP, B multiplies E_LS by 1, 0.9, 0.7, 0.5 (the paper's "LV compliance reduced by
-0, 10, 30, 50 %"), C crosses them. A point is (IOP, E_LS factor); every point runs to its
-periodic steady state through the generic :func:`e2h_netlist.runs.run_all`.
+0, 10, 30, 50 %"), C crosses them. A point is (IOP, E_LS factor). Each scenario is a study
+file beside this module (``scenario_A.yaml`` ...), run by the study engine
+(:func:`run_scenarios`, what e2h-scenarios does); :func:`run_points` runs any points with
+the whole metric set through :func:`e2h_netlist.runs.run_all` (what e2h-reproduction needs).
 """
 from __future__ import annotations
 
+import dataclasses
 import os
 import sys
 import time
 from collections.abc import Iterable
+from pathlib import Path
 
+from ...errors import SimulationError
 from ...runs import Run, default_workers, run_all
+from ...study import spec as study_files
+from ...study.run import run_study
 from .model import METRICS, TRACE
+
+HERE = Path(__file__).resolve().parent
+STUDY_FILES = {name: HERE / f"scenario_{name}.yaml" for name in ("A", "B", "C")}
+SENSITIVITY = HERE / "sensitivity.yaml"  # the Sobol' study of Eye2Heart
 
 Point = tuple[float, float]  # (IOP in mmHg, E_LS factor)
 
@@ -74,3 +85,27 @@ def run_points(netlist: str | os.PathLike, points: Iterable[Point], base: dict[s
           "each worker compiles the netlist once", file=sys.stderr, flush=True)
     return run_all(netlist, runs, METRICS, keep=TRACE, workers=workers, tol=tol,
                    backend=backend, progress=progress)
+
+
+def run_scenarios(names: Iterable[str], netlist: str | os.PathLike, variant: str | None,
+                  workers: int | None, tol: float, backend: str) -> dict[Point, Run]:
+    """The points of the named scenarios through the study engine: the scenario's study file
+    (C's for more than one: it holds every point), on ``netlist`` with ``variant``, each
+    point to its own periodic steady state to ``tol``; a progress bar on stderr. Returns
+    point -> :class:`Run` (the scenario outputs, the figures' waveforms), in the order of
+    :func:`points_for`. A point that fails is an error: the paper's tables need them all."""
+    names = list(names)
+    study = study_files.load(STUDY_FILES[names[0] if len(set(names)) == 1 else "C"])
+    study = dataclasses.replace(study, netlist=str(Path(netlist).resolve()), variant=variant,
+                                solver={**study.solver, "tol": tol, "backend": backend})
+    res = run_study(study, workers=workers, progress=True, keep=TRACE)
+    runs = {}
+    for row in res.table.to_dict("records"):
+        point = (float(row["IOP"]), float(row["E_LS_factor"]))
+        if row["status"] != "ok":
+            raise SimulationError(f"IOP {point[0]:g} mmHg, E_LS x {point[1]:g}: "
+                                  f"{row['reason']}")
+        runs[point] = Run(point, point_params(*point),
+                          {name: float(row[name]) for name in study.outputs},
+                          res.traces[row["run"]], int(row["beats"]), float(row["seconds"]))
+    return {point: runs[point] for point in points_for(names)}

@@ -16,7 +16,7 @@ study: eye2heart_sensitivity
 description: >-
   Sobol' indices of CRA and CRV mean flow, central systolic and diastolic pressure, cardiac
   output and ejection fraction to ten ocular and cardiovascular inputs of Eye2Heart.
-netlist: ../../circuits/eye2heart.yaml
+netlist: {shipped: eye2heart.yaml}     # circuits/eye2heart.yaml, shipped with the package
 parameters:
   IOP: {uniform: [10, 30]}
   RLTp: {uniform: [4, 10]}

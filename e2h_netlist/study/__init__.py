@@ -1,6 +1,6 @@
 """Studies: sweeps, sensitivity and uncertainty over a netlist's parameters.
 
-A study file (CONTRACT.md section 6) names the parameters that vary and how, the outputs
+A study file (docs/studies.md) names the parameters that vary and how, the outputs
 taken over one beat at each run's own periodic steady state, and a method (grid, Monte
 Carlo or Latin hypercube, Sobol', Morris). :func:`run_study` runs it through any
 ``concurrent.futures`` executor (this process, a process pool, a Dask cluster), writes

@@ -61,7 +61,7 @@ def _outputs_matrix(study: Study, design: Design, table: pd.DataFrame, keep_bloc
 
 def indices(study: Study, design: Design, table: pd.DataFrame,
             allow_incomplete: bool = False) -> tuple[pd.DataFrame, Completeness]:
-    """The sensitivity indices of every output to every parameter (CONTRACT.md section 6):
+    """The sensitivity indices of every output to every parameter (docs/studies.md):
     columns output, parameter, S1, S1_conf, ST, ST_conf (Sobol'; S2 and S2_conf with
     second_order, the interaction with the other parameter in column ``with``) or mu_star,
     mu_star_conf, sigma (and mu) for Morris. Raises NetlistError for an incomplete design

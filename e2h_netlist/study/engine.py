@@ -112,7 +112,7 @@ def start_worker(spec: WorkerSpec) -> None:
 
 
 def output_value(beat, output: Output) -> float:
-    """One output over one beat (CONTRACT.md section 6; definitions of MODEL.md section 6)."""
+    """One output over one beat (docs/studies.md; definitions of docs/eye2heart-model.md section 6)."""
     if output.kind is not None:
         q = quantity(beat, output.kind, output.target)
         value = {"mean": lambda: beat_mean(beat, q), "max": lambda: float(q.max()),

@@ -1,4 +1,4 @@
-"""``e2h.run_study``: a study file in, its table and indices out (CONTRACT.md section 6).
+"""``e2h.run_study``: a study file in, its table and indices out (docs/studies.md).
 
 The steps: read and check the study (:mod:`.spec`), compile the netlist and find the
 nominal periodic state (:mod:`.engine`), make the design (:mod:`.sampling`), skip the runs

@@ -1,4 +1,4 @@
-"""The study file (CONTRACT.md section 6): read, checked, and turned into plain data.
+"""The study file (docs/studies.md): read, checked, and turned into plain data.
 
 A study file is written by hand, like a netlist, so it is read the same way
 (:mod:`e2h_netlist.yamlsource`: every value knows its line; duplicate keys, anchors and tags
@@ -200,7 +200,7 @@ def _located(value, line=None) -> Located:
 
 
 def load(source) -> Study:
-    """A study from a path to a study file, or from a mapping (CONTRACT.md section 6); a
+    """A study from a path to a study file, or from a mapping (docs/studies.md); a
     :class:`Study` is returned as it is."""
     if isinstance(source, Study):
         return source

@@ -1,4 +1,4 @@
-# The Eye2Heart scenario B of MODEL.md section 9 (the description below). e2h-scenarios
+# The Eye2Heart scenario B of docs/eye2heart-model.md section 9 (the description below). e2h-scenarios
 # runs this file through the study engine, and e2h-study runs it as any study;
 # "LV compliance reduced by x %" is E_LS_factor = 1 - x.
 study: eye2heart_scenario_B

@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..cli import _Parser, run_guarded
+from ..cli import Parser, run_guarded
 from ..errors import NetlistError
 from . import spec as specs
 from .run import run_study
@@ -22,8 +22,8 @@ def _say(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-def main(argv=None) -> int:
-    parser = _Parser(prog="e2h-study",
+def main(argv: list[str] | None = None) -> int:
+    parser = Parser(prog="e2h-study",
                      description="Run a study (sweep, Monte Carlo, Sobol' or Morris) of a "
                                  "netlist: every run at its own periodic steady state; the "
                                  "table, the indices and a report go into DIR.")

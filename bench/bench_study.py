@@ -14,6 +14,8 @@ left at their values), first and total order: N (8 + 2) runs, 10,240 for N = 102
   wall time, runs/s, runs/s per core, and the parallel efficiency rate(2) / (2 rate(1));
 - the engine's per-run overhead: its 1-worker time per run against the warm bare loop's
   (dispatch, batching, the journal, the outputs), as a fraction of a bare call;
+- the CPU time per run of each (immune to the load of other processes): the engine's CPU
+  overhead, and the rate 2 idle cores would reach;
 - how close the study's tolerance gets the outputs: the largest relative difference from
   runs at tol 1e-9, rtol 1e-10 on a few design points.
 
@@ -24,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import sys
 import tempfile
 import time
@@ -61,12 +64,22 @@ def bare_loop(model, rows, base, **options) -> tuple[float, list]:
     return (time.perf_counter() - start) / len(rows), beats
 
 
-def engine_run(mapping: dict, workers: int) -> tuple[float, float, int]:
-    """(wall seconds, seconds inside the runs, runs) of the engine on this study."""
+def cpu_seconds() -> float:
+    """CPU time of this process and of its children that have exited (the pool's workers)."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def engine_run(mapping: dict, workers: int) -> tuple[float, float, int, float]:
+    """(wall seconds, seconds inside the runs, runs, CPU seconds) of the engine on this
+    study (CPU: this process and its workers, from the start of the call to its end)."""
     with tempfile.TemporaryDirectory() as tmp:
-        res = run_study(mapping, workers=workers, output_dir=tmp)
+        cpu = cpu_seconds()
+        res = run_study(mapping, workers=workers, output_dir=tmp, report_figures=False)
+        cpu = cpu_seconds() - cpu
     assert res.completeness.complete, res.refused
-    return res.seconds, float(res.table["seconds"].sum()), len(res.table)
+    return res.seconds, float(res.table["seconds"].sum()), len(res.table), cpu
 
 
 def accuracy(model, study, design, base, rows: int) -> dict[str, float]:
@@ -106,13 +119,17 @@ def main(argv=None) -> int:
     solver = study.solver
     rows = [design.params(i) for i in range(min(args.bare, len(design)))]
     cold = e2h.compile(e2h.load(study.netlist), backend="c")
+    cpu = time.process_time()
     t_default, beats_default = bare_loop(cold, rows, base, tol=1e-6)
+    cpu_default = (time.process_time() - cpu) / len(rows)
     t_cold, beats_cold = bare_loop(cold, rows, base, tol=solver["tol"], rtol=solver["rtol"],
                                    atol=solver["atol"])
+    cpu = time.process_time()
     t_warm, beats_warm = bare_loop(cold, rows, base, tol=solver["tol"], rtol=solver["rtol"],
                                    atol=solver["atol"], y0=np.asarray(wspec.y0))
-    wall1, inside1, runs1 = engine_run(study_mapping(n1), 1)
-    wall2, inside2, runs2 = engine_run(mapping, 2)
+    cpu_warm = (time.process_time() - cpu) / len(rows)
+    wall1, inside1, runs1, cpu1 = engine_run(study_mapping(n1), 1)
+    wall2, inside2, runs2, cpu2 = engine_run(mapping, 2)
     rate1, rate2 = runs1 / wall1, runs2 / wall2
     worst = accuracy(cold, study, design, base, min(args.accuracy, len(design)))
     load1 = os.getloadavg()[0]
@@ -138,11 +155,20 @@ def main(argv=None) -> int:
           f"wall {wall2:.1f} s for {runs2} runs")
     print(f"parallel efficiency 1 -> 2 workers: rate(2) / (2 rate(1)) = "
           f"{100 * rate2 / (2 * rate1):.0f} %")
-    print(f"engine overhead per run (1 worker against the warm bare loop): "
-          f"{100 * (1 / rate1 - t_warm) / t_warm:+.1f} % of a bare call; time outside the runs "
-          f"themselves: {100 * (1 - inside1 / wall1):.1f} % (1 worker), "
-          f"{100 * (1 - inside2 / (2 * wall2)):.1f} % (2 workers)")
+    print(f"engine overhead per run: the wall time outside the runs' own calls (dispatch, "
+          f"batches, journal, outputs): {100 * (wall1 - inside1) / inside1:.1f} % (1 worker), "
+          f"{100 * (2 * wall2 - inside2) / inside2:.1f} % (2 workers) of the calls; 1 worker "
+          f"against the warm bare loop: {100 * (1 / rate1 - t_warm) / t_warm:+.1f} %")
     print(f"speed-up over the bare default loop: {rate2 * t_default:.2f} x (2 workers)")
+    print()
+    c1, c2 = cpu1 / runs1, cpu2 / runs2
+    print("CPU time per run (what the load of other processes does not change): bare default "
+          f"loop {1e3 * cpu_default:.2f} ms, bare warm loop {1e3 * cpu_warm:.2f} ms, engine "
+          f"{1e3 * c1:.2f} ms (1 worker), {1e3 * c2:.2f} ms (2 workers, workers and main)")
+    print(f"  engine overhead in CPU: {100 * (c1 - cpu_warm) / cpu_warm:+.1f} % (1 worker), "
+          f"{100 * (c2 - cpu_warm) / cpu_warm:+.1f} % (2 workers) of a bare warm call; "
+          f"CPU-bound rate on 2 idle cores: {2 / c2:.0f} runs/s, CPU efficiency 1 -> 2 workers "
+          f"{100 * c1 / c2:.0f} %")
     print()
     print(f"outputs at the study's tolerance against tol 1e-9, rtol 1e-10 ({args.accuracy} "
           "points), largest relative difference:")

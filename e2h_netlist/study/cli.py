@@ -39,6 +39,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--allow-incomplete", action="store_true",
                         help="compute the indices from the complete blocks of a design with "
                              "failed runs (never imputed)")
+    parser.add_argument("--no-figures", action="store_true",
+                        help="write report.md without its figures")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.workers is not None and args.workers < 1:
@@ -60,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             result = run_study(args.study, workers=args.workers, client=client,
                                output_dir=directory, allow_incomplete=args.allow_incomplete,
-                               progress=not args.quiet)
+                               progress=not args.quiet, report_figures=not args.no_figures)
         except KeyboardInterrupt:
             _say(f"interrupted: every finished run is in {directory}; run the same command "
                  "again to resume")

@@ -134,8 +134,9 @@ def _markdown(frame: pd.DataFrame, digits: int = 4) -> str:
 
 def write(directory: Path, study: Study, table: pd.DataFrame, done: Completeness,
           indices: pd.DataFrame | None, refused: str | None, summary: pd.DataFrame,
-          seconds: float) -> Path:
-    """Write ``report.md`` and its figures (``figures/``) into ``directory``."""
+          seconds: float, figures_too: bool = True) -> Path:
+    """Write ``report.md`` and its figures (``figures/``; none with ``figures_too=False``)
+    into ``directory``."""
     directory = Path(directory)
     figures = directory / "figures"
     lines = [f"# Study {study.name}", ""]
@@ -179,7 +180,7 @@ def write(directory: Path, study: Study, table: pd.DataFrame, done: Completeness
                           f"{done.blocks} (incomplete blocks dropped whole, nothing imputed).",
                           ""]
             lines.append(_markdown(indices))
-            for output in study.outputs:
+            for output in study.outputs if figures_too else ():
                 if method.kind == "sobol":
                     p = sobol_bars(indices, output, figures / f"sobol_{output}.png",
                                    method.options["conf_level"])
@@ -187,7 +188,7 @@ def write(directory: Path, study: Study, table: pd.DataFrame, done: Completeness
                     p = morris_plot(indices, output, figures / f"morris_{output}.png")
                 lines += ["", f"![{output}]({p.relative_to(directory).as_posix()})"]
     lines += ["", "## Outputs over the runs", "", _markdown(summary)]
-    if done.ok:
+    if done.ok and figures_too:
         lines += ["", "## Each output against each input", ""]
         for output in study.outputs:
             p = scatter(study, table, output, figures / f"scatter_{output}.png")

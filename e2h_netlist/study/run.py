@@ -67,7 +67,8 @@ def _executor(spec: engine.WorkerSpec, workers: int | None, client):
 def run_study(source, workers: int | None = None, client=None, *,
               output_dir: str | os.PathLike | None = None, allow_incomplete: bool = False,
               progress: bool = False, executor: Executor | None = None,
-              keep: dict[str, tuple[str, ...]] | None = None) -> StudyResult:
+              keep: dict[str, tuple[str, ...]] | None = None,
+              report_figures: bool = True) -> StudyResult:
     """Run a study: a path to a study file or a mapping of the same content.
 
     ``workers``: processes on this machine (default: one per core; 1 runs here); ``client``:
@@ -77,7 +78,8 @@ def run_study(source, workers: int | None = None, client=None, *,
     the same directory resumes, computing only what is not there. ``allow_incomplete``:
     analyse a design with failed or missing runs from its complete blocks. ``keep``: the
     waveforms each run computed by this call sends back ({"P": nodes, "Q": elements, "V":
-    elements}), in ``.traces`` by run (in memory only: not in DIR).
+    elements}), in ``.traces`` by run (in memory only: not in DIR). ``report_figures``:
+    False writes report.md without its figures (they take seconds for many outputs).
     """
     study = specs.load(source)
     _, _, spec = engine.prepare(study, keep)
@@ -107,14 +109,20 @@ def run_study(source, workers: int | None = None, client=None, *,
                         bar.set_postfix(failed=failed[0], refresh=False)
 
             size = engine.batch_size(len(todo), nworkers)
+            own = executor is None and client is None  # a pool of ours: shut it down
             try:
                 pool = engine.dispatch(pool, spec, engine.batches(todo, size), record, nworkers,
                                        restart)
+            except BaseException:  # Ctrl-C included: what finished is kept, the rest dropped
+                if own:
+                    pool.shutdown(wait=False, cancel_futures=True)
+                raise
+            else:
+                if own:
+                    pool.shutdown(wait=True)  # all done: the workers exit and are reaped
             finally:
                 if bar is not None:
                     bar.close()
-                if executor is None and client is None:
-                    pool.shutdown(wait=False, cancel_futures=True)
     finally:
         journal.close()
         journal.write_table()
@@ -137,7 +145,7 @@ def run_study(source, workers: int | None = None, client=None, *,
             indices.to_csv(directory / INDICES, index=False)
         summary.to_csv(directory / SUMMARY, index=False)
         result.report = report.write(directory, study, table, done, indices,
-                                     _reason_only(refused), summary, seconds)
+                                     _reason_only(refused), summary, seconds, report_figures)
     return result
 
 

@@ -334,3 +334,35 @@ def test_ctrl_c_stops_cleanly_and_the_study_resumes(pulsatile):
     assert main([str(study), "-o", str(out), "--quiet"]) == 0
     table = pd.read_parquet(out / "table.parquet")
     assert len(table) == runs and table["run"].is_unique
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table in /proc")
+def test_a_worker_that_dies_costs_nothing(pulsatile):
+    """SIGKILL one worker of the pool mid-study: the pool is restarted, the lost batches
+    sent again, and the study ends complete, every run once."""
+    import threading
+
+    runs = 400
+    study = write_study(pulsatile, runs)
+    out = pulsatile / "died"
+    killed = []
+
+    def kill_one():
+        deadline = time.time() + 120
+        while journal_rows(out / "runs.csv") < 40 and time.time() < deadline:
+            time.sleep(0.02)
+        workers = children(os.getpid())
+        if workers:
+            os.kill(workers[0], signal.SIGKILL)
+            killed.append(workers[0])
+
+    killer = threading.Thread(target=kill_one)
+    killer.start()
+    res = run_study(study, workers=2, output_dir=out)
+    killer.join()
+    assert killed, "no worker to kill"
+    table = res.table
+    assert len(table) == runs and table["run"].is_unique
+    assert (table["status"] == "ok").all()
+    straight = run_study(study, workers=1).table
+    pd.testing.assert_frame_equal(table[VALUE_COLUMNS], straight[VALUE_COLUMNS])

@@ -247,3 +247,24 @@ def test_a_mapping_and_the_package_export(windkessel):
                         workers=1)
     assert res.table.loc[0, "P"] == pytest.approx(10.0, rel=1e-6)
     assert list(res.table.columns[:3]) == ["run", "R", "P"]
+
+
+def test_second_order_sobol_index_of_a_product(tmp_path, windkessel):
+    path = study_file(tmp_path, """\
+        study: product2
+        netlist: windkessel.yaml
+        parameters:
+          Q: {uniform: [1, 3]}
+          R: {uniform: [0.5, 1.5]}
+        outputs:
+          P_mean: {mean: "P[p]"}
+        method: {sobol: {N: 256, seed: 5, second_order: true}}
+        """)
+    res = run_study(path, workers=1)
+    assert len(res.table) == 256 * (2 * 2 + 2)
+    exact = product_sobol(*moments_uniform(1, 3), *moments_uniform(0.5, 1.5))
+    s2 = res.indices[res.indices["S2"].notna()]
+    assert list(zip(s2["parameter"], s2["with"])) == [("Q", "R")]
+    # the interaction is what the first-order indices leave: 1 - S1(Q) - S1(R)
+    expected = 1 - exact["Q"][0] - exact["R"][0]
+    assert abs(s2["S2"].iloc[0] - expected) <= s2["S2_conf"].iloc[0]

@@ -10,8 +10,9 @@ from .errors import Issue, NetlistError, SimulationError
 from .netlist import Netlist, load
 from .results import Result
 from .solve import Model
+from .importers import import_svzerod
 from .study import run_study
 from .version import __version__
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",
-           "Issue", "run_study", "__version__"]
+           "Issue", "__version__", "import_svzerod", "run_study"]

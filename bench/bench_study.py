@@ -71,15 +71,17 @@ def cpu_seconds() -> float:
     return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
-def engine_run(mapping: dict, workers: int) -> tuple[float, float, int, float]:
-    """(wall seconds, seconds inside the runs, runs, CPU seconds) of the engine on this
-    study (CPU: this process and its workers, from the start of the call to its end)."""
+def engine_run(mapping: dict, workers: int) -> tuple[float, float, int, float, float]:
+    """(wall seconds, seconds inside the runs, runs, CPU seconds, mean beats) of the engine
+    on this study (CPU: this process and its workers, from the start of the call to its
+    end: the compile, the nominal state, the analysis and the table included)."""
     with tempfile.TemporaryDirectory() as tmp:
         cpu = cpu_seconds()
         res = run_study(mapping, workers=workers, output_dir=tmp, report_figures=False)
         cpu = cpu_seconds() - cpu
     assert res.completeness.complete, res.refused
-    return res.seconds, float(res.table["seconds"].sum()), len(res.table), cpu
+    return (res.seconds, float(res.table["seconds"].sum()), len(res.table), cpu,
+            float(res.table["beats"].mean()))
 
 
 def accuracy(model, study, design, base, rows: int) -> dict[str, float]:
@@ -128,8 +130,8 @@ def main(argv=None) -> int:
     t_warm, beats_warm = bare_loop(cold, rows, base, tol=solver["tol"], rtol=solver["rtol"],
                                    atol=solver["atol"], y0=np.asarray(wspec.y0))
     cpu_warm = (time.process_time() - cpu) / len(rows)
-    wall1, inside1, runs1, cpu1 = engine_run(study_mapping(n1), 1)
-    wall2, inside2, runs2, cpu2 = engine_run(mapping, 2)
+    wall1, inside1, runs1, cpu1, beats1 = engine_run(study_mapping(n1), 1)
+    wall2, inside2, runs2, cpu2, beats2 = engine_run(mapping, 2)
     rate1, rate2 = runs1 / wall1, runs2 / wall2
     worst = accuracy(cold, study, design, base, min(args.accuracy, len(design)))
     load1 = os.getloadavg()[0]
@@ -147,9 +149,9 @@ def main(argv=None) -> int:
                       1e3 * t_cold, np.mean(beats_cold)))
     print(line.format("bare loop, nominal periodic state (warm start)", 1 / t_warm,
                       1e3 * t_warm, np.mean(beats_warm)))
-    print(line.format(f"engine, 1 worker ({runs1} runs)", rate1, 1e3 / rate1, float("nan")))
+    print(line.format(f"engine, 1 worker ({runs1} runs)", rate1, 1e3 / rate1, beats1))
     print(line.format(f"engine, 2 workers ({runs2} runs, {wall2:.1f} s)", rate2, 1e3 / rate2,
-                      float("nan")))
+                      beats2))
     print()
     print(f"engine, 2 workers: {rate2:.1f} runs/s, {rate2 / 2:.1f} runs/s per core; "
           f"wall {wall2:.1f} s for {runs2} runs")
@@ -165,10 +167,14 @@ def main(argv=None) -> int:
     print("CPU time per run (what the load of other processes does not change): bare default "
           f"loop {1e3 * cpu_default:.2f} ms, bare warm loop {1e3 * cpu_warm:.2f} ms, engine "
           f"{1e3 * c1:.2f} ms (1 worker), {1e3 * c2:.2f} ms (2 workers, workers and main)")
-    print(f"  engine overhead in CPU: {100 * (c1 - cpu_warm) / cpu_warm:+.1f} % (1 worker), "
-          f"{100 * (c2 - cpu_warm) / cpu_warm:+.1f} % (2 workers) of a bare warm call; "
-          f"CPU-bound rate on 2 idle cores: {2 / c2:.0f} runs/s, CPU efficiency 1 -> 2 workers "
-          f"{100 * c1 / c2:.0f} %")
+    warm_beat = cpu_warm / np.mean(beats_warm)  # the design points differ: compare per beat
+    print(f"  per beat: bare warm {1e3 * warm_beat:.3f} ms, engine {1e3 * c1 / beats1:.3f} ms "
+          f"(1 worker), {1e3 * c2 / beats2:.3f} ms (2 workers): engine overhead in CPU "
+          f"{100 * (c1 / beats1 - warm_beat) / warm_beat:+.1f} % (1 worker), "
+          f"{100 * (c2 / beats2 - warm_beat) / warm_beat:+.1f} % (2 workers)")
+    print(f"  CPU-bound rate on 2 idle cores: {2 / c2:.0f} runs/s; CPU efficiency 1 -> 2 "
+          f"workers (CPU per beat, 1 worker / 2 workers): "
+          f"{100 * (c1 / beats1) / (c2 / beats2):.0f} %")
     print()
     print(f"outputs at the study's tolerance against tol 1e-9, rtol 1e-10 ({args.accuracy} "
           "points), largest relative difference:")

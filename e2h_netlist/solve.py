@@ -52,7 +52,7 @@ class Model:
         """Parameter values for a run, derived ones following the overrides, checked."""
         values = self.netlist.resolve_parameters(params)
         if params:
-            self.netlist.check_values(values)
+            self.netlist.check_values(values, params)
         p = np.array([values[n] for n in self.equations.parameters], dtype=float)
         try:
             with np.errstate(all="ignore"):
@@ -98,7 +98,7 @@ class Model:
                  t0: float = 0.0, y0: dict[str, float] | np.ndarray | None = None,
                  method: str = "BDF", max_step: float | None = None,
                  dense_output: bool = False) -> Result:
-        """Integrate from ``t0`` to ``t_end``; see CONTRACT.md section 2."""
+        """Integrate from ``t0`` to ``t_end``; see the README's Python API."""
         if method not in METHODS:
             raise NetlistError(f"unknown method {method!r} (one of: {', '.join(METHODS)})")
         values, c = self.resolve(params)
@@ -117,7 +117,9 @@ class Model:
     def periodic_steady_state(self, params: dict[str, float] | None = None,
                               tol: float = 1e-6, **options) -> steady.Beat:
         """One whole cycle at the periodic steady state; see :mod:`e2h_netlist.steady`."""
-        return steady.periodic_steady_state(self, params=params, tol=tol, **options)
+        beat = steady.periodic_steady_state(self, params=params, tol=tol, **options)
+        beat.model = self  # the summaries find the chambers and valves through it
+        return beat
 
     def _default_max_step(self, values, t0, t_end):
         period = self.netlist.period_value(values)
@@ -204,7 +206,7 @@ class Model:
             elif kind == "V":
                 V[key] = row
         stats = {"nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu, "message": sol.message}
-        res = Result(sol.t, sol.y, self.states, P, Q, V, values, stats)
+        res = Result(sol.t, sol.y, self.states, P, Q, V, values, stats, model=self)
         if getattr(sol, "sol", None) is not None:
             res.dense = sol.sol
         return res

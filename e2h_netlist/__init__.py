@@ -24,12 +24,13 @@ if TYPE_CHECKING:  # what the lazy names are, for readers and type checkers
     from .netlist import Netlist
     from .results import Result
     from .solve import Model
+    from .study.run import run_study
 
 _LAZY = {"load": "compiler", "Netlist": "netlist", "compile": "compiler", "Model": "solve",
-         "Result": "results", "import_svzerod": "importers"}
+         "Result": "results", "import_svzerod": "importers", "run_study": "study.run"}
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",
-           "Issue", "__version__", "import_svzerod"]
+           "Issue", "__version__", "import_svzerod", "run_study"]
 
 
 def __getattr__(name: str) -> Any:

@@ -5,6 +5,7 @@
     model = e2h.compile(net)
     res = model.simulate(t_end=8.0)
 """
+from .calibration import calibrate
 from .compiler import compile  # noqa: A004
 from .errors import Issue, NetlistError, SimulationError
 from .netlist import Netlist, load
@@ -14,4 +15,4 @@ from .study import run_study
 from .version import __version__
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",
-           "Issue", "run_study", "__version__"]
+           "Issue", "run_study", "calibrate", "__version__"]

@@ -43,6 +43,7 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Callable
 
 import numpy as np
@@ -62,7 +63,14 @@ Z95 = float(stats.norm.ppf(0.975))
 STATE = "state.json"
 RANK_RCOND = 1e-9  # singular values below this times the largest: numerically zero
 CHI2_P = 0.01  # residuals larger than the sds allow at this level are warned about
-AT_BOUND = 1e-6  # a fitted z this close to a bound (relative to the step) is at it
+
+
+class _Settled(Exception):
+    """Raised from the Jacobian: the chi-square stopped improving (``chi2_tol``)."""
+
+    def __init__(self, z: np.ndarray, J: np.ndarray):
+        super().__init__("settled")
+        self.z, self.J = z, J
 
 
 class CalibrationFailed(NetlistError):
@@ -99,7 +107,8 @@ class Coordinates:
 
     def theta(self, z: np.ndarray) -> np.ndarray:
         z = np.asarray(z, dtype=float)
-        return np.where(self.log, np.exp(np.where(self.log, z, 0.0)), z * self.unit)
+        with np.errstate(over="ignore"):  # an infinite interval end stays infinite
+            return np.where(self.log, np.exp(np.where(self.log, z, 0.0)), z * self.unit)
 
     def dtheta_dz(self, z: np.ndarray) -> np.ndarray:
         return np.where(self.log, self.theta(z), self.unit)
@@ -152,6 +161,7 @@ class Problem:
         self.anchor_z: np.ndarray | None = None
         self.cache: dict[bytes, Point] = {}
         self.failures: list[dict] = []
+        self.beats_by: dict[str, list[int]] = {}  # "start", "trial", "jacobian" -> beats
         self.history: list[dict] = []
         self.trials = 0
         self.progress = progress
@@ -177,6 +187,8 @@ class Problem:
             again = []
             for (i, y0, tries), sol in zip(todo, sols):
                 results[i] = sol
+                kind = requests[i][3].split()[0]
+                self.beats_by.setdefault(kind, []).append(sol.beats)
                 if sol.ok:
                     continue
                 c, z, _, what = requests[i]
@@ -302,6 +314,10 @@ class Problem:
                           f"{last['evaluations']} evaluations, {last['seconds']:.1f} s")
         if self.on_iterate is not None:
             self.on_iterate()
+        costs = [h["cost"] for h in self.history[-3:]]
+        tol = 0.5 * self.cal.fit["chi2_tol"]  # in cost units (half the chi-square)
+        if len(costs) == 3 and costs[0] - costs[1] < tol and costs[1] - costs[2] < tol:
+            raise _Settled(z, J)
         return J
 
     def _shown(self, z) -> str:
@@ -447,7 +463,7 @@ def analyse(cal: specs.Calibration, coords: Coordinates, z: np.ndarray, pt: Poin
     at_bound = []
     for j, nme in enumerate(names):
         lo, hi = coords.lb[j], coords.ub[j]
-        near = AT_BOUND * max(cal.fit["step"], 1e-12)
+        near = cal.fit["step"]  # within one finite-difference step
         side = "lower" if (active[j] < 0 or (math.isfinite(lo) and z[j] - lo <= near)) else \
             "upper" if (active[j] > 0 or (math.isfinite(hi) and hi - z[j] <= near)) else ""
         at_bound.append(side)
@@ -615,9 +631,17 @@ def calibrate(source, workers: int | None = None, client=None, *,
         if saved is not None:  # the iterate's states were those of z0: predict from there
             problem.anchor_z = z0
         fit = cal.fit
-        res = least_squares(problem.fun, z0, jac=problem.jac, bounds=(coords.lb, coords.ub),
-                            method="trf", x_scale=1.0, ftol=fit["ftol"], xtol=fit["xtol"],
-                            gtol=fit["gtol"], max_nfev=int(fit["max_evaluations"]))
+        try:
+            res = least_squares(problem.fun, z0, jac=problem.jac, bounds=(coords.lb, coords.ub),
+                                method="trf", x_scale=1.0, ftol=fit["ftol"], xtol=fit["xtol"],
+                                gtol=fit["gtol"], max_nfev=int(fit["max_evaluations"]))
+        except _Settled as settled:
+            r = problem.point(settled.z).residuals
+            res = SimpleNamespace(
+                x=settled.z, jac=settled.J, cost=0.5 * float(r @ r), nfev=problem.trials,
+                status=5, active_mask=np.zeros(len(z0), dtype=int),
+                message=f"the chi-square improved by less than chi2_tol = {fit['chi2_tol']:g} "
+                        "at two iterates in a row")
     finally:
         if owned:
             pool.shutdown(wait=False, cancel_futures=True)

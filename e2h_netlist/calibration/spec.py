@@ -15,12 +15,14 @@ problem is one located :class:`NetlistError` with a stable code). What is its ow
   rate); or a ``waveform``, a time series over one beat (inline ``table:`` or a ``csv:``
   file) compared sample by sample after aligning the beat;
 - ``fit:``, the least-squares options: the finite-difference ``step`` (in the fitted
-  coordinates: relative for every parameter), ``max_evaluations``, the tolerances of
-  scipy's least_squares and ``max_sd``, above which a parameter combination counts as not
+  coordinates: relative for every parameter), ``max_evaluations`` (trial points), the
+  tolerances of scipy's least_squares, ``chi2_tol`` (two iterates in a row that improve
+  the chi-square by less than this end the fit: the parameters then move by less than a
+  tenth of their sd) and ``max_sd``, above which a parameter combination counts as not
   determined by the data.
 
-Unless the file says otherwise the periodic states are converged to ``tol = step * 1e-6``
-(docs/calibration.md says why); a ``tol`` above ``step * 1e-3`` is refused, since finite
+Unless the file says otherwise the periodic states are converged to ``tol = step * 1e-4``
+(docs/calibration.md says why); a ``tol`` above ``step * 1e-2`` is refused, since finite
 differences of periodic states converged no better than the step measure the solver.
 """
 from __future__ import annotations
@@ -43,9 +45,9 @@ TARGET_KINDS = ("output", "parameter", "waveform")
 TARGET_KEYS = ("name", "value", "sd", "set", "table", "csv", "align", "scale")
 ALIGNMENTS = ("best", "none")
 FIT = {"step": 1e-3, "max_evaluations": 100, "ftol": 1e-8, "xtol": 1e-8, "gtol": 1e-8,
-       "max_sd": 1.0}
-TOL_PER_STEP = 1e-6  # the default tol: this times the step
-MAX_TOL_PER_STEP = 1e-3  # a tol above this times the step is refused
+       "chi2_tol": 0.01, "max_sd": 1.0}
+TOL_PER_STEP = 1e-4  # the default tol: this times the step
+MAX_TOL_PER_STEP = 1e-2  # a tol above this times the step is refused
 
 
 @dataclass(frozen=True)

@@ -170,8 +170,9 @@ def test_only_the_sum_visible_is_flagged_naming_both(two_r):
     assert combo.sd > 1.0
     text = " ".join(res.warnings)
     assert "R1" in text and "R2" in text and "do not determine" in text
-    # the sum itself is determined: R1 + R2 = 4.5
-    assert res.values["R1"] + res.values["R2"] == pytest.approx(4.5, rel=1e-6)
+    # the sum itself is determined: R1 + R2 = 4.5 (the fit ends when the chi-square stops
+    # improving by chi2_tol: here within 1e-3 sd of the sum's optimum, 1e-5 relative)
+    assert res.values["R1"] + res.values["R2"] == pytest.approx(4.5, rel=1e-4)
 
 
 def test_a_single_target_for_two_parameters_is_flagged(two_r):

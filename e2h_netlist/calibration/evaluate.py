@@ -78,7 +78,7 @@ def invariants(model, c: np.ndarray, y: np.ndarray, period: float) -> np.ndarray
     """The circuit's linear invariants near ``y`` (columns w: w . f(t, y) = 0), in the
     states' own units; an empty (n, 0) array for a circuit that conserves nothing.
 
-    The right-hand side at 4 n states scattered around ``y`` (and times across a period)
+    The right-hand side at 2 n + 4 states scattered around ``y`` (and times across a period)
     spans every direction but the invariant ones; a direction it never reaches at all
     (a chamber between two valves that stay shut) is taken as invariant too, which only
     makes the start a little worse, never the periodic state another one.
@@ -88,7 +88,7 @@ def invariants(model, c: np.ndarray, y: np.ndarray, period: float) -> np.ndarray
     rng = np.random.default_rng(0)  # the same samples every time: evaluations repeat
     cl = c.tolist()
     samples = []
-    for _ in range(4 * n):
+    for _ in range(2 * n + 4):
         ys = y + SPREAD * scale * rng.standard_normal(n)
         with np.errstate(all="ignore"):
             f = np.asarray(model.functions.rhs(float(rng.uniform(0, period)), ys, cl),

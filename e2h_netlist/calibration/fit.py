@@ -37,6 +37,7 @@ changes of named parameters.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -63,6 +64,15 @@ Z95 = float(stats.norm.ppf(0.975))
 STATE = "state.json"
 RANK_RCOND = 1e-9  # singular values below this times the largest: numerically zero
 CHI2_P = 0.01  # residuals larger than the sds allow at this level are warned about
+# Early iterates (far from the optimum) run at a looser tolerance, LOOSE_FACTOR times the
+# calibration's (at most LOOSE_MAX): their errors stay far below the distance still to go.
+# The first iterate that improves the cost by less than SWITCH_FRACTION of it (or by less
+# than SWITCH_COST, a chi-square of 1) switches to the calibration's tol for good, and the
+# fit ends only there: the optimum, its residuals and its Jacobian are all at that tol.
+LOOSE_FACTOR = 100.0
+LOOSE_MAX = 1e-5
+SWITCH_FRACTION = 0.1
+SWITCH_COST = 0.5
 
 
 class _Settled(Exception):
@@ -159,7 +169,8 @@ class Problem:
                       for c in self.conditions]
         self.anchors = anchors
         self.anchor_z: np.ndarray | None = None
-        self.cache: dict[bytes, Point] = {}
+        self.cache: dict[bytes, Point] = {}  # by z and tolerance
+        self.fine: WorkerSpec | None = None  # the calibration's tol, while a looser one runs
         self.failures: list[dict] = []
         self.beats_by: dict[str, list[int]] = {}  # "start", "trial", "jacobian" -> beats
         self.history: list[dict] = []
@@ -237,7 +248,7 @@ class Problem:
         return Point(np.asarray(res, dtype=float), list(sols), fitted)
 
     def point(self, z: np.ndarray, what: str = "trial") -> Point:
-        key = np.asarray(z, dtype=float).tobytes()
+        key = np.asarray(z, dtype=float).tobytes() + repr(self.evaluator.spec.tol).encode()
         if key in self.cache:
             return self.cache[key]
         sols = self.solve([(c, z, self.predicted(c, z), what)
@@ -256,6 +267,11 @@ class Problem:
     def jac(self, z: np.ndarray, *_ignored) -> np.ndarray:
         """Forward differences at an accepted iterate, every column and condition at once."""
         z = np.array(z, dtype=float)
+        if self.fine is not None and self.history:
+            cost = 0.5 * float(self.point(z).residuals @ self.point(z).residuals)
+            last = self.history[-1]["cost"]
+            if last - cost < max(SWITCH_COST, SWITCH_FRACTION * last):
+                self.tighten()
         base = self.point(z)
         nz, nc = len(z), len(self.conditions)
         old = self.anchor_z
@@ -307,6 +323,7 @@ class Problem:
         self.history.append({"iteration": len(self.history), "values": self.coords.values(z),
                              "cost": 0.5 * float(base.residuals @ base.residuals),
                              "evaluations": self.evaluator.evaluations,
+                             "tol": self.evaluator.spec.tol,
                              "seconds": time.perf_counter() - self.started})
         if self.progress is not None:
             last = self.history[-1]
@@ -316,9 +333,18 @@ class Problem:
             self.on_iterate()
         costs = [h["cost"] for h in self.history[-3:]]
         tol = 0.5 * self.cal.fit["chi2_tol"]  # in cost units (half the chi-square)
-        if len(costs) == 3 and costs[0] - costs[1] < tol and costs[1] - costs[2] < tol:
+        fine = [h["tol"] == self.evaluator.spec.tol for h in self.history[-3:]]
+        if self.fine is None and len(costs) == 3 and all(fine[1:]) and \
+                costs[0] - costs[1] < tol and costs[1] - costs[2] < tol:
             raise _Settled(z, J)
         return J
+
+    def tighten(self) -> None:
+        """From the early iterates' looser tolerance to the calibration's own."""
+        if self.fine is not None:
+            self.evaluator.spec, self.fine = self.fine, None
+            if self.progress is not None:
+                self.progress(f"periodic states from here on to tol {self.evaluator.spec.tol:g}")
 
     def _shown(self, z) -> str:
         return ", ".join(f"{k}={v:.6g}" for k, v in self.coords.values(z).items())
@@ -615,8 +641,13 @@ def calibrate(source, workers: int | None = None, client=None, *,
         pool, nworkers, restart_pool, owned = executor, workers or os.cpu_count() or 1, None, False
     else:
         pool, nworkers, restart_pool, owned = evaluate.executor_for(spec, workers, client, jobs)
-    evaluator = evaluate.Evaluator(spec, pool, nworkers, restart_pool)
+    loose_tol = min(LOOSE_MAX, LOOSE_FACTOR * solver["tol"])
+    loose = None
+    if loose_tol > solver["tol"] and saved is None:  # a restart goes on at the final tol
+        loose = dataclasses.replace(spec, tol=loose_tol)
+    evaluator = evaluate.Evaluator(loose or spec, pool, nworkers, restart_pool)
     problem = Problem(cal, coords, evaluator, anchors, progress)
+    problem.fine = spec if loose is not None else None
     state_path = _state_path(directory)
     problem.on_iterate = lambda: _save_state(state_path, cal, coords, problem, False)
     try:
@@ -632,9 +663,15 @@ def calibrate(source, workers: int | None = None, client=None, *,
             problem.anchor_z = z0
         fit = cal.fit
         try:
-            res = least_squares(problem.fun, z0, jac=problem.jac, bounds=(coords.lb, coords.ub),
-                                method="trf", x_scale=1.0, ftol=fit["ftol"], xtol=fit["xtol"],
-                                gtol=fit["gtol"], max_nfev=int(fit["max_evaluations"]))
+            while True:
+                res = least_squares(problem.fun, z0, jac=problem.jac,
+                                    bounds=(coords.lb, coords.ub), method="trf", x_scale=1.0,
+                                    ftol=fit["ftol"], xtol=fit["xtol"], gtol=fit["gtol"],
+                                    max_nfev=int(fit["max_evaluations"]))
+                if problem.fine is None or res.status <= 0:
+                    break
+                problem.tighten()  # it stopped at the loose tolerance: go on at the final one
+                z0 = np.asarray(res.x, dtype=float)
         except _Settled as settled:
             r = problem.point(settled.z).residuals
             res = SimpleNamespace(
@@ -642,12 +679,18 @@ def calibrate(source, workers: int | None = None, client=None, *,
                 status=5, active_mask=np.zeros(len(z0), dtype=int),
                 message=f"the chi-square improved by less than chi2_tol = {fit['chi2_tol']:g} "
                         "at two iterates in a row")
+        z = np.asarray(res.x, dtype=float)
+        J = np.asarray(res.jac, dtype=float)
+        if problem.fine is not None:  # stopped early at the loose tolerance: the final one
+            problem.tighten()
+            try:
+                J = problem.jac(z)
+            except _Settled as settled:
+                J = settled.J
+        pt = problem.point(z)
     finally:
         if owned:
             pool.shutdown(wait=False, cancel_futures=True)
-    z = np.asarray(res.x, dtype=float)
-    pt = problem.point(z)
-    J = np.asarray(res.jac, dtype=float)
     stats_ = analyse(cal, coords, z, pt, J, np.asarray(res.active_mask))
     frame = stats_["frame"]
     frame["start"] = [start[n] for n in coords.names]

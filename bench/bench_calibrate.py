@@ -96,6 +96,26 @@ def plain_fit(cal: specs.Calibration) -> dict:
             "message": res.message, **count}
 
 
+def h1_comparison(cal: specs.Calibration, res) -> None:
+    """The fitted variant against the netlist's hand-made H1 on the same targets."""
+    net = e2h.load(cal.netlist)
+    model = e2h.compile(net, backend="c")
+    sets = {"H1": dict(net.variants["H1"].parameters), "fit": res.parameter_values}
+    print("  CRA mean flow, µl/min: IOP | paper | " + " | ".join(sets))
+    chi2 = {k: 0.0 for k in sets}
+    for t in cal.targets:
+        row = []
+        for key, params in sets.items():
+            beat = model.periodic_steady_state(params={**params, **dict(t.conditions)},
+                                               tol=cal.solver["tol"])
+            value = output_value(beat, t.output)
+            chi2[key] += ((value - t.value) / t.sd) ** 2
+            row.append(f"{value:.2f}")
+        print(f"    {dict(t.conditions)['IOP']:g} | {t.value:g} | " + " | ".join(row))
+    print("  chi-square: " + ", ".join(f"{k} {v:.3g}" for k, v in chi2.items())
+          + "; H1: " + ", ".join(f"{k}={v:.6g}" for k, v in sets["H1"].items()))
+
+
 def derivative_check() -> None:
     net = e2h.load(str(specs.load(HERE / "venous_outflow.yaml").netlist))
     model = e2h.compile(net, backend="c")
@@ -148,6 +168,8 @@ def main() -> None:
               + f"; chi-square {res.chi2:.4g}")
         for w in res.warnings:
             print(f"  warning: {w}")
+        if name == "venous_outflow.yaml":
+            h1_comparison(cal, res)
         truth = TRUE.get(name)
         if truth:
             err = max(abs(res.values[k] / v - 1) for k, v in truth.items())

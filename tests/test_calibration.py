@@ -248,24 +248,8 @@ def test_report_and_figures_written(two_r, tmp_path):
     assert all(p.is_file() and p.stat().st_size > 1000 for p in res.figures)
 
 
-NETLIST_WITH_COMMENTS = """\
-# top comment, kept
-name: two_r
-period: T
-parameters:
-  T: 1.0     # the period
-  Q0: 2.0
-  A: 1.0
-  R1: 1.5
-  R2: 3.0
-signals:
-  q_in: "Q0 + A*sin(2*pi*t/T)"
-elements:
-  src: {type: flow_source, nodes: [ground, a], Q: q_in}
-  Ca: {type: capacitor, nodes: [a, ground], C: 0.5, p0: 5}
-  R1: {type: resistor, nodes: [a, b], R: R1}
-  Cb: {type: capacitor, nodes: [b, ground], C: 0.3, p0: 5}
-  R2: {type: resistor, nodes: [b, ground], R: R2}
+NETLIST_WITH_COMMENTS = "# top comment, kept\n" + TWO_R.replace(
+    "  T: 1.0\n", "  T: 1.0     # the period\n") + """\
 variants:
   # about old
   old:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from ..cli import Parser, run_guarded
 from ..errors import NetlistError
@@ -24,7 +25,7 @@ def _say(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-def summary(result) -> str:
+def summary(result: Any) -> str:
     """The result as the command prints it."""
     lines = [f"{result.calibration.name}: {'converged' if result.success else 'NOT converged'}"
              f" ({result.message}); {result.evaluations} evaluations, "
@@ -70,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.workers is not None and args.workers < 1:
         parser.error(f"--workers must be at least 1, got {args.workers}")
 
-    def body():
+    def body() -> int:
         cal = specs.load(args.calibration)
         if args.write_variant is not None and not specs.study_spec.NAME_RE.match(
                 args.write_variant):

@@ -33,7 +33,7 @@ import time
 from concurrent.futures import Executor, Future, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -74,7 +74,7 @@ INVARIANT_RCOND = 1e-9  # singular values of the scaled right-hand sides below t
 SPREAD = 0.05  # the states the right-hand side is sampled at: the start +- this, relative
 
 
-def invariants(model, c: np.ndarray, y: np.ndarray, period: float) -> np.ndarray:
+def invariants(model: Any, c: np.ndarray, y: np.ndarray, period: float) -> np.ndarray:
     """The circuit's linear invariants near ``y`` (columns w: w . f(t, y) = 0), in the
     states' own units; an empty (n, 0) array for a circuit that conserves nothing.
 
@@ -105,7 +105,7 @@ def invariants(model, c: np.ndarray, y: np.ndarray, period: float) -> np.ndarray
     return null / scale[:, None]  # w . f = (w_s / scale) . f
 
 
-def conserve(model, params: dict[str, float], y: np.ndarray) -> np.ndarray:
+def conserve(model: Any, params: dict[str, float], y: np.ndarray) -> np.ndarray:
     """``y`` moved (least relative change) onto the cold start's invariants under
     ``params``: the periodic state found from it is then the cold start's own."""
     values, c = model.resolve(params)
@@ -208,7 +208,8 @@ class Evaluator:
         return out
 
 
-def executor_for(spec: WorkerSpec, workers: int | None, client=None, jobs: int = 1):
+def executor_for(spec: WorkerSpec, workers: int | None, client: Any = None, jobs: int = 1
+                 ) -> tuple[Executor, int, Callable[[], Executor] | None, bool]:
     """(executor, workers, restart, owned) for a calibration: a Dask client's executor, the
     study engine's process pool, or this process when one worker is enough."""
     if client is not None:

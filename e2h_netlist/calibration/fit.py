@@ -45,7 +45,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 import pandas as pd
@@ -578,9 +578,9 @@ def _save_state(path: Path | None, cal, coords, problem: Problem, finished: bool
     os.replace(tmp, path)
 
 
-def calibrate(source, workers: int | None = None, client=None, *,
+def calibrate(source: Any, workers: int | None = None, client: Any = None, *,
               output_dir: str | os.PathLike | None = None, restart: bool = True,
-              executor=None, progress: Callable[[str], None] | None = None,
+              executor: Any = None, progress: Callable[[str], None] | None = None,
               report: bool = True) -> CalibrationResult:
     """Fit a calibration file (a path, or a mapping of the same content); see the module
     docstring and docs/calibration.md.

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -26,7 +27,11 @@ def _g(value, digits: int = 6) -> str:
     return f"{value:.{digits}g}"
 
 
-def targets_figure(result, path: Path) -> Path:
+def _values(entry: dict) -> str:
+    return ", ".join(f"{k}={v:.6g}" for k, v in entry["values"].items())
+
+
+def targets_figure(result: Any, path: Path) -> Path:
     """Measured (with 95 % bars) against fitted, per target; residuals in sds below."""
     table = result.residuals
     scalar = table[table["kind"] != "waveform"]
@@ -55,7 +60,7 @@ def targets_figure(result, path: Path) -> Path:
     return path
 
 
-def waveform_figure(result, name: str, path: Path) -> Path:
+def waveform_figure(result: Any, name: str, path: Path) -> Path:
     wave = result.waveforms[name]
     target = next(t for t in result.calibration.targets if t.name == name)
     fig = Figure(figsize=(6.5, 3.8), layout="constrained")
@@ -76,7 +81,7 @@ def waveform_figure(result, name: str, path: Path) -> Path:
     return path
 
 
-def write(directory: Path, result) -> tuple[Path, list[Path]]:
+def write(directory: Path, result: Any) -> tuple[Path, list[Path]]:
     directory = Path(directory)
     figures = [targets_figure(result, directory / "targets.png")]
     for name in result.waveforms:
@@ -138,15 +143,13 @@ def write(directory: Path, result) -> tuple[Path, list[Path]]:
         out += ["", "## Failed evaluations", "", "| what | conditions | start | values | reason |",
                 "|---|---|---|---|---|"]
         for f in result.failures:
-            values = ", ".join(f"{k}={v:.6g}" for k, v in f["values"].items())
-            out.append(f"| {f['what']} | {f['condition']} | {f['start']} | {values} | "
+            out.append(f"| {f['what']} | {f['condition']} | {f['start']} | {_values(f)} | "
                        f"{f['reason'].replace('|', '/')} |")
     out += ["", "## Iterates", "", "| iterate | cost | evaluations | s | values |",
             "|---|---|---|---|---|"]
     for h in result.history:
-        values = ", ".join(f"{k}={v:.6g}" for k, v in h["values"].items())
         out.append(f"| {h['iteration']} | {_g(h['cost'])} | {h['evaluations']} | "
-                   f"{h['seconds']:.2f} | {values} |")
+                   f"{h['seconds']:.2f} | {_values(h)} |")
     out += ["", "## The variant", "", "Paste under `variants:` of the netlist (or run again "
             "with `--write-variant NAME`):", "", "```yaml", result.variant().rstrip(), "```", "",
             "## Figures", ""]

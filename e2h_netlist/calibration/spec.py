@@ -133,11 +133,11 @@ class Calibration:
                      self.lines)
 
 
-def describe_conditions(conditions) -> str:
+def describe_conditions(conditions: tuple[tuple[str, float], ...]) -> str:
     return ", ".join(f"{k}={v:g}" for k, v in conditions)
 
 
-def load(source) -> Calibration:
+def load(source: Any) -> Calibration:
     """A calibration from a path to a calibration file, or from a mapping."""
     if isinstance(source, dict):
         return _Parser(study_spec._located(source), None, os.getcwd()).build_calibration()
@@ -373,7 +373,8 @@ class _Parser(study_spec._Parser):
             targets.append(target)
         return targets
 
-    def target(self, i: int, entry: Located, outputs, free, fixed) -> Target | None:
+    def target(self, i: int, entry: Located, outputs: dict, free: dict, fixed: dict
+               ) -> Target | None:
         where = f"target {i + 1}"
         spec = entry.value
         if not isinstance(spec, dict):
@@ -526,7 +527,7 @@ class _Parser(study_spec._Parser):
             return None
         return Waveform(match.group(1), match.group(2), tuple(t), tuple(value), align, scale)
 
-    def table(self, item: Located, where: str):
+    def table(self, item: Located, where: str) -> tuple | None:
         spec = item.value
         if not isinstance(spec, dict) or set(spec) != {"t", "value"}:
             self.add("calibration-bad-waveform", f"{where}: table is {{t: [...], value: [...]}}",
@@ -536,7 +537,7 @@ class _Parser(study_spec._Parser):
         value = self.numbers(spec["value"], None, "value", "target", where)
         return None if t is None or value is None else (t, value)
 
-    def csv_table(self, item: Located, where: str):
+    def csv_table(self, item: Located, where: str) -> tuple | None:
         if not isinstance(item.value, str):
             self.add("calibration-bad-waveform", f"{where}: csv is a file name, got "
                      f"{_shown(item.value)}", item.line)
@@ -584,7 +585,7 @@ class _Parser(study_spec._Parser):
                              f"set by target {t.name!r}", t.line, "target", t.name)
 
 
-def check_against(cal: Calibration, net, output_names) -> None:
+def check_against(cal: Calibration, net: Any, output_names: Any) -> None:
     """Names the netlist must know: the study's checks (variant, set:, outputs), then the
     free parameters, the parameters they set and the targets' conditions and waveforms."""
     study_spec.check_against(cal.as_study(), net, output_names)

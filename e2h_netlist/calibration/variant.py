@@ -13,6 +13,7 @@ import json
 import os
 import re
 from pathlib import Path
+from typing import Any
 
 from ..errors import Issue, NetlistError
 from ..netlist import load
@@ -33,7 +34,7 @@ def number(value: float) -> str:
     return text
 
 
-def entry(name: str, result) -> str:
+def entry(name: str, result: Any) -> str:
     """The ``variants:`` entry (indented for pasting under ``variants:``)."""
     if not NAME_RE.match(name):
         raise NetlistError(f"variant name {name!r} is not a valid name (letters, digits and "
@@ -120,7 +121,7 @@ def insert(text: str, name: str, block: str, file: str | None = None) -> str:
     return "".join(lines[:stop]) + block + "".join(lines[stop:])
 
 
-def write(path: Path, name: str, result) -> None:
+def write(path: Path, name: str, result: Any) -> None:
     """Add the fitted entry ``name`` to the netlist file at ``path``, checked."""
     try:
         text = path.read_text(encoding="utf-8")

@@ -40,7 +40,7 @@ def align(wave: Waveform, t_model: np.ndarray, v_model: np.ndarray) -> tuple[np.
         return spline(np.mod(t, period)), 0.0
     rel = t - t[0]
 
-    def misfit(s):
+    def misfit(s: float) -> float:
         return float(np.sum((spline(np.mod(rel + s, period)) - measured) ** 2))
 
     grid = np.linspace(0.0, period, GRID, endpoint=False)

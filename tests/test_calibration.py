@@ -305,3 +305,51 @@ def test_cli_fits_writes_variant_and_exits_0(two_r, tmp_path, capsys):
     assert code == 0
     assert "R1" in out and "95 % interval" in out and "report:" in out
     assert "fitted" in e2h.load(two_r).variants
+
+
+def test_a_warm_start_keeps_the_cold_starts_blood_volume():
+    """A closed loop's periodic state depends on its volume: a warm start from another
+    compliance's periodic state is moved onto the cold start's volume."""
+    from e2h_netlist.calibration.evaluate import conserve
+
+    model = e2h.compile(e2h.load(circuit("closed_loop_heart.yaml")))
+    old = model.periodic_steady_state(tol=1e-8)
+    params = {"C_art": 2.0}
+    y = conserve(model, params, old.y[:, 0].copy())
+    _, c = model.resolve(params)
+    cold = model.functions.initial(c.tolist())
+    states = model.states
+    C = {"C_art": 2.0, "C_ven": 40.0}
+
+    def volume(v):
+        return sum(C[s] * v[i] if s in C else v[i] for i, s in enumerate(states))
+
+    assert volume(y) == pytest.approx(volume(cold), rel=1e-12)
+    assert abs(volume(old.y[:, 0]) - volume(cold)) > 1.0  # it was a different volume
+    warm = model.periodic_steady_state(params=params, tol=1e-9, y0=y)
+    ref = model.periodic_steady_state(params=params, tol=1e-9)
+    assert float(warm.P["art"].max()) == pytest.approx(float(ref.P["art"].max()), rel=1e-7)
+
+
+def test_failed_evaluations_are_kept_with_their_reason(tmp_path):
+    """R = 1/(1 - k) turns negative beyond k = 1; the first step lands there: that trial
+    point fails, is rejected, and is listed with its reason."""
+    path = tmp_path / "k.yaml"
+    path.write_text(textwrap.dedent("""\
+        name: k
+        period: 1
+        parameters: {Q0: 2.0, k: 0.0}
+        signals: {q: "Q0 + sin(2*pi*t)"}
+        elements:
+          src: {type: flow_source, nodes: [ground, a], Q: q}
+          Ca: {type: capacitor, nodes: [a, ground], C: 0.5, p0: 5}
+          R: {type: resistor, nodes: [a, ground], R: "1/(1 - k)"}
+        """))
+    cal = {"calibration": "k", "netlist": str(path),
+           "free": {"k": {"start": 0.0, "bounds": [0.0, 2.0]}},
+           "targets": [{"output": {"mean": "P[a]"}, "value": 20.0, "sd": 0.1}]}
+    res = fit(cal)
+    assert res.values["k"] == pytest.approx(0.9, rel=1e-4)  # mean P = Q0 / (1 - k)
+    assert res.failures and all(f["reason"] for f in res.failures)
+    assert any(f["values"]["k"] >= 1.0 for f in res.failures)
+    assert any("evaluation(s) failed" in w for w in res.warnings)

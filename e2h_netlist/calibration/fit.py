@@ -107,18 +107,23 @@ class Coordinates:
             width = hi - lo if math.isfinite(hi - lo) else 0.0
             unit.append(1.0 if free[n].log else (abs(start[n]) or width or 1.0))
         self.unit = np.array(unit)
+        # z is 1 at the start in every coordinate: scipy's first trust radius is |z0|, which
+        # would be nothing for a start at 0 (a log parameter starting at 1, a bound at 0)
+        self.offset = np.zeros(len(self.names))
+        self.offset = 1.0 - self.z(np.array([start[n] for n in self.names]))
         self.lb = self.z(np.array([free[n].bounds[0] for n in self.names]))
         self.ub = self.z(np.array([free[n].bounds[1] for n in self.names]))
 
     def z(self, theta: np.ndarray) -> np.ndarray:
         theta = np.asarray(theta, dtype=float)
         with np.errstate(divide="ignore"):
-            return np.where(self.log, np.log(np.where(self.log, theta, 1.0)), theta / self.unit)
+            raw = np.where(self.log, np.log(np.where(self.log, theta, 1.0)), theta / self.unit)
+        return raw + self.offset
 
     def theta(self, z: np.ndarray) -> np.ndarray:
-        z = np.asarray(z, dtype=float)
+        raw = np.asarray(z, dtype=float) - self.offset
         with np.errstate(over="ignore"):  # an infinite interval end stays infinite
-            return np.where(self.log, np.exp(np.where(self.log, z, 0.0)), z * self.unit)
+            return np.where(self.log, np.exp(np.where(self.log, raw, 0.0)), raw * self.unit)
 
     def dtheta_dz(self, z: np.ndarray) -> np.ndarray:
         return np.where(self.log, self.theta(z), self.unit)
@@ -629,7 +634,8 @@ def calibrate(source: Any, workers: int | None = None, client: Any = None, *,
     saved = _load_state(cal, directory) if restart else None
     restarted_from = None
     if saved is not None:
-        z0 = np.clip(np.asarray(saved["z"], dtype=float), coords.lb, coords.ub)
+        z0 = np.clip(coords.z(np.array([saved["values"][n] for n in coords.names])),
+                     coords.lb, coords.ub)
         restarted_from = int(saved.get("iteration", 0))
         for c, cond in enumerate(cal.conditions):
             entry = saved["anchors"].get(json.dumps(list(map(list, cond))))

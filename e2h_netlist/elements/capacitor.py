@@ -12,8 +12,10 @@ class Capacitor(ElementKind):
     type = "capacitor"
     role = Role.PRESSURE
     state = "pressure"
-    fields = {"C": Field(positive=True), "p0": Field(required=False, default=0.0)}
+    fields = {"C": Field(positive=True, dimension="volume/pressure"),
+              "p0": Field(required=False, default=0.0, dimension="pressure")}
     initial_field = "p0"
+    can_be_driven = True
     example = "Cw: {type: capacitor, nodes: [p, ground], C: C, p0: 80}"
 
     def pressure_across(self, f: Values, x: sp.Expr | None) -> sp.Expr:
@@ -21,6 +23,9 @@ class Capacitor(ElementKind):
 
     def derivative(self, f: Values, x: sp.Expr, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
         return flow / f["C"]
+
+    def driven(self, f: Values, rate: sp.Expr) -> sp.Expr:
+        return f["C"] * rate
 
     def volume(self, f: Values, x: sp.Expr | None) -> sp.Expr:
         return f["C"] * x

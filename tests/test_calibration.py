@@ -310,7 +310,7 @@ def test_cli_fits_writes_variant_and_exits_0(two_r, tmp_path, capsys):
 def test_a_warm_start_keeps_the_cold_starts_blood_volume():
     """A closed loop's periodic state depends on its volume: a warm start from another
     compliance's periodic state is moved onto the cold start's volume."""
-    from e2h_netlist.calibration.evaluate import conserve
+    from e2h_netlist.study.warmstart import conserve
 
     model = e2h.compile(e2h.load(circuit("closed_loop_heart.yaml")))
     old = model.periodic_steady_state(tol=1e-8)

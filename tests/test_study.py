@@ -240,6 +240,29 @@ def test_chamber_metrics_match_the_metrics_module(tmp_path):
     assert res.loc[2.5, "SV"] > res.loc[1.5, "SV"]  # a stronger ventricle ejects more
 
 
+def test_a_varied_compliance_finds_the_cold_starts_periodic_state(tmp_path):
+    """Every run starts from the nominal periodic state, yet must find the periodic state a
+    cold start under its own parameters finds: a closed loop conserves its blood volume,
+    and a larger arterial compliance holds a different volume at the nominal pressures."""
+    path = study_file(tmp_path, f"""\
+        study: compliance
+        netlist: {circuit("closed_loop_heart.yaml")}
+        parameters:
+          C_art: {{values: [0.8, 2.5]}}
+        outputs:
+          SP: {{max: "P[art]"}}
+          Pven: {{mean: "P[ven]"}}
+        method: {{grid: {{}}}}
+        """)
+    res = run_study(path, workers=1).table.set_index("C_art")
+    model = e2h.compile(e2h.load(circuit("closed_loop_heart.yaml")), backend="c")
+    for c_art in (0.8, 2.5):
+        beat = model.periodic_steady_state(params={"C_art": c_art}, tol=1e-8)
+        assert res.loc[c_art, "SP"] == pytest.approx(float(beat.P["art"].max()), rel=1e-4)
+        mean_ven = float(np.trapezoid(beat.P["ven"], beat.t) / (beat.t[-1] - beat.t[0]))
+        assert res.loc[c_art, "Pven"] == pytest.approx(mean_ven, rel=1e-4)
+
+
 def test_a_mapping_and_the_package_export(windkessel):
     res = e2h.run_study({"study": "m", "netlist": str(windkessel),
                          "parameters": {"R": {"values": [2.0]}},

@@ -42,6 +42,7 @@ from ..metrics import beat_mean, quantity
 from ..netlist import load
 from ..runs import Trace
 from .spec import Output, Study, check_against
+from .warmstart import conserve
 
 MAX_BATCH = 64  # runs per batch at most ...
 BATCHES_PER_WORKER = 8  # ... and at least this many batches for each worker, for balance
@@ -136,9 +137,9 @@ def run_one(model, spec: WorkerSpec, run: int, params: dict[str, float]) -> dict
     overrides.update(params)
     start = time.perf_counter()
     try:
+        y0 = conserve(model, overrides, np.array(spec.y0, dtype=float))
         beat = model.periodic_steady_state(params=overrides, tol=spec.tol, rtol=spec.rtol,
-                                           atol=spec.atol, max_beats=spec.max_beats,
-                                           y0=np.asarray(spec.y0))
+                                           atol=spec.atol, max_beats=spec.max_beats, y0=y0)
         for out in spec.outputs:
             row[out.name] = output_value(beat, out)
         row.update(status="ok", reason="", beats=int(beat.beats))

@@ -12,10 +12,14 @@ not, holding every degenerate part as a located :class:`Issue` with a stable cod
 - ``valve-only-node``: a compliance-free node joined only through one-way elements;
 - ``piecewise-cluster``: a switching element inside a linear system of several unknown
   pressures (its algebra is piecewise);
-- ``implicit-algebra``: an unknown pressure or flow that depends on itself, which this
-  version does not solve: a pressure-dependent resistance that decides its own pressure, a
-  flow law between pressures that are not known before it, an element whose law is
-  implicit in its flow.
+- ``implicit-algebra``: an element whose law is implicit in its flow (``Role.IMPLICIT``),
+  which this version does not solve.
+
+Implicit algebra of pressures is solved, not refused: where a pressure-dependent resistance
+decides its own pressure, where a flow law (a stenosis, a resistor given by its flow) joins
+groups whose pressures are unknown, or where clusters need each other's pressures, the
+cluster is marked implicit (``Structure.implicit``) and the derivation solves it by Newton's
+method inside every right-hand-side evaluation.
 
 Elements are told apart by their role (``elements.Role``), never by their kind's name.
 
@@ -69,6 +73,8 @@ class Structure:
     clusters: list[list[str]]  # free group roots, in the order they must be solved
     group_nodes: dict[str, list[str]] = field(default_factory=dict)
     flow_laws: list[str] = field(default_factory=list)  # explicit flow-law elements, in order
+    implicit: list[bool] = field(default_factory=list)  # per cluster: solved by Newton
+    linking: list[str] = field(default_factory=list)  # flow laws between groups, in order
 
 
 @dataclass(frozen=True)
@@ -205,10 +211,14 @@ def analyse(net: Netlist) -> Verdict:
         for end in {root[chain.a], root[chain.b]}:
             if end in touching and root[chain.a] != root[chain.b]:
                 touching[end].append(chain)
+    by_flow_law = {root[n] for k, el in net.elements.items() if role[k] is Role.FLOW_LAW
+                   for n in el.nodes}
     for r in free_roots:
         if len(group_nodes[r]) > 1:
             continue  # a group with compliance: its chains are checked below like any other
         through = touching[r]
+        if r in by_flow_law:
+            continue  # a flow law joins it too
         if through and all(any(e in ideal for e in c.elements) for c in through):
             names = sorted({e for c in through for e in c.elements if e in ideal})
             refuse("valve-only-node",
@@ -218,28 +228,22 @@ def analyse(net: Netlist) -> Verdict:
 
     # a flow law is explicit where its end pressures are known before its flow is needed:
     # inside one pressure group, its flow enters no group's balance (only the flows through
-    # the group's own pressure-fixing elements); between groups, it would be in the balance
-    # that decides an unknown pressure, which this version does not solve
-    flow_laws = []
+    # the group's own pressure-fixing elements). Between groups it enters the balance that
+    # decides an unknown pressure: it joins that group's cluster, solved by Newton's method
+    flow_laws, linking = [], []
     for name, el in net.elements.items():
         if role[name] is Role.FLOW_LAW:
             a, b = el.nodes
-            if root[a] == root[b]:
-                flow_laws.append(name)
-            else:
-                free = a if root[a] != net.ground else b
-                refuse("implicit-algebra", f"its flow law joins node {free!r}, whose pressure "
-                       "depends on that flow: the algebra is implicit, which this version does "
-                       f"not solve (add a compliance at {free!r} to ground)", name)
+            (flow_laws if root[a] == root[b] else linking).append(name)
         elif role[name] is Role.IMPLICIT:
             refuse("implicit-algebra", "its law is implicit in its flow, which this version "
                    "does not solve", name)
     if issues:
         return verdict()
 
-    clusters = _clusters(net, chains, root, free_roots, refuse)
+    clusters, implicit = _clusters(net, chains, linking, root, free_roots, refuse)
     return verdict(Structure(net, graph, states, parent, order, root, net.ground, chains,
-                             clusters, group_nodes, flow_laws))
+                             clusters, group_nodes, flow_laws, implicit, linking))
 
 
 class _UnionFind:
@@ -310,64 +314,74 @@ def _chains(net, graph, role, group_nodes, root, referenced) -> list[Chain]:
     return chains
 
 
-def _clusters(net, chains, root, free_roots, refuse: Refuse) -> list[list[str]]:
-    """Free groups joined by chains, in an order where each is solved after those it needs."""
+def _clusters(net, chains, linking, root, free_roots, refuse: Refuse
+              ) -> tuple[list[list[str]], list[bool]]:
+    """Free groups joined by chains and flow laws, in an order where each is solved after
+    those it needs, and which of them are implicit (solved by Newton's method).
+
+    A cluster is implicit where its algebra is not linear in its unknown pressures: a flow
+    law between groups touches it, a resistance of one of its chains depends on one of its
+    own pressures, or clusters need each other's pressures (they are merged into one).
+    """
     links = nx.Graph()
     links.add_nodes_from(free_roots)
     free = set(free_roots)
-    for chain in chains:
-        ra, rb = root[chain.a], root[chain.b]
+    ends_of = [(c.a, c.b, c.elements) for c in chains]
+    ends_of += [(*net.elements[name].nodes, [name]) for name in linking]
+    for a, b, _ in ends_of:
+        ra, rb = root[a], root[b]
         if ra in free and rb in free and ra != rb:
             links.add_edge(ra, rb)
     position = {r: i for i, r in enumerate(free_roots)}
     clusters = [sorted(c, key=position.__getitem__) for c in nx.connected_components(links)]
+    clusters.sort(key=lambda c: position[c[0]])
     cluster_of = {r: i for i, c in enumerate(clusters) for r in c}
+    nonlinear = set()
+    for name in linking:
+        nonlinear.update(cluster_of[root[n]] for n in net.elements[name].nodes
+                         if root[n] in cluster_of)
 
-    # several unknown pressures are solved as one linear system: valves would make it piecewise
-    for chain in chains:
-        ends = {root[chain.a], root[chain.b]}
-        if any(len(clusters[cluster_of[r]]) > 1 for r in ends if r in cluster_of):
-            for ename in chain.elements:
-                if net.elements[ename].kind.role is Role.SWITCHING:
-                    nodes = sorted(r for r in ends if r in cluster_of)
-                    refuse("piecewise-cluster",
-                           "a valve between compliance-free nodes that are joined to further "
-                           f"compliance-free nodes ({_element_list(nodes)}) makes their "
-                           "algebra piecewise, which this version does not solve: add a "
-                           "compliance at one of them", ename)
-                    return []
-
-    # which clusters does each cluster's algebra need (pressure-dependent resistances)?
+    # which clusters does each cluster's algebra need (pressure-dependent laws)?
     needs = nx.DiGraph()
     needs.add_nodes_from(range(len(clusters)))
-    ok = True
-    for chain in chains:
-        ends = {cluster_of[r] for r in (root[chain.a], root[chain.b]) if r in cluster_of}
-        for ename in chain.elements:
+    for a, b, elements in ends_of:
+        ends = {cluster_of[r] for r in (root[a], root[b]) if r in cluster_of}
+        for ename in elements:
             for fexpr in net.elements[ename].fields.values():
                 for node in fexpr.nodes:
                     used = cluster_of.get(root[node])
                     if used is None:
                         continue
                     if used in ends:
-                        refuse("implicit-algebra",
-                               f"its resistance depends on P({node}), a compliance-free pressure "
-                               "that depends on this resistance itself: the algebra is implicit, "
-                               "which this version does not solve (add a compliance at "
-                               f"{node!r} or take the pressure from a node with compliance)",
-                               ename)
-                        ok = False
+                        nonlinear.add(used)
                     for end in ends:
-                        needs.add_edge(end, used)
-    if not ok:
-        return []
-    try:
-        order = list(reversed(list(nx.topological_sort(needs))))
-    except nx.NetworkXUnfeasible:
-        cycle = nx.find_cycle(needs)
-        names = sorted({r for i, _ in cycle for r in clusters[i]})
-        refuse("implicit-algebra",
-               "pressure-dependent resistances make the pressures of compliance-free nodes "
-               f"{_element_list(names)} depend on each other: the algebra is implicit")
-        return []
-    return [clusters[i] for i in order]
+                        if end != used:
+                            needs.add_edge(end, used)
+    # clusters that need each other are one system; the merged systems in dependency order
+    merged = nx.condensation(needs)
+    order = list(reversed(list(nx.topological_sort(merged))))
+    result, implicit = [], []
+    for m in order:
+        members = sorted(merged.nodes[m]["members"])
+        roots = sorted((r for i in members for r in clusters[i]), key=position.__getitem__)
+        result.append(roots)
+        implicit.append(len(members) > 1 or any(i in nonlinear for i in members))
+
+    # several unknown pressures solved as one linear system: valves would make it piecewise
+    cluster_at = {r: k for k, c in enumerate(result) for r in c}
+    for chain in chains:
+        ends = {root[chain.a], root[chain.b]}
+        for r in ends:
+            k = cluster_at.get(r)
+            if k is None or implicit[k] or len(result[k]) == 1:
+                continue
+            for ename in chain.elements:
+                if net.elements[ename].kind.role is Role.SWITCHING:
+                    nodes = sorted(q for q in ends if q in cluster_at)
+                    refuse("piecewise-cluster",
+                           "a valve between compliance-free nodes that are joined to further "
+                           f"compliance-free nodes ({_element_list(nodes)}) makes their "
+                           "algebra piecewise, which this version does not solve: add a "
+                           "compliance at one of them", ename)
+                    return [], []
+    return result, implicit

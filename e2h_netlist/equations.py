@@ -14,7 +14,7 @@ evaluated once the pressures it needs are known.
 from __future__ import annotations
 
 import heapq
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import sympy as sp
 
@@ -45,18 +45,43 @@ class Equations:
     volumes: dict[str, sp.Expr]
     tables: list[tuple[tuple, tuple, bool]]
     positive: list[tuple[str, str, sp.Expr]]  # (element, field, expression) to stay > 0
+    # implicit clusters, in the order they are solved; empty for an explicit circuit
+    blocks: list[Block] = field(default_factory=list)
+    jac_assignments: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
+    bound_outputs: dict[str, sp.Expr] = field(default_factory=dict)  # "D[ST]" -> expression
+
+    @property
+    def z(self) -> list[sp.Symbol]:
+        """The unknowns of every implicit cluster, in order."""
+        return [z for b in self.blocks for z in b.z]
+
+
+@dataclass
+class Block:
+    """One implicit cluster: unknown pressures ``z`` with residuals (net outflows of their
+    groups) that vanish at the solution, and the Newton step -G^-1 g, G = dg/dz, as a
+    straight line (``step_assignments`` then ``step``). ``residuals`` and ``step`` are in
+    t, the states, the parameters and the unknowns of this and earlier blocks."""
+
+    z: list[sp.Symbol]
+    nodes: list[str]  # the node whose pressure each unknown is (its group's root)
+    elements: list[str]  # the elements whose laws make up the residuals
+    residuals: list[sp.Expr]
+    step: list[sp.Expr] = field(default_factory=list)
+    step_assignments: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
+    end: int = 0  # the residuals are complete after this many assignments
 
 
 class _Program:
     """An ordered list of assignments with fresh, readable symbol names."""
 
-    def __init__(self):
+    def __init__(self, names: set[str] | None = None):
         self.assignments: list[tuple[sp.Symbol, sp.Expr]] = []
-        self.names: set[str] = set()
+        self.names: set[str] = set() if names is None else names  # shared: one namespace
 
-    def assign(self, name: str, expr) -> sp.Expr:
+    def assign(self, name: str, expr, always: bool = False) -> sp.Expr:
         expr = sp.sympify(expr)
-        if expr.is_Atom:
+        if expr.is_Atom and not always:
             return expr
         base, i = name, 1
         while name in self.names:
@@ -174,6 +199,8 @@ class _Derivation:
                 waiting.setdefault(node, []).append(i)
         self.chain_flow: dict[int, sp.Expr] = {}
         done_chains: set[int] = set()
+        self.done_chains = done_chains
+        self.blocks: list[Block] = []
 
         def settle_chains(candidates):
             """Flows of chains whose end pressures are all known now, in chain order.
@@ -203,8 +230,15 @@ class _Derivation:
             return later
 
         later = settle_chains(range(len(s.chains)))
-        for cluster in s.clusters:
-            self.solve_cluster(cluster, chains_at)
+        laws_at: dict[str, list[str]] = {}  # group root -> flow laws between groups at it
+        for name in s.linking:
+            for end in {s.root[n] for n in net.elements[name].nodes}:
+                laws_at.setdefault(end, []).append(name)
+        for k, cluster in enumerate(s.clusters):
+            if s.implicit[k]:
+                self.solve_implicit(cluster, chains_at, laws_at)
+            else:
+                self.solve_cluster(cluster, chains_at)
             found = [node for r in cluster for node in s.group_nodes[r]]
             later = settle_chains(later + [i for node in found for i in waiting.get(node, ())])
         assert len(done_chains) == len(s.chains)
@@ -221,6 +255,13 @@ class _Derivation:
             if el.kind.role is Role.FLOW:
                 self.Q[name] = self.prog.assign(f"Q_{name}",
                                                 el.kind.flow(self.fields[name], self.x.get(name)))
+        bound_outputs = {}
+        for name, el in net.elements.items():
+            if el.kind.bounds:
+                a, b = el.nodes
+                for letter, e in el.kind.bound_outputs(self.fields[name], self.Q[name],
+                                                       self.P[a] - self.P[b]).items():
+                    bound_outputs[f"{letter}[{name}]"] = e
         rhs = []
         for name in s.states:
             el = net.elements[name]
@@ -234,7 +275,8 @@ class _Derivation:
                 volumes[name] = v
 
         xs = [self.x[n] for n in s.states]
-        jac = _jacobian(self.prog.assignments, rhs, xs)
+        jac_prog = _Program(self.prog.names)
+        jac = _jacobian(self.prog.assignments, rhs, xs, self.blocks, jac_prog)
         initial = []
         for name in s.states:
             el = net.elements[name]
@@ -251,7 +293,8 @@ class _Derivation:
             parameters=list(net.parameters), p=[self.par[n] for n in net.parameters], t=self.t,
             assignments=self.prog.assignments, rhs=rhs, jacobian=jac, initial=initial,
             pressures={n: self.P[n] for n in net.nodes}, flows={n: self.Q[n] for n in net.elements},
-            volumes=volumes, tables=self.tables, positive=positive)
+            volumes=volumes, tables=self.tables, positive=positive, blocks=self.blocks,
+            jac_assignments=jac_prog.assignments, bound_outputs=bound_outputs)
 
     def chain_nodes(self, chain):
         """The nodes whose pressures a chain's flow needs: its ends and those its R reads."""
@@ -439,6 +482,63 @@ class _Derivation:
         value = (sp.Add(*(g * kink for g, (kink, _, _) in zip(chosen, terms))) - injection) / total_g
         self.P[r] = self.prog.assign(f"P_{r}", value)
 
+    # --- implicit clusters ----------------------------------------------------------
+    def solve_implicit(self, cluster: list[str], chains_at, laws_at):
+        """Unknown pressures whose balances are not linear in them, left as unknowns ``z``.
+
+        Each group's residual is its net outflow: the flows of the chains and flow laws that
+        leave it, less what inductors and flow sources push in. The generated code finds
+        the ``z`` where every residual vanishes by Newton's method (:class:`Block`), and the
+        Jacobian follows from the implicit-function theorem (:func:`_jacobian`).
+        """
+        s, net = self.s, self.net
+        zs = [symbolic.symbol(f"z_{r}") for r in cluster]
+        members = set(cluster)
+        for r, z in zip(cluster, zs):
+            self.P[r] = z
+            for node in s.group_nodes[r]:
+                if node != r:
+                    self.P[node] = self.prog.assign(f"P_{node}", z + self.offset[node])
+        outflow = {r: [-q for q in self.injected.get(r, ())] for r in cluster}
+        elements: list[str] = []
+        seen = set()
+        for r in cluster:
+            for i in chains_at.get(r, []):
+                chain = s.chains[i]
+                ra, rb = s.root[chain.a], s.root[chain.b]
+                if i in seen or ra == rb:
+                    continue
+                seen.add(i)
+                self.chain(i, chain)
+                self.done_chains.add(i)
+                elements += chain.elements
+                q = self.chain_flow[i]
+                if ra in members:
+                    outflow[ra].append(q)
+                if rb in members:
+                    outflow[rb].append(-q)
+            for name in laws_at.get(r, []):
+                if name in self.Q:
+                    continue
+                el = net.elements[name]
+                a, b = el.nodes
+                f = self.element_fields(name, with_pressures=True)
+                self.fields[name] = f
+                q = self.prog.assign(f"Q_{name}", el.kind.flow_of_pressures(f, self.P[a] - self.P[b]))
+                self.Q[name] = q
+                elements.append(name)
+                if s.root[a] in members:
+                    outflow[s.root[a]].append(q)
+                if s.root[b] in members:
+                    outflow[s.root[b]].append(-q)
+        for name, el in net.elements.items():  # what pushes flow in, for the messages
+            if el.kind.role is Role.FLOW and {s.root[n] for n in el.nodes} & members:
+                elements.append(name)
+        residuals = [self.prog.assign(f"g_{r}", sp.Add(*outflow[r]), always=True)
+                     for r in cluster]
+        self.blocks.append(Block(zs, list(cluster), elements, residuals,
+                                 end=len(self.prog.assignments)))
+
     # --- flows through pressure-fixing elements --------------------------------------
     def tree_flows(self):
         """Kirchhoff's current law at each tree node, from the leaves up."""
@@ -455,7 +555,7 @@ class _Derivation:
                 q = el.kind.flow(self.fields[name], self.x.get(name))
                 outflow[el.nodes[0]].append(q)
                 outflow[el.nodes[1]].append(-q)
-        for name in s.flow_laws:
+        for name in s.flow_laws + s.linking:
             a, b = net.elements[name].nodes
             outflow[a].append(self.Q[name])
             outflow[b].append(-self.Q[name])
@@ -470,29 +570,142 @@ class _Derivation:
             outflow[up].append(-leaving)
 
 
-def _jacobian(assignments, rhs, xs):
-    """Sparse d(rhs)/dx by forward accumulation through the assignments."""
+# below this, the slope of a root sqrt(u) (and of any u**e, -1 < e < 0) is taken at TINY
+TINY = sp.Float(1e-300)
+
+
+def _regularised(d: sp.Expr) -> sp.Expr:
+    """A derivative with every negative fractional power of a varying base kept finite.
+
+    The slope of sqrt(u) is unbounded where u reaches 0 (an orifice or flow law where the
+    flow starts, a stenosis without a linear loss at no flow). There the derivative is
+    computed as (max(u, TINY))**e instead: the same number wherever u > TINY, and a finite
+    one (1e150 for a root) at and beyond the kink, where the unregularised expression is
+    infinite, or 0 * infinite, i.e. NaN, in C and a ZeroDivisionError in Python, whatever
+    branch of a Piecewise the value takes and however common subexpressions are ordered.
+    """
+    if not d.has(sp.Pow):
+        return d
+
+    def unbounded(e):
+        return (e.is_Pow and e.exp.is_Rational and not e.exp.is_integer and e.exp < 0
+                and not e.base.is_number)
+
+    return d.replace(unbounded, lambda e: sp.Pow(
+        sp.Piecewise((e.base, sp.Gt(e.base, TINY)), (TINY, True)), e.exp))
+
+
+def _diff(expr: sp.Expr, sym: sp.Symbol) -> sp.Expr:
+    return _regularised(sp.diff(expr, sym))
+
+
+def _eliminate(A: list[dict[int, sp.Expr]], b: list[dict], assign) -> list[dict]:
+    """x with A x = b, by sparse Gaussian elimination (diagonal pivots, fewest entries
+    first), every step an assignment: the straight line of a small cluster's solve.
+
+    ``A[i]`` maps column -> entry of row i; ``b[i]`` maps a key (one right-hand side per
+    key) -> entry; the result maps each unknown to {key: value}.
+    """
+    rows = [dict(r) for r in A]
+    rhs = [dict(v) for v in b]
+    remaining = set(range(len(rows)))
+    order = []
+    while remaining:
+        p = min(remaining, key=lambda q: (len(rows[q]), q))
+        remaining.discard(p)
+        inv = assign(f"piv_{p}", 1 / rows[p][p])
+        for q in sorted(remaining):
+            if p not in rows[q]:
+                continue
+            factor = assign(f"fac_{q}_{p}", rows[q].pop(p) * inv)
+            for k, a in rows[p].items():
+                if k != p:
+                    rows[q][k] = assign(f"a_{q}_{k}", rows[q].get(k, ZERO) - factor * a)
+            for key, v in rhs[p].items():
+                rhs[q][key] = assign(f"r_{q}", rhs[q].get(key, ZERO) - factor * v)
+        order.append((p, inv))
+    x: list[dict] = [{} for _ in rows]
+    for p, inv in reversed(order):
+        keys = set(rhs[p]).union(*(x[k].keys() for k in rows[p] if k != p))
+        for key in sorted(keys, key=str):
+            total = rhs[p].get(key, ZERO) - sp.Add(*(a * x[k].get(key, ZERO)
+                                                     for k, a in rows[p].items() if k != p))
+            x[p][key] = assign(f"x_{p}", total * inv)
+    return x
+
+
+def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None):
+    """Sparse d(rhs)/dx by forward accumulation through the assignments.
+
+    The unknowns of an implicit block are independent variables until its residuals g are
+    complete; then the block's Newton step -G^-1 g (G = dg/dz) is written into the block,
+    and dz/dx = -G^-1 dg/dx (the implicit-function theorem) is solved by sparse elimination
+    of that small G alone, in ``prog``'s assignments. From there on each z is a function of
+    the state like any assigned symbol, and every gradient that held a z takes its part.
+    """
     index = {x: j for j, x in enumerate(xs)}
-    deriv: dict[sp.Symbol, dict[int, sp.Expr]] = {}
+    deriv: dict[sp.Symbol, dict] = {}
+    free_z: set[sp.Symbol] = set()
+    ends = {}
+    for k, block in enumerate(blocks):
+        ends.setdefault(block.end, []).append(k)
 
     def gradient(expr):
-        grad: dict[int, sp.Expr] = {}
+        grad: dict = {}
         linear = _linear_coefficients(expr)
         for sym in expr.free_symbols:
-            if sym in index:
-                d = linear[sym] if linear is not None else sp.diff(expr, sym)
+            if sym in index or sym in free_z:
+                key = index.get(sym, sym)
+                d = linear[sym] if linear is not None else _diff(expr, sym)
                 if d != 0:
-                    grad[index[sym]] = grad.get(index[sym], ZERO) + d
+                    grad[key] = grad.get(key, ZERO) + d
             elif sym in deriv and deriv[sym]:
-                d = linear[sym] if linear is not None else sp.diff(expr, sym)
+                d = linear[sym] if linear is not None else _diff(expr, sym)
                 if d == 0:
                     continue
                 for j, dj in deriv[sym].items():
                     grad[j] = grad.get(j, ZERO) + d * dj
         return grad
 
-    for sym, expr in assignments:
+    def solve_block(block, since):
+        zs = block.z
+        where = {z: i for i, z in enumerate(zs)}
+        G, B = [], []
+        for g in block.residuals:
+            grad = deriv.get(g, {})
+            G.append({where[key]: d for key, d in grad.items() if key in where})
+            B.append({key: -d for key, d in grad.items() if key not in where})
+        for i, row in enumerate(G):
+            if i not in row:
+                row[i] = ZERO  # a residual that does not see its own unknown: G is singular
+        step_prog = _Program(prog.names)
+        step = _eliminate(G, [{"g": -g} for g in block.residuals], step_prog.assign)
+        block.step = [x.get("g", ZERO) for x in step]
+        block.step_assignments = step_prog.assignments
+        dz = _eliminate(G, B, prog.assign)
+        free_z.difference_update(zs)
+        for z, d in zip(zs, dz):
+            deriv[z] = {j: v for j, v in d.items() if v != 0}
+        for sym in since:  # gradients that held a z: its part, through dz/dx
+            grad = deriv.get(sym)
+            if not grad or not any(key in where for key in grad):
+                continue
+            total = {}
+            for key, d in grad.items():
+                if key in where:
+                    for j, dj in deriv[key].items():
+                        total[j] = total.get(j, ZERO) + d * dj
+                else:
+                    total[key] = total.get(key, ZERO) + d
+            deriv[sym] = total
+
+    free_z.update(z for block in blocks for z in block.z)
+    started = 0
+    for n, (sym, expr) in enumerate(assignments, start=1):
         deriv[sym] = gradient(expr)
+        for k in ends.get(n, ()):
+            solve_block(blocks[k], [s for s, _ in assignments[started:n]])
+            started = n
     jac = {}
     for i, expr in enumerate(rhs):
         for j, d in gradient(sp.sympify(expr)).items():

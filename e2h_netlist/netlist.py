@@ -56,7 +56,8 @@ class Element:
 
     @property
     def kind(self) -> ElementKind:
-        return ELEMENT_KINDS[self.type]
+        """The kind holding this element's law (for the fields given: ``specialised``)."""
+        return ELEMENT_KINDS[self.type].specialised(self.fields.keys())
 
 
 @dataclass
@@ -606,6 +607,9 @@ class _Builder:
                     self.add("missing-field",
                              f"missing field {fname!r} for a {etype}", line, "element", ename,
                              fname)
+            for problem in kind.field_problems([f for f in spec if f not in ("type", "nodes")]):
+                self.add(problem.code, problem.message, line, "element", ename,
+                         problem.field or None)
             if nodes is None:
                 continue
             element = Element(ename, etype, nodes, fields, line, field_lines)

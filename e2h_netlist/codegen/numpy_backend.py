@@ -16,6 +16,7 @@ import sympy as sp
 from sympy.logic.boolalg import ITE
 
 from .base import inlined_constants
+from .newton import ImplicitSolveError, newton, scale_of
 from .program import Program
 
 
@@ -76,6 +77,17 @@ class NumpyFunctions:
         self._constants = sp.lambdify([list(eq.p)], inlined, modules=scalar,
                                       cse=True) if inlined else None
         args = [eq.t, list(eq.x), prog.c]
+        self.nz = len(prog.z)
+        self.blocks = []  # (step function, first unknown, number of unknowns)
+        if prog.blocks:  # the implicit clusters' unknowns are an input like the state
+            args.append(list(prog.z))
+            for (first, exprs), block in zip(prog.blocks, eq.blocks):
+                self.blocks.append((sp.lambdify(args, exprs, modules=scalar, cse=True), first,
+                                    len(block.z)))
+            self._z = [0.0] * self.nz  # the last solution: the next one starts there
+            self.last_failure: tuple[int, float] | None = None
+            self.rhs, self.jac_values, self.outputs = (self._rhs_implicit, self._jac_implicit,
+                                                       self._outputs_implicit)
         self._rhs = sp.lambdify(args, prog.rhs, modules=scalar, cse=True)
         self._jac = sp.lambdify(args, prog.jac_values, modules=scalar, cse=True) \
             if prog.jac_values else None
@@ -100,10 +112,49 @@ class NumpyFunctions:
             return np.zeros(0)
         return np.array(self._jac(t, y.tolist(), c), dtype=float)
 
+    # --- with implicit clusters --------------------------------------------------------
+    def solve(self, t: float, y: Sequence[float], c: Sequence[float]) -> list[float]:
+        """The unknowns of every implicit cluster at (t, y), by Newton's method from the last
+        solution; :class:`ImplicitSolveError` names the cluster that has none."""
+        z = list(self._z)
+        scale = scale_of(z)
+        for k, (step, first, n) in enumerate(self.blocks):
+            if not newton(step, t, y, c, z, first, n, scale):
+                self.last_failure = (k, float(t))
+                raise ImplicitSolveError(k, float(t))
+        self._z = z
+        return z
+
+    def _rhs_implicit(self, t: float, y: np.ndarray, c: Sequence[float]) -> np.ndarray:
+        yl = y.tolist()
+        return np.array(self._rhs(t, yl, c, self.solve(t, yl, c)), dtype=float)
+
+    def _jac_implicit(self, t: float, y: np.ndarray, c: Sequence[float]) -> np.ndarray:
+        if self._jac is None:
+            return np.zeros(0)
+        yl = y.tolist()
+        return np.array(self._jac(t, yl, c, self.solve(t, yl, c)), dtype=float)
+
+    def _outputs_implicit(self, t: ArrayLike, y: ArrayLike, c: Sequence[float]) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        times = t.reshape(-1)
+        states = np.asarray(y, dtype=float).reshape(self.n, times.size)
+        z = np.full((self.nz, times.size), np.nan)
+        for k in range(times.size):  # in time order: each starts from the one before
+            try:
+                z[:, k] = self.solve(float(times[k]), states[:, k].tolist(), c)
+            except ImplicitSolveError:
+                pass  # NaN there: the checks of the run report it
+        return self._outputs_at(t, y, c, [row.reshape(t.shape) for row in z])
+
     def outputs(self, t: ArrayLike, y: ArrayLike, c: Sequence[float]) -> np.ndarray:
+        return self._outputs_at(t, y, c)
+
+    def _outputs_at(self, t: ArrayLike, y: ArrayLike, c: Sequence[float],
+                    z: list | None = None) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         # constants as arrays too, so that no condition of a select is a lone scalar
         c = [np.broadcast_to(np.float64(v), t.shape) for v in c]  # views: no copies
         with np.errstate(all="ignore"):  # numpy.select evaluates the branch not taken too
-            values = self._outputs(t, y, c)
+            values = self._outputs(t, y, c) if z is None else self._outputs(t, y, c, z)
         return np.array([np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in values])

@@ -31,6 +31,13 @@ class Program:
     # (element, field, expression in c) of the fields that must be > 0 and that the
     # parameters alone fix, however the netlist spells them ("1 + t - t" is one)
     constant_checks: list[tuple[str, str, sp.Expr]] = field(default_factory=list)
+    # implicit clusters: (first index into z, residuals then Newton step, in t, y, c, z)
+    blocks: list[tuple[int, list[sp.Expr]]] = field(default_factory=list)
+
+    @property
+    def z(self) -> list[sp.Symbol]:
+        """The unknowns of the implicit clusters: inputs of rhs, jac and outputs with them."""
+        return self.eq.z
 
 
 def build(eq: Equations) -> Program:
@@ -49,6 +56,16 @@ def build(eq: Equations) -> Program:
         return sp.sympify(expr).xreplace(value)
 
     rhs = [inline(r) for r in eq.rhs]
+    blocks, first = [], 0
+    for block in eq.blocks:
+        local = dict(value)
+        for sym, expr in block.step_assignments:
+            local[sym] = expr.xreplace(local)
+        blocks.append((first, [inline(g) for g in block.residuals]
+                       + [sp.sympify(e).xreplace(local) for e in block.step]))
+        first += len(block.z)
+    for sym, expr in eq.jac_assignments:
+        value[sym] = expr.xreplace(value)
     entries = sorted(eq.jacobian)
     jac_values = [inline(eq.jacobian[k]) for k in entries]
     rows = np.array([i for i, _ in entries], dtype=np.intp)
@@ -62,6 +79,8 @@ def build(eq: Equations) -> Program:
         names.append(f"Q[{el}]"), outputs.append(inline(e))
     for el, e in eq.volumes.items():
         names.append(f"V[{el}]"), outputs.append(inline(e))
+    for name, e in eq.bound_outputs.items():
+        names.append(name), outputs.append(inline(e))
     checks, constant_checks = [], []
     for el, fname, e in eq.positive:
         if e.free_symbols <= params | const_syms:  # checked once a run, on c
@@ -71,4 +90,4 @@ def build(eq: Equations) -> Program:
         names.append(f"{fname}[{el}]"), outputs.append(inline(e))
     initial = [sp.sympify(e) for e in eq.initial]
     return Program(eq, constants, c, rhs, rows, cols, jac_values, initial, names, outputs, checks,
-                   constant_checks)
+                   constant_checks, blocks)

@@ -17,7 +17,7 @@ interface and never test a kind by its name; a new kind is a new module (it is f
 from __future__ import annotations
 
 from abc import ABC
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass
 from enum import Enum
 from typing import ClassVar, Literal
@@ -114,6 +114,16 @@ class ElementKind(ABC):
     example: ClassVar[str] = ""  # one netlist line, for documentation
 
     # --- values ------------------------------------------------------------------------
+    def field_problems(self, given: Collection[str]) -> list[FieldProblem]:
+        """What the set of fields a netlist gives breaks, beyond a required field missing
+        (e.g. two fields of which exactly one must be given)."""
+        return []
+
+    def specialised(self, given: Collection[str]) -> ElementKind:
+        """The kind that holds the law of an element with these fields given: this one, or
+        a variant with another role (a resistor given its flow ``Q`` instead of ``R``)."""
+        return self
+
     def value_problems(self, values: Mapping[str, float]) -> list[FieldProblem]:
         """What these field values (those the parameters fix) break, beyond one field being
         positive (``Field.positive``, checked by the loader for every kind)."""
@@ -150,6 +160,11 @@ class ElementKind(ABC):
     def derivative(self, f: Values, x: sp.Expr, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
         """d(state)/dt from the element's flow and the pressure across it."""
         raise NotImplementedError(f"a {self.type} has no state")
+
+    def bound_outputs(self, f: Values, flow: sp.Expr, across: sp.Expr) -> dict[str, sp.Expr]:
+        """The outputs its ``bounds`` name that are neither a pressure, a flow nor a volume,
+        by the letter of the bound (e.g. a stenosis's margin of flow, ``"D"``)."""
+        return {}
 
     def volume(self, f: Values, x: sp.Expr | None) -> sp.Expr | None:
         """The volume the element holds, for those that hold one."""

@@ -1,0 +1,132 @@
+"""Newton's method for the implicit clusters, run inside every right-hand-side evaluation.
+
+Why Newton inside the right-hand side, and not a DAE integrator (SUNDIALS IDA): the circuit
+stays an ODE in its states, so every integrator (scipy's BDF, Radau and LSODA, CVODE through
+the compiled driver), the periodic steady state and the restarts work unchanged, and the
+explicit circuits' code is not touched at all. The implicit part is small and local: one
+unknown pressure per compliance-free junction of a vessel tree, each cluster solved on its
+own, in dependency order, so the cost grows with the number of clusters, not with its
+square; and the state Jacobian stays exact by the implicit-function theorem (the
+derivation writes dz/dx = -G^-1 dg/dx per cluster, ``equations._jacobian``).
+
+Each cluster k's generated *step* function returns its residuals g (the net outflow of each
+of its groups) and the Newton step -G^-1 g at the unknowns z. :func:`newton` iterates it
+from the last solution (a warm start: the solver's next evaluation is close by):
+
+- one unknown: the step is safeguarded by bisection once two iterates bracket the root
+  (residuals of opposite signs), so a law with an unbounded or vanishing slope (a root at
+  its kink) cannot send it astray;
+- several unknowns: the step is halved until the largest residual decreases (a full step
+  below the tolerance is taken as it is).
+
+It stops when a step is below ``RTOL`` of the pressures (Newton's quadratic convergence
+leaves the error at rounding after such a step; with bisection the error is below the
+step), at most ``MAX_ITERATIONS`` iterations. The C backend runs the same loop
+(``c_templates.C_NEWTON``), line for line, so both backends agree to rounding.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+RTOL = 1e-12  # a step below this fraction of the pressures ends the iteration
+MAX_ITERATIONS = 100
+MAX_HALVINGS = 40
+
+
+class ImplicitSolveError(ArithmeticError):
+    """Newton's method found no solution of cluster ``block`` at time ``t``."""
+
+    def __init__(self, block: int, t: float) -> None:
+        super().__init__(f"the implicit algebra of cluster {block} has no solution found at "
+                         f"t = {t:.6g}")
+        self.block, self.t = block, t
+
+
+def _evaluate(step: Callable, t: float, y: Sequence[float], c: Sequence[float],
+              z: list[float]) -> list[float] | None:
+    try:
+        return step(t, y, c, z)
+    except (ArithmeticError, ValueError):  # math's domain errors: as C's NaN
+        return None
+
+
+def _norm(out: list[float] | None, n: int) -> float:
+    if out is None:
+        return math.inf
+    m = 0.0
+    for i in range(n):
+        a = abs(out[i])
+        if not a <= m:  # NaN too
+            m = a if a == a else math.inf
+    return m
+
+
+def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: list[float],
+           first: int, n: int, scale: float) -> bool:
+    """Solve cluster ``step`` for z[first:first + n] in place; False if it cannot.
+
+    ``scale`` is a pressure scale of the circuit (the largest unknown of the last solution),
+    so that an unknown near 0 ends on an absolute step too.
+    """
+    out = _evaluate(step, t, y, c, z)
+    norm = _norm(out, n)
+    lo = hi = math.nan  # one unknown: iterates with negative and with positive residual
+    for _ in range(MAX_ITERATIONS):
+        if not norm < math.inf:
+            return False
+        if norm == 0.0:
+            return True
+        if n == 1:
+            u, g, dz = z[first], out[0], out[1]
+            if g < 0.0:
+                lo = u
+            else:
+                hi = u
+            new = u + dz
+            if lo == lo and hi == hi and not (min(lo, hi) < new < max(lo, hi)):
+                new = 0.5 * (lo + hi)  # outside the bracket, or not finite: bisect
+            elif not new - new == 0.0:
+                return False
+            z[first] = new
+            if abs(new - u) <= RTOL * max(abs(new), scale):
+                return True
+            out = _evaluate(step, t, y, c, z)
+            norm = _norm(out, n)
+            continue
+        start = z[first:first + n]
+        dz = out[n:2 * n]
+        small = True
+        for i in range(n):
+            if not dz[i] - dz[i] == 0.0:
+                return False
+            if abs(dz[i]) > RTOL * max(abs(start[i]), scale):
+                small = False
+        if small:
+            for i in range(n):
+                z[first + i] = start[i] + dz[i]
+            return True
+        lam = 1.0
+        for _ in range(MAX_HALVINGS):
+            for i in range(n):
+                z[first + i] = start[i] + lam * dz[i]
+            trial = _evaluate(step, t, y, c, z)
+            trial_norm = _norm(trial, n)
+            if trial_norm < norm:
+                break
+            lam *= 0.5
+        else:
+            z[first:first + n] = start
+            return False
+        out, norm = trial, trial_norm
+    return False
+
+
+def scale_of(z: Sequence[float]) -> float:
+    """The pressure scale of :func:`newton`: the largest unknown's magnitude."""
+    m = 0.0
+    for v in z:
+        a = abs(v)
+        if a > m:
+            m = a
+    return m

@@ -1,0 +1,64 @@
+"""The stenosis: svZeroDSolver's vessel loss, a linear (Poiseuille) and a quadratic
+(Bernoulli, expansion) part, P(a) - P(b) = (R + S |Q|) Q.
+
+Its law gives the pressure drop of the flow; the derivation needs the flow of the pressures
+(``Role.FLOW_LAW``), so the kind solves the quadratic here, on the branch that passes
+through Q = 0 with the sign of the drop::
+
+    Q = 2 dp / (R + sqrt(R^2 + 4 S |dp|))
+
+which has no cancellation for any R >= 0 and S of either sign, holds R = 0 (then
+Q = sign(dp) sqrt(|dp| / S)) and S = 0 (Q = dp / R). At R = 0 and dp = 0 the fraction is
+0/0 with the limit 0: the denominator is taken as 1 there (a removable singularity, not a
+branch of the law). On this branch R + S |Q| = (R + sqrt(R^2 + 4 S |dp|)) / 2 > 0; with
+S < 0 the branch ends at |dp| = R^2 / (4 |S|), where R + 2 S |Q| (the slope of the drop in
+the flow) reaches 0: a larger drop has no flow at all, and the run stops there with the
+bound ``stenosis-no-flow``. A stenosis between two known pressures is explicit; at a
+compliance-free node its flow joins the implicit algebra, solved by Newton's method
+(``equations.py``).
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import sympy as sp
+
+from .. import symbolic
+from .base import Bound, ElementKind, Field, FieldProblem, Role, Values
+
+
+class Stenosis(ElementKind):
+    """P(a) - P(b) = (R + S |Q|) Q, with R >= 0 and S of either sign."""
+
+    type = "stenosis"
+    role = Role.FLOW_LAW
+    fields = {"R": Field(), "S": Field()}
+    bounds = (Bound("D", 0.0, "stenosis-no-flow",
+                    "the pressure drop across it has no flow under its law (R + S|Q|)Q with "
+                    "S < 0: R^2 + 4 S |dp| = {value:.6g} at t = {t:.6g} (R + 2 S |Q| reached 0, "
+                    "beyond it R + S|Q| would reach 0)"),)
+    example = "ST: {type: stenosis, nodes: [a, b], R: 0.0, S: 2.5e-4}"
+
+    def value_problems(self, values: Mapping[str, float]) -> list[FieldProblem]:
+        r, s = values.get("R"), values.get("S")
+        if r is not None and r < 0:
+            return [FieldProblem("R", "negative-resistance",
+                                 f"R must not be negative, got {r:g}")]
+        if r == 0 and s is not None and not s > 0:
+            return [FieldProblem("S", "stenosis-without-resistance",
+                                 f"with R = 0, S must be positive (R + S|Q| > 0), got {s:g}")]
+        return []
+
+    def discriminant(self, f: Values, across: sp.Expr) -> sp.Expr:
+        """R^2 + 4 S |dp|: where it is negative, no flow satisfies the law."""
+        return f["R"] ** 2 + 4 * f["S"] * symbolic.absolute(across)
+
+    def flow_of_pressures(self, f: Values, across: sp.Expr) -> sp.Expr:
+        den = f["R"] + sp.sqrt(self.discriminant(f, across))
+        return 2 * across / sp.Piecewise((den, sp.Gt(den, 0)), (sp.Integer(1), True))
+
+    def residual(self, f: Values, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
+        return across - (f["R"] + f["S"] * symbolic.absolute(flow)) * flow
+
+    def bound_outputs(self, f: Values, flow: sp.Expr, across: sp.Expr) -> dict[str, sp.Expr]:
+        return {"D": self.discriminant(f, across)}

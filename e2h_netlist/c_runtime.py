@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike
 
 from . import cache
 from .codegen.c_backend import c_source
+from .codegen.newton import ImplicitSolveError
 from .codegen.numpy_backend import NumpyFunctions
 from .codegen.program import Program
 
@@ -79,6 +80,38 @@ class CFunctions:
         self.jac_pointer = ctypes.cast(self._jac, ctypes.c_void_p).value
         self._local = threading.local()
         self._c_seen = (None, None, 0)  # (the list, its array, the array's address)
+        self.blocks = prog.blocks
+        if prog.blocks:  # Newton's method runs inside the library; a failure is told here
+            failure = getattr(library, prefix + "implicit_failure")
+            failure.argtypes, failure.restype = (vp,), ctypes.c_int
+            self._failure = failure
+            self.rhs, self.jac_values = self._rhs_implicit, self._jac_implicit
+
+    @property
+    def last_failure(self) -> tuple[int, float] | None:
+        """(cluster, t) of this thread's last failed Newton iteration, if the last solve of
+        the implicit clusters failed; None otherwise (and for an explicit circuit)."""
+        if not self.blocks:
+            return None
+        t = ctypes.c_double()
+        k = self._failure(ctypes.byref(t))
+        return None if k < 0 else (k, t.value)
+
+    def _raise_if_failed(self, values: np.ndarray) -> None:
+        if values.size and values[0] != values[0]:  # NaN: was it the implicit solve?
+            failed = self.last_failure
+            if failed is not None:
+                raise ImplicitSolveError(*failed)
+
+    def _rhs_implicit(self, t: float, y: np.ndarray, c: Sequence[float]) -> np.ndarray:
+        out = CFunctions.rhs(self, t, y, c)
+        self._raise_if_failed(out)
+        return out
+
+    def _jac_implicit(self, t: float, y: np.ndarray, c: Sequence[float]) -> np.ndarray:
+        out = CFunctions.jac_values(self, t, y, c)
+        self._raise_if_failed(out)
+        return out
 
     def _buffers(self) -> _Buffers:
         try:

@@ -570,8 +570,8 @@ class _Derivation:
             outflow[up].append(-leaving)
 
 
-# below this, the slope of a root sqrt(u) (and of any u**e, -1 < e < 0) is taken at TINY
-TINY = sp.Float(1e-300)
+# below this, the slope of a root sqrt(u) (and of any u**e with a negative fractional e) is taken at TINY
+TINY = sp.Float(1e-100)
 
 
 def _regularised(d: sp.Expr) -> sp.Expr:

@@ -28,6 +28,7 @@ def input_names(prog: Program) -> dict[sp.Symbol, str]:
     names = {prog.eq.t: "t"}
     names.update({x: f"y[{i}]" for i, x in enumerate(prog.eq.x)})
     names.update({s: f"c[{i}]" for i, s in enumerate(prog.c)})
+    names.update({z: f"z[{i}]" for i, z in enumerate(prog.z)})  # implicit clusters' unknowns
     return names
 
 

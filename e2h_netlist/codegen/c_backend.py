@@ -21,8 +21,10 @@ from sympy.printing.c import C99CodePrinter, get_math_macros
 
 from ..version import __version__
 from .base import CodeGenerator, NamedSymbolPrinter, inlined_constants, is_boolean
-from .c_templates import (C_FILE_COMMENT, C_HEADER, C_HEADER_DEFAULTS, C_PRELUDE, C_TABLE,
-                          C_TABLE_PERIODIC, c_number_list, c_string_list)
+from .c_templates import (C_FILE_COMMENT, C_HEADER, C_HEADER_DEFAULTS, C_HEADER_IMPLICIT,
+                          C_NEWTON, C_PRELUDE, C_SOLVE, C_TABLE, C_TABLE_PERIODIC,
+                          c_number_list, c_string_list)
+from .newton import MAX_HALVINGS, MAX_ITERATIONS, RTOL
 from .program import Program
 
 
@@ -150,11 +152,44 @@ class CGenerator(CodeGenerator):
              [f"for (long k = 0; k < n; ++k) e2h_{name}_outputs(t[k], y + k * {ns}, c, "
               f"out + k * {no});"]),
         ]
+        if prog.blocks:  # every function at (t, y) solves the implicit clusters first
+            nz = len(prog.z)
+            for k, (_, args, body) in enumerate(functions[3:6], start=3):
+                target = args[3]
+                count = {"dydt": ns, "values": len(prog.jac_values), "out": no}[target]
+                functions[k][2][:0] = [
+                    f"double z[{nz}];",
+                    f"if (e2h_{name}_solve(t, y, c, z) >= 0) {{",
+                    f"    for (int i = 0; i < {count}; ++i) {target}[i] = NAN;",
+                    "    return;", "}"]
         parts = [self.comment(), C_PRELUDE.format(math_macros=_math_macros()), *self.tables(),
                  *self.arrays()]
+        if prog.blocks:
+            parts += self.implicit_functions()
         parts += [self.function(f"void e2h_{name}_{signature}", args, body)
                   for signature, args, body in functions]
         return "\n".join(parts)
+
+    def implicit_functions(self) -> list[str]:
+        """Newton's method, each cluster's step (residuals, then the Newton step) and the
+        solve of all clusters in order."""
+        prog, name = self.prog, self.prog.eq.name
+        sizes = [len(b.z) for b in prog.eq.blocks]
+        parts = [C_NEWTON.format(max_n=max(sizes), max_iterations=MAX_ITERATIONS,
+                                 max_halvings=MAX_HALVINGS, rtol=repr(RTOL))]
+        for k, (first, exprs) in enumerate(prog.blocks):
+            comments = [f"g {node}" for node in prog.eq.blocks[k].nodes] + \
+                [f"dz {node}" for node in prog.eq.blocks[k].nodes]
+            body = self.assignments(exprs, "out[{}]".format, comments)
+            parts.append(self.function(
+                f"static void e2h_{name}_step_{k}(double t, const double *y, const double *c, "
+                "const double *z, double *out)", ["t", "y", "c", "z", "out"], body))
+        parts.append(C_SOLVE.format(
+            name=name, nz=len(prog.z), nblocks=len(sizes),
+            steps=", ".join(f"e2h_{name}_step_{k}" for k in range(len(sizes))),
+            firsts=", ".join(str(first) for first, _ in prog.blocks),
+            sizes=", ".join(map(str, sizes))))
+        return parts
 
     def header(self, defaults: dict[str, float] | None = None,
                derived: dict[str, str] | None = None) -> str:
@@ -166,6 +201,9 @@ class CGenerator(CodeGenerator):
                 note = f" = {derived[pname]}, derived" if derived and pname in derived else ""
                 rows.append(f"    {defaults[pname]!r},  /* p[{i}] {pname}{note} */")
             block = C_HEADER_DEFAULTS.format(name=eq.name, rows="\n".join(rows))
+        if prog.blocks:
+            block += C_HEADER_IMPLICIT.format(name=eq.name, NAME=eq.name.upper(),
+                                              nz=len(prog.z))
         return C_HEADER.format(name=eq.name, NAME=eq.name.upper(), version=__version__,
                                n_states=len(eq.x), n_parameters=len(eq.p),
                                n_constants=len(prog.c), n_jac=len(prog.jac_values),

@@ -114,3 +114,125 @@ static const double e2h_{name}_default_parameters[] = {{
 {rows}
 }};
 """
+
+# Newton's method for the implicit clusters: the loop of codegen/newton.py, line for line, so
+# that both backends take the same steps and agree to rounding.
+C_NEWTON = """\
+/* Newton's method for one implicit cluster (see e2h_netlist/codegen/newton.py, which runs
+   the same loop): step() writes the residuals g[0..n-1] and the Newton step dz[0..n-1] at z
+   into out[0..2n-1]; z[first..first+n-1] is solved in place. Returns 1 when solved. */
+typedef void (*e2h_step_fn)(double t, const double *y, const double *c, const double *z,
+                            double *out);
+
+static double e2h_norm(const double *out, int n)
+{{
+    double m = 0.0;
+    for (int i = 0; i < n; ++i) {{
+        double a = fabs(out[i]);
+        if (!(a <= m)) m = (a == a) ? a : INFINITY;
+    }}
+    return m;
+}}
+
+static int e2h_newton(e2h_step_fn step, double t, const double *y, const double *c, double *z,
+                      int first, int n, double scale)
+{{
+    double out[2 * {max_n}], trial[2 * {max_n}], start[{max_n}];
+    double lo = NAN, hi = NAN, previous = INFINITY;
+    step(t, y, c, z, out);
+    double norm = e2h_norm(out, n);
+    for (int it = 0; it < {max_iterations}; ++it) {{
+        if (!(norm < INFINITY)) return 0;
+        if (norm == 0.0) return 1;
+        if (n == 1) {{
+            double u = z[first], g = out[0], dz = out[1];
+            if (g < 0.0) lo = u; else hi = u;
+            double next = u + dz;
+            if (lo == lo && hi == hi && (!(fmin(lo, hi) < next && next < fmax(lo, hi))
+                                         || norm > 0.5 * previous))
+                next = 0.5 * (lo + hi);
+            else if (!(next - next == 0.0))
+                return 0;
+            previous = norm;
+            z[first] = next;
+            if (fabs(next - u) <= {rtol} * fmax(fabs(next), scale)) return 1;
+            step(t, y, c, z, out);
+            norm = e2h_norm(out, n);
+            continue;
+        }}
+        int small = 1;
+        for (int i = 0; i < n; ++i) {{
+            start[i] = z[first + i];
+            double d = out[n + i];
+            if (!(d - d == 0.0)) return 0;
+            if (fabs(d) > {rtol} * fmax(fabs(start[i]), scale)) small = 0;
+        }}
+        if (small) {{
+            for (int i = 0; i < n; ++i) z[first + i] = start[i] + out[n + i];
+            return 1;
+        }}
+        double lam = 1.0, trial_norm = INFINITY;
+        int h;
+        for (h = 0; h < {max_halvings}; ++h) {{
+            for (int i = 0; i < n; ++i) z[first + i] = start[i] + lam * out[n + i];
+            step(t, y, c, z, trial);
+            trial_norm = e2h_norm(trial, n);
+            if (trial_norm < norm) break;
+            lam *= 0.5;
+        }}
+        if (h == {max_halvings}) {{
+            for (int i = 0; i < n; ++i) z[first + i] = start[i];
+            return 0;
+        }}
+        for (int i = 0; i < 2 * n; ++i) out[i] = trial[i];
+        norm = trial_norm;
+    }}
+    return 0;
+}}
+"""
+
+C_SOLVE = """\
+/* The unknowns of every implicit cluster, from the last solution of this thread. Returns -1,
+   or the cluster whose Newton iteration failed (kept for e2h_{name}_implicit_failure). */
+static _Thread_local double e2h_last_z[{nz}];
+static _Thread_local int e2h_failed_block = -1;
+static _Thread_local double e2h_failed_t = 0.0;
+
+int e2h_{name}_solve(double t, const double *y, const double *c, double *z)
+{{
+    static const e2h_step_fn steps[{nblocks}] = {{{steps}}};
+    static const int firsts[{nblocks}] = {{{firsts}}};
+    static const int sizes[{nblocks}] = {{{sizes}}};
+    double scale = 0.0;
+    for (int i = 0; i < {nz}; ++i) {{
+        z[i] = e2h_last_z[i];
+        if (fabs(z[i]) > scale) scale = fabs(z[i]);
+    }}
+    for (int k = 0; k < {nblocks}; ++k) {{
+        if (!e2h_newton(steps[k], t, y, c, z, firsts[k], sizes[k], scale)) {{
+            e2h_failed_block = k;
+            e2h_failed_t = t;
+            return k;
+        }}
+    }}
+    for (int i = 0; i < {nz}; ++i) e2h_last_z[i] = z[i];
+    e2h_failed_block = -1;
+    return -1;
+}}
+
+/* The cluster whose Newton iteration failed last on this thread, with its time; -1 when the
+   last solve succeeded. */
+int e2h_{name}_implicit_failure(double *t)
+{{
+    *t = e2h_failed_t;
+    return e2h_failed_block;
+}}
+"""
+
+C_HEADER_IMPLICIT = """
+/* Implicit clusters: E2H_{NAME}_N_UNKNOWNS pressures solved by Newton's method inside every
+   call (rhs, jac and outputs do it themselves). */
+#define E2H_{NAME}_N_UNKNOWNS {nz}
+int e2h_{name}_solve(double t, const double *y, const double *c, double *z);
+int e2h_{name}_implicit_failure(double *t);
+"""

@@ -14,8 +14,9 @@ of its groups) and the Newton step -G^-1 g at the unknowns z. :func:`newton` ite
 from the last solution (a warm start: the solver's next evaluation is close by):
 
 - one unknown: the step is safeguarded by bisection once two iterates bracket the root
-  (residuals of opposite signs), so a law with an unbounded or vanishing slope (a root at
-  its kink) cannot send it astray;
+  (residuals of opposite signs): a step that leaves the bracket, or one after which the
+  residual did not halve, is replaced by the bisection, so a law with an unbounded or
+  vanishing slope (a root at its kink, where Newton's method oscillates) cannot stall it;
 - several unknowns: the step is halved until the largest residual decreases (a full step
   below the tolerance is taken as it is).
 
@@ -72,6 +73,7 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
     out = _evaluate(step, t, y, c, z)
     norm = _norm(out, n)
     lo = hi = math.nan  # one unknown: iterates with negative and with positive residual
+    previous = math.inf  # one unknown: the residual before the last step
     for _ in range(MAX_ITERATIONS):
         if not norm < math.inf:
             return False
@@ -84,10 +86,12 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
             else:
                 hi = u
             new = u + dz
-            if lo == lo and hi == hi and not (min(lo, hi) < new < max(lo, hi)):
-                new = 0.5 * (lo + hi)  # outside the bracket, or not finite: bisect
+            if lo == lo and hi == hi and (not (min(lo, hi) < new < max(lo, hi))
+                                          or norm > 0.5 * previous):
+                new = 0.5 * (lo + hi)  # outside the bracket, not finite, or slow: bisect
             elif not new - new == 0.0:
                 return False
+            previous = norm
             z[first] = new
             if abs(new - u) <= RTOL * max(abs(new), scale):
                 return True

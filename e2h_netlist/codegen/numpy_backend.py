@@ -59,6 +59,20 @@ def _plain_conditions(expr):
     return expr.replace(lambda e: isinstance(e, ITE), lambda e: e.to_nnf())
 
 
+# the functions of the generated scalar code as numpy's: on numpy scalars they follow IEEE
+# arithmetic (NaN, inf) where the math module raises
+IEEE_FUNCTIONS = {name: getattr(np, name) for name in
+                  ("sqrt", "exp", "log", "sin", "cos", "tan", "tanh", "sinh", "cosh", "arcsin",
+                   "arccos", "arctan", "arctan2", "floor", "ceil", "copysign", "fmod", "hypot")}
+IEEE_FUNCTIONS.update(asin=np.arcsin, acos=np.arccos, atan=np.arctan, atan2=np.arctan2,
+                      fabs=np.fabs, pow=np.power)
+
+
+def _ieee(values: Sequence[float]) -> list:
+    """Numpy scalars, on which the generated code follows IEEE arithmetic."""
+    return list(np.asarray(values, dtype=float))
+
+
 class NumpyFunctions:
     """Compiled callables for one circuit: constants(p), rhs(t, y, c), jac(t, y, c), outputs."""
 
@@ -79,13 +93,18 @@ class NumpyFunctions:
         args = [eq.t, list(eq.x), prog.c]
         self.nz = len(prog.z)
         self.blocks = []  # (step function, first unknown, number of unknowns)
+        self.last_failure: tuple[int, float] | None = None  # (cluster, t) of a failed solve
         if prog.blocks:  # the implicit clusters' unknowns are an input like the state
             args.append(list(prog.z))
+            # IEEE arithmetic, as in C: Newton's trial points may leave a law's domain, and
+            # common subexpressions of a branch not taken are computed too (sqrt(-x) when
+            # x > 0); numpy scalars give NaN and inf there where Python floats would raise
+            scalar = [scalar_tables, IEEE_FUNCTIONS, "math"]
             for (first, exprs), block in zip(prog.blocks, eq.blocks):
                 self.blocks.append((sp.lambdify(args, exprs, modules=scalar, cse=True), first,
                                     len(block.z)))
             self._z = [0.0] * self.nz  # the last solution: the next one starts there
-            self.last_failure: tuple[int, float] | None = None
+            self._c_seen: tuple = (None, [])
             self.rhs, self.jac_values, self.outputs = (self._rhs_implicit, self._jac_implicit,
                                                        self._outputs_implicit)
         self._rhs = sp.lambdify(args, prog.rhs, modules=scalar, cse=True)
@@ -115,7 +134,8 @@ class NumpyFunctions:
     # --- with implicit clusters --------------------------------------------------------
     def solve(self, t: float, y: Sequence[float], c: Sequence[float]) -> list[float]:
         """The unknowns of every implicit cluster at (t, y), by Newton's method from the last
-        solution; :class:`ImplicitSolveError` names the cluster that has none."""
+        solution; :class:`ImplicitSolveError` names the cluster that has none. ``y`` and ``c``
+        are numpy scalars (:func:`_ieee`)."""
         z = list(self._z)
         scale = scale_of(z)
         for k, (step, first, n) in enumerate(self.blocks):
@@ -123,28 +143,41 @@ class NumpyFunctions:
                 self.last_failure = (k, float(t))
                 raise ImplicitSolveError(k, float(t))
         self._z = z
+        self.last_failure = None
         return z
 
+    def _c_ieee(self, c: Sequence[float]) -> list:
+        seen, converted = self._c_seen
+        if c is seen or (type(c) is list and c == seen):
+            return converted
+        converted = _ieee(c)
+        self._c_seen = (c, converted)
+        return converted
+
     def _rhs_implicit(self, t: float, y: np.ndarray, c: Sequence[float]) -> np.ndarray:
-        yl = y.tolist()
-        return np.array(self._rhs(t, yl, c, self.solve(t, yl, c)), dtype=float)
+        yl, cl = _ieee(y), self._c_ieee(c)
+        with np.errstate(all="ignore"):
+            return np.array(self._rhs(t, yl, cl, _ieee(self.solve(t, yl, cl))), dtype=float)
 
     def _jac_implicit(self, t: float, y: np.ndarray, c: Sequence[float]) -> np.ndarray:
         if self._jac is None:
             return np.zeros(0)
-        yl = y.tolist()
-        return np.array(self._jac(t, yl, c, self.solve(t, yl, c)), dtype=float)
+        yl, cl = _ieee(y), self._c_ieee(c)
+        with np.errstate(all="ignore"):
+            return np.array(self._jac(t, yl, cl, _ieee(self.solve(t, yl, cl))), dtype=float)
 
     def _outputs_implicit(self, t: ArrayLike, y: ArrayLike, c: Sequence[float]) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         times = t.reshape(-1)
         states = np.asarray(y, dtype=float).reshape(self.n, times.size)
         z = np.full((self.nz, times.size), np.nan)
-        for k in range(times.size):  # in time order: each starts from the one before
-            try:
-                z[:, k] = self.solve(float(times[k]), states[:, k].tolist(), c)
-            except ImplicitSolveError:
-                pass  # NaN there: the checks of the run report it
+        cl = self._c_ieee(c)
+        with np.errstate(all="ignore"):
+            for k in range(times.size):  # in time order: each starts from the one before
+                try:
+                    z[:, k] = self.solve(float(times[k]), _ieee(states[:, k]), cl)
+                except ImplicitSolveError:
+                    pass  # NaN there: the checks of the run report it
         return self._outputs_at(t, y, c, [row.reshape(t.shape) for row in z])
 
     def outputs(self, t: ArrayLike, y: ArrayLike, c: Sequence[float]) -> np.ndarray:

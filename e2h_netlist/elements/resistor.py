@@ -20,10 +20,11 @@ _FIELDS = {"R": Field(required=False, depends=STATE, positive=True),
 
 
 class Resistor(ElementKind):
-    """Q = (P(a) - P(b)) / R, or the flow Q itself when Q is given instead of R.
+    """Q = (P(a) - P(b)) / R.
 
     R may depend on t, signals, parameters and node pressures (the tube laws); it must
-    stay positive during a run. Q (the flow a -> b) may depend on the same.
+    stay positive during a run. Given Q instead of R, the resistor is a
+    :class:`FlowLawResistor`.
     """
 
     type = "resistor"
@@ -48,9 +49,10 @@ class Resistor(ElementKind):
 
 
 class FlowLawResistor(Resistor):
-    """A resistor given by its flow: Q(a -> b) is the expression Q of node pressures, t,
-    signals and parameters. Not listed as a kind of its own (no ``type``): a resistor with
-    ``Q`` is one."""
+    """The flow a -> b is Q, an expression of node pressures, t, signals and parameters.
+
+    Not listed as a kind of its own (no ``type``): a resistor with ``Q`` is one.
+    """
 
     type = ""  # reached through Resistor.specialised, not by a type name
     role = Role.FLOW_LAW

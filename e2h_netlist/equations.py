@@ -70,6 +70,9 @@ class Block:
     step: list[sp.Expr] = field(default_factory=list)
     step_assignments: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
     end: int = 0  # the residuals are complete after this many assignments
+    # where Newton's method starts when the last solution does not do: each unknown's
+    # known neighbour pressures, averaged (a law is defined at no pressure drop)
+    guess: list[sp.Expr] = field(default_factory=list)
 
 
 class _Program:
@@ -499,7 +502,10 @@ class _Derivation:
             for node in s.group_nodes[r]:
                 if node != r:
                     self.P[node] = self.prog.assign(f"P_{node}", z + self.offset[node])
-        outflow = {r: [-q for q in self.injected.get(r, ())] for r in cluster}
+        # what leaves each group through inductors and flow sources (``injected`` holds each
+        # flow at the group it leaves, and its negative at the one it enters)
+        outflow = {r: list(self.injected.get(r, ())) for r in cluster}
+        around: dict[str, list[sp.Expr]] = {r: [] for r in cluster}  # known neighbours
         elements: list[str] = []
         seen = set()
         for r in cluster:
@@ -513,6 +519,7 @@ class _Derivation:
                 self.done_chains.add(i)
                 elements += chain.elements
                 q = self.chain_flow[i]
+                self.neighbours(around, members, chain.a, chain.b)
                 if ra in members:
                     outflow[ra].append(q)
                 if rb in members:
@@ -526,6 +533,7 @@ class _Derivation:
                 self.fields[name] = f
                 q = self.prog.assign(f"Q_{name}", el.kind.flow_of_pressures(f, self.P[a] - self.P[b]))
                 self.Q[name] = q
+                self.neighbours(around, members, a, b)
                 elements.append(name)
                 if s.root[a] in members:
                     outflow[s.root[a]].append(q)
@@ -536,8 +544,19 @@ class _Derivation:
                 elements.append(name)
         residuals = [self.prog.assign(f"g_{r}", sp.Add(*outflow[r]), always=True)
                      for r in cluster]
+        guess = [sp.Add(*around[r]) / len(around[r]) if around[r] else ZERO for r in cluster]
         self.blocks.append(Block(zs, list(cluster), elements, residuals,
-                                 end=len(self.prog.assignments)))
+                                 end=len(self.prog.assignments), guess=guess))
+
+    def neighbours(self, around, members, a, b):
+        """The known pressure at each end of an edge, less its offset, for the other end's
+        unknown (a start of Newton's method)."""
+        s = self.s
+        ra, rb = s.root[a], s.root[b]
+        if ra in members and rb not in members:
+            around[ra].append(self.P[b] - self.offset[a])
+        elif rb in members and ra not in members:
+            around[rb].append(self.P[a] - self.offset[b])
 
     # --- flows through pressure-fixing elements --------------------------------------
     def tree_flows(self):

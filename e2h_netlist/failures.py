@@ -4,8 +4,9 @@ Every failure becomes a :class:`SimulationError` naming the time, the quantity a
 element (with its line in the netlist): a field its kind declares positive that stops being
 positive (a resistance, a compliance), an output that leaves a bound its kind declares (a
 chamber's volume turning negative: ``ElementKind.bounds``), a pressure, flow or state that is
-no longer a finite number, or a solver that cannot get past a time. Each carries a stable
-code: ``not-positive``, the bound's own code, ``not-finite``, ``cannot-evaluate``,
+no longer a finite number, an implicit cluster whose Newton iteration finds no solution, or
+a solver that cannot get past a time. Each carries a stable code: ``not-positive``, the
+bound's own code, ``not-finite``, ``implicit-not-converged``, ``cannot-evaluate``,
 ``solver-failed``.
 """
 from __future__ import annotations
@@ -17,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from . import expressions as ex
+from .codegen.newton import ImplicitSolveError
 from .errors import Issue, NetlistError, SimulationError
 from .netlist import Netlist
 
@@ -219,20 +221,58 @@ def _outputs_at(model, c, t, y):
     return model.functions.outputs(np.asarray(t, dtype=float), np.asarray(y, dtype=float), c)
 
 
+def implicit_failure(model: Any, guard: GuardedRhs, sol: Any) -> tuple[Issue, float] | None:
+    """The implicit cluster whose Newton iteration failed where the run stopped, if that is
+    why: the guard's last failure, or the backend's (a compiled integrator calls no Python),
+    when no solve has succeeded since and it is not before the last step the solver kept:
+    the issue and its time."""
+    failed = guard.failed
+    if failed is not None and isinstance(failed[2], ImplicitSolveError):
+        k, t = failed[2].block, failed[2].t
+    else:
+        last = getattr(model.functions, "last_failure", None)
+        if last is None:
+            return None
+        k, t = last
+        if sol is not None and len(sol.t) and t < sol.t[-1]:
+            return None
+    block = model.equations.blocks[k]
+    nodes = ", ".join(repr(n) for n in block.nodes)
+    shown = block.elements[:6]
+    more = f" and {len(block.elements) - len(shown)} more" if len(block.elements) > 6 else ""
+    issue = _element_issue(
+        model.netlist, block.elements[0],
+        f"Newton's method finds no solution of the implicit algebra at compliance-free "
+        f"node(s) {nodes} at t = {t:.6g}: the laws of {', '.join(shown)}{more} have no "
+        "pressure there that balances the flows (a stenosis with S < 0 beyond its largest "
+        "flow, a flow law with no root)", code="implicit-not-converged")
+    return issue, t
+
+
 def solver_error(model: Any, c: Any, guard: GuardedRhs, sol: Any,
                  reason: str) -> SimulationError:
     """Why a run failed: a violation on the way while the state was still finite, the
-    point where the equations failed, or else where it stopped and the largest flow there."""
+    implicit algebra that has no solution, the point where the equations failed, or else
+    where it stopped and the largest flow there."""
     net = model.netlist
     c = list(c)
+    implicit = implicit_failure(model, guard, sol)  # before any output solves again
     with np.errstate(all="ignore"):
+        if implicit is None and sol is not None and len(sol.t) and model.equations.blocks:
+            # where the run stopped: do the implicit clusters have a solution there?
+            _outputs_at(model, c, sol.t[-1:], sol.y[:, -1:])
+            implicit = implicit_failure(model, guard, sol)
         if sol is not None and len(sol.t):
             finite = np.isfinite(sol.y).all(axis=0)
             n = int(np.argmin(finite)) if not finite.all() else len(sol.t)
+            if implicit is not None:  # a violation before it is its cause
+                n = min(n, int(np.searchsorted(sol.t, implicit[1], side="left")))
             t, y = sol.t[:n], sol.y[:, :n]
             issue = first_violation(model, t, y, _outputs_at(model, c, t, y)) if n else None
             if issue is not None:
                 return SimulationError(issue)
+        if implicit is not None:
+            return SimulationError(implicit[0])
         if guard.failed is not None:
             t, y, exc = guard.failed
             issue = first_violation(model, [t], y[:, None], _outputs_at(model, c, [t], y[:, None]))

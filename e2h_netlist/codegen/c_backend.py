@@ -184,9 +184,15 @@ class CGenerator(CodeGenerator):
             parts.append(self.function(
                 f"static void e2h_{name}_step_{k}(double t, const double *y, const double *c, "
                 "const double *z, double *out)", ["t", "y", "c", "z", "out"], body))
+            body = self.assignments(prog.guesses[k], "out[{}]".format,
+                                    [f"start {node}" for node in prog.eq.blocks[k].nodes])
+            parts.append(self.function(
+                f"static void e2h_{name}_guess_{k}(double t, const double *y, const double *c, "
+                "const double *z, double *out)", ["t", "y", "c", "z", "out"], body))
         parts.append(C_SOLVE.format(
             name=name, nz=len(prog.z), nblocks=len(sizes),
             steps=", ".join(f"e2h_{name}_step_{k}" for k in range(len(sizes))),
+            guesses=", ".join(f"e2h_{name}_guess_{k}" for k in range(len(sizes))),
             firsts=", ".join(str(first) for first, _ in prog.blocks),
             sizes=", ".join(map(str, sizes))))
         return parts

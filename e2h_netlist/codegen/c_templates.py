@@ -148,6 +148,10 @@ static int e2h_newton(e2h_step_fn step, double t, const double *y, const double 
             double u = z[first], g = out[0], dz = out[1];
             if (g < 0.0) lo = u; else hi = u;
             double next = u + dz;
+            if (fabs(dz) <= {rtol} * fmax(fabs(u), scale)) {{
+                z[first] = next;
+                return 1;
+            }}
             if (lo == lo && hi == hi && (!(fmin(lo, hi) < next && next < fmax(lo, hi))
                                          || norm > 0.5 * previous))
                 next = 0.5 * (lo + hi);
@@ -158,6 +162,14 @@ static int e2h_newton(e2h_step_fn step, double t, const double *y, const double 
             if (fabs(next - u) <= {rtol} * fmax(fabs(next), scale)) return 1;
             step(t, y, c, z, out);
             norm = e2h_norm(out, n);
+            for (int h = 0; h < {max_halvings}; ++h) {{
+                if (norm < INFINITY) break;
+                if (g < 0.0) hi = next; else lo = next;
+                next = 0.5 * (u + next);
+                z[first] = next;
+                step(t, y, c, z, out);
+                norm = e2h_norm(out, n);
+            }}
             continue;
         }}
         int small = 1;
@@ -201,6 +213,7 @@ static _Thread_local double e2h_failed_t = 0.0;
 int e2h_{name}_solve(double t, const double *y, const double *c, double *z)
 {{
     static const e2h_step_fn steps[{nblocks}] = {{{steps}}};
+    static const e2h_step_fn guesses[{nblocks}] = {{{guesses}}};
     static const int firsts[{nblocks}] = {{{firsts}}};
     static const int sizes[{nblocks}] = {{{sizes}}};
     double scale = 0.0;
@@ -209,6 +222,8 @@ int e2h_{name}_solve(double t, const double *y, const double *c, double *z)
         if (fabs(z[i]) > scale) scale = fabs(z[i]);
     }}
     for (int k = 0; k < {nblocks}; ++k) {{
+        if (e2h_newton(steps[k], t, y, c, z, firsts[k], sizes[k], scale)) continue;
+        guesses[k](t, y, c, z, z + firsts[k]);  /* too far: from the known pressures around */
         if (!e2h_newton(steps[k], t, y, c, z, firsts[k], sizes[k], scale)) {{
             e2h_failed_block = k;
             e2h_failed_t = t;

@@ -16,9 +16,15 @@ from the last solution (a warm start: the solver's next evaluation is close by):
 - one unknown: the step is safeguarded by bisection once two iterates bracket the root
   (residuals of opposite signs): a step that leaves the bracket, or one after which the
   residual did not halve, is replaced by the bisection, so a law with an unbounded or
-  vanishing slope (a root at its kink, where Newton's method oscillates) cannot stall it;
+  vanishing slope (a root at its kink, where Newton's method oscillates) cannot stall it,
+  and a step to where the residual is not finite (beyond the end of a law's branch) is
+  halved back towards the last iterate, the point beyond bounding the search on its side;
 - several unknowns: the step is halved until the largest residual decreases (a full step
   below the tolerance is taken as it is).
+
+A cluster whose iteration fails from the last solution (which may lie beyond the end of a
+law's branch at the new state) is started once more from the known pressures around it
+(``Block.guess``: every law is defined at no pressure drop).
 
 It stops when a step is below ``RTOL`` of the pressures (Newton's quadratic convergence
 leaves the error at rounding after such a step; with bisection the error is below the
@@ -44,7 +50,7 @@ class ImplicitSolveError(ArithmeticError):
         self.block, self.t = block, t
 
 
-def _evaluate(step: Callable, t: float, y: Sequence[float], c: Sequence[float],
+def evaluate(step: Callable, t: float, y: Sequence[float], c: Sequence[float],
               z: list[float]) -> list[float] | None:
     try:
         return step(t, y, c, z)
@@ -70,7 +76,7 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
     ``scale`` is a pressure scale of the circuit (the largest unknown of the last solution),
     so that an unknown near 0 ends on an absolute step too.
     """
-    out = _evaluate(step, t, y, c, z)
+    out = evaluate(step, t, y, c, z)
     norm = _norm(out, n)
     lo = hi = math.nan  # one unknown: iterates with negative and with positive residual
     previous = math.inf  # one unknown: the residual before the last step
@@ -86,6 +92,9 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
             else:
                 hi = u
             new = u + dz
+            if abs(dz) <= RTOL * max(abs(u), scale):
+                z[first] = new
+                return True
             if lo == lo and hi == hi and (not (min(lo, hi) < new < max(lo, hi))
                                           or norm > 0.5 * previous):
                 new = 0.5 * (lo + hi)  # outside the bracket, not finite, or slow: bisect
@@ -95,8 +104,19 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
             z[first] = new
             if abs(new - u) <= RTOL * max(abs(new), scale):
                 return True
-            out = _evaluate(step, t, y, c, z)
+            out = evaluate(step, t, y, c, z)
             norm = _norm(out, n)
+            for _ in range(MAX_HALVINGS):  # beyond a law's domain: back towards u
+                if norm < math.inf:
+                    break
+                if g < 0.0:  # and the domain's end bounds the search on that side
+                    hi = new
+                else:
+                    lo = new
+                new = 0.5 * (u + new)
+                z[first] = new
+                out = evaluate(step, t, y, c, z)
+                norm = _norm(out, n)
             continue
         start = z[first:first + n]
         dz = out[n:2 * n]
@@ -114,7 +134,7 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
         for _ in range(MAX_HALVINGS):
             for i in range(n):
                 z[first + i] = start[i] + lam * dz[i]
-            trial = _evaluate(step, t, y, c, z)
+            trial = evaluate(step, t, y, c, z)
             trial_norm = _norm(trial, n)
             if trial_norm < norm:
                 break

@@ -16,7 +16,7 @@ import sympy as sp
 from sympy.logic.boolalg import ITE
 
 from .base import inlined_constants
-from .newton import ImplicitSolveError, newton, scale_of
+from .newton import ImplicitSolveError, evaluate, newton, scale_of
 from .program import Program
 
 
@@ -93,6 +93,7 @@ class NumpyFunctions:
         args = [eq.t, list(eq.x), prog.c]
         self.nz = len(prog.z)
         self.blocks = []  # (step function, first unknown, number of unknowns)
+        self.guesses = []  # each block's cold start
         self.last_failure: tuple[int, float] | None = None  # (cluster, t) of a failed solve
         if prog.blocks:  # the implicit clusters' unknowns are an input like the state
             args.append(list(prog.z))
@@ -100,9 +101,10 @@ class NumpyFunctions:
             # common subexpressions of a branch not taken are computed too (sqrt(-x) when
             # x > 0); numpy scalars give NaN and inf there where Python floats would raise
             scalar = [scalar_tables, IEEE_FUNCTIONS, "math"]
-            for (first, exprs), block in zip(prog.blocks, eq.blocks):
+            for (first, exprs), block, guess in zip(prog.blocks, eq.blocks, prog.guesses):
                 self.blocks.append((sp.lambdify(args, exprs, modules=scalar, cse=True), first,
                                     len(block.z)))
+                self.guesses.append(sp.lambdify(args, guess, modules=scalar, cse=True))
             self._z = [0.0] * self.nz  # the last solution: the next one starts there
             self._c_seen: tuple = (None, [])
             self.rhs, self.jac_values, self.outputs = (self._rhs_implicit, self._jac_implicit,
@@ -139,6 +141,10 @@ class NumpyFunctions:
         z = list(self._z)
         scale = scale_of(z)
         for k, (step, first, n) in enumerate(self.blocks):
+            if newton(step, t, y, c, z, first, n, scale):
+                continue
+            # the last solution was too far: from the known pressures around
+            z[first:first + n] = evaluate(self.guesses[k], t, y, c, z) or [0.0] * n
             if not newton(step, t, y, c, z, first, n, scale):
                 self.last_failure = (k, float(t))
                 raise ImplicitSolveError(k, float(t))

@@ -33,6 +33,7 @@ class Program:
     constant_checks: list[tuple[str, str, sp.Expr]] = field(default_factory=list)
     # implicit clusters: (first index into z, residuals then Newton step, in t, y, c, z)
     blocks: list[tuple[int, list[sp.Expr]]] = field(default_factory=list)
+    guesses: list[list[sp.Expr]] = field(default_factory=list)  # each block's cold start
 
     @property
     def z(self) -> list[sp.Symbol]:
@@ -64,6 +65,7 @@ def build(eq: Equations) -> Program:
         blocks.append((first, [inline(g) for g in block.residuals]
                        + [sp.sympify(e).xreplace(local) for e in block.step]))
         first += len(block.z)
+    guesses = [[inline(g) for g in block.guess] for block in eq.blocks]
     for sym, expr in eq.jac_assignments:
         value[sym] = expr.xreplace(value)
     entries = sorted(eq.jacobian)
@@ -90,4 +92,4 @@ def build(eq: Equations) -> Program:
         names.append(f"{fname}[{el}]"), outputs.append(inline(e))
     initial = [sp.sympify(e) for e in eq.initial]
     return Program(eq, constants, c, rhs, rows, cols, jac_values, initial, names, outputs, checks,
-                   constant_checks, blocks)
+                   constant_checks, blocks, guesses)

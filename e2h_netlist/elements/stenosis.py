@@ -55,7 +55,8 @@ class Stenosis(ElementKind):
 
     def flow_of_pressures(self, f: Values, across: sp.Expr) -> sp.Expr:
         den = f["R"] + sp.sqrt(self.discriminant(f, across))
-        return 2 * across / sp.Piecewise((den, sp.Gt(den, 0)), (sp.Integer(1), True))
+        # 1 where den is 0 (R = 0, no drop), and NaN stays NaN beyond the branch's end
+        return 2 * across / sp.Piecewise((sp.Integer(1), sp.Eq(den, 0)), (den, True))
 
     def residual(self, f: Values, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
         return across - (f["R"] + f["S"] * symbolic.absolute(flow)) * flow

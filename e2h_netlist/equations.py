@@ -589,7 +589,7 @@ class _Derivation:
             outflow[up].append(-leaving)
 
 
-# below this, the slope of a root sqrt(u) (and of any u**e with a negative fractional e) is taken at TINY
+# at or below this, the slope of a root sqrt(u) (of any u**e, e < 0 fractional) is taken as 0
 TINY = sp.Float(1e-100)
 
 
@@ -597,11 +597,14 @@ def _regularised(d: sp.Expr) -> sp.Expr:
     """A derivative with every negative fractional power of a varying base kept finite.
 
     The slope of sqrt(u) is unbounded where u reaches 0 (an orifice or flow law where the
-    flow starts, a stenosis without a linear loss at no flow). There the derivative is
-    computed as (max(u, TINY))**e instead: the same number wherever u > TINY, and a finite
-    one (1e150 for a root) at and beyond the kink, where the unregularised expression is
-    infinite, or 0 * infinite, i.e. NaN, in C and a ZeroDivisionError in Python, whatever
-    branch of a Piecewise the value takes and however common subexpressions are ordered.
+    flow starts, a stenosis without a linear loss at no flow). Wherever u > TINY the
+    derivative is the exact one; at and beyond the kink u**e is taken as 0, the slope from
+    the side where the law is flat (no flow), where the unregularised expression is infinite,
+    or 0 * infinite, i.e. NaN, in C and a ZeroDivisionError in Python. The power's own base is
+    kept at TINY there too, so that it is finite whichever branch the generated code computes
+    first (common subexpressions are computed before the branch is known). An integrator's
+    Newton matrix thus never holds an infinite (or 1e50) entry at the kink; the implicit
+    clusters' Newton iteration falls back on bisection where the slope vanishes.
     """
     if not d.has(sp.Pow):
         return d
@@ -610,8 +613,12 @@ def _regularised(d: sp.Expr) -> sp.Expr:
         return (e.is_Pow and e.exp.is_Rational and not e.exp.is_integer and e.exp < 0
                 and not e.base.is_number)
 
-    return d.replace(unbounded, lambda e: sp.Pow(
-        sp.Piecewise((e.base, sp.Gt(e.base, TINY)), (TINY, True)), e.exp))
+    def bounded(e):
+        inside = sp.Gt(e.base, TINY)
+        return sp.Piecewise((sp.Pow(sp.Piecewise((e.base, inside), (TINY, True)), e.exp),
+                             inside), (sp.Integer(0), True))
+
+    return d.replace(unbounded, bounded)
 
 
 def _diff(expr: sp.Expr, sym: sp.Symbol) -> sp.Expr:

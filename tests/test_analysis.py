@@ -72,19 +72,13 @@ BAD = {
           R4: {type: resistor, nodes: [m2, ground], R: 2}
           R5: {type: resistor, nodes: [m1, m2], R: 3}
         """, "V"),
-    "implicit-algebra": ("""
-        name: i
-        elements:
-          S: {type: pressure_source, nodes: [a, ground], P: 10}
-          R1: {type: resistor, nodes: [a, m], R: 1 + P(m)**2}
-          R2: {type: resistor, nodes: [m, ground], R: 1}
-          R3: {type: resistor, nodes: [m, ground], R: 2}
-        """, "R1"),
 }
 
 
 def test_every_code_is_tested_and_documented():
-    assert set(BAD) == set(analysis.CODES)
+    # implicit-algebra needs a kind of the IMPLICIT role, which no shipped kind has: it is
+    # tested with one made for it (test_a_law_implicit_in_the_flow_is_reported_by_role)
+    assert set(BAD) | {"implicit-algebra"} == set(analysis.CODES)
     documented = set(re.findall(r"^\| `([a-z-]+)` \|", (ROOT / "docs" / "issue-codes.md")
                                 .read_text(), re.M))
     assert set(analysis.CODES) <= documented
@@ -152,7 +146,7 @@ def test_a_flow_law_inside_one_pressure_group_is_explicit():
     assert s.flow_laws == ["O"] and s.chains == [] and s.clusters == []
 
 
-def test_a_flow_law_into_a_compliance_free_node_is_implicit():
+def test_a_flow_law_into_a_compliance_free_node_makes_an_implicit_cluster():
     net = netlist("""
         name: o
         elements:
@@ -161,9 +155,32 @@ def test_a_flow_law_into_a_compliance_free_node_is_implicit():
           R1: {type: resistor, nodes: [m, ground], R: 1}
           R2: {type: resistor, nodes: [m, ground], R: 2}
         """)
-    verdict = analysis.analyse(net)
-    assert verdict.codes == ["implicit-algebra"]
-    assert verdict.issues[0].element == "O" and "'m'" in verdict.issues[0].message
+    s = analysis.analyse(net).raise_if_invalid()
+    assert s.clusters == [["m"]] and s.implicit == [True] and s.linking == ["O"]
+    assert s.flow_laws == []
+
+
+def test_a_resistance_of_its_own_pressure_and_clusters_that_need_each_other():
+    net = netlist("""
+        name: i
+        elements:
+          S: {type: pressure_source, nodes: [a, ground], P: 10}
+          R1: {type: resistor, nodes: [a, m], R: 1 + P(m)**2}
+          R2: {type: resistor, nodes: [m, ground], R: 1}
+          R3: {type: resistor, nodes: [a, n], R: 1 + P(k)}
+          R4: {type: resistor, nodes: [n, ground], R: 1}
+          R5: {type: resistor, nodes: [a, k], R: 1 + P(n)}
+          R6: {type: resistor, nodes: [k, ground], R: 1}
+          R7: {type: resistor, nodes: [a, j], R: 1 + P(n)}
+          R8: {type: resistor, nodes: [j, ground], R: 2}
+          R9: {type: resistor, nodes: [j, ground], R: 3}
+        """)
+    s = analysis.analyse(net).raise_if_invalid()
+    # m decides its own resistance; n and k need each other: one system; j needs n only and
+    # stays linear, solved after it
+    clusters = {tuple(c): imp for c, imp in zip(s.clusters, s.implicit)}
+    assert clusters == {("m",): True, ("n", "k"): True, ("j",): False}
+    assert s.clusters.index(["j"]) > s.clusters.index(["n", "k"])
 
 
 class _Implicit(ElementKind):

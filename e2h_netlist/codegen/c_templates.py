@@ -189,7 +189,7 @@ static int e2h_newton(e2h_step_fn step, double t, const double *y, const double 
             for (int i = 0; i < n; ++i) z[first + i] = start[i] + lam * out[n + i];
             step(t, y, c, z, trial);
             trial_norm = e2h_norm(trial, n);
-            if (trial_norm < norm) break;
+            if (trial_norm <= (1.0 - 0.5 * lam) * norm) break;
             lam *= 0.5;
         }}
         if (h == {max_halvings}) {{

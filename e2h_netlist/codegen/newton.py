@@ -19,8 +19,10 @@ from the last solution (a warm start: the solver's next evaluation is close by):
   vanishing slope (a root at its kink, where Newton's method oscillates) cannot stall it,
   and a step to where the residual is not finite (beyond the end of a law's branch) is
   halved back towards the last iterate, the point beyond bounding the search on its side;
-- several unknowns: the step is halved until the largest residual decreases (a full step
-  below the tolerance is taken as it is).
+- several unknowns: the step is halved until the largest residual falls by a fraction
+  lambda/2 of itself for the step fraction lambda (a full step must halve it, which keeps
+  Newton's method from oscillating about a kink; a full step below the tolerance is taken
+  as it is).
 
 A cluster whose iteration fails from the last solution (which may lie beyond the end of a
 law's branch at the new state) is started once more from the known pressures around it
@@ -136,7 +138,7 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
                 z[first + i] = start[i] + lam * dz[i]
             trial = evaluate(step, t, y, c, z)
             trial_norm = _norm(trial, n)
-            if trial_norm < norm:
+            if trial_norm <= (1.0 - 0.5 * lam) * norm:  # a full step must halve it
                 break
             lam *= 0.5
         else:

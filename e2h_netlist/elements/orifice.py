@@ -2,14 +2,16 @@
 
 Its law is a flow of the pressures (``Role.FLOW_LAW``), the hook that the resistance-based
 kinds do not use: Bernoulli's law through a sharp-edged opening, Q = CQ sqrt(P(a) - P(b)),
-closed when the pressure drop is not positive (an orifice valve). The derivation evaluates
-it where both end pressures are known before its flow is needed (its two nodes in one pressure
-group, e.g. two compliances to ground); elsewhere the analyser reports ``implicit-algebra``.
+closed when the pressure drop is not positive (an orifice valve). Where both end pressures
+are known before its flow is needed (its two nodes in one pressure group, e.g. two
+compliances to ground) the flow is explicit; into a compliance-free node it joins that
+node's implicit algebra, solved by Newton's method.
 """
 from __future__ import annotations
 
 import sympy as sp
 
+from .. import symbolic
 from .base import TIME, ElementKind, Field, Role, Values
 
 
@@ -22,9 +24,7 @@ class Orifice(ElementKind):
     example = "outlet: {type: orifice, nodes: [tank, outflow], CQ: CQ}"
 
     def flow_of_pressures(self, f: Values, across: sp.Expr) -> sp.Expr:
-        opened = sp.Gt(across, 0)
-        # the drop where it is positive, 1 elsewhere: the generated code may take the square
-        # root (and its derivative's 1/sqrt) before it knows the branch (common subexpressions
-        # are computed first), so the root's argument must stay positive on both sides
-        drop = sp.Abs(across) + sp.Piecewise((sp.Integer(0), opened), (sp.Integer(1), True))
-        return sp.Piecewise((f["CQ"] * sp.sqrt(drop), opened), (sp.Integer(0), True))
+        # the root of the drop where it is positive: its argument never leaves the root's
+        # domain, and the slope's infinity at the kink is regularised where the Jacobian is
+        # derived (equations._regularised), not here
+        return f["CQ"] * sp.sqrt(symbolic.maximum(across, sp.Integer(0)))

@@ -8,6 +8,10 @@ vessel without children ends in an RCR Windkessel, and a periodic tabulated flow
 root. Vessel values follow Poiseuille flow and thin-walled elastic tubes, with radii
 shrinking by Murray's law and a slight left/right asymmetry, so outlets differ.
 
+With ``make_tree(n, stenosis=ratio)`` every vessel also carries a stenosis (svZeroDSolver's
+BloodVessel with a stenosis coefficient: a ``stenosis`` element in place of the resistor),
+so that every junction's pressure is implicit.
+
 The same :class:`Tree` is written as an e2h netlist (:func:`tree_netlist`) and as an
 svZeroDSolver configuration (:func:`tree_svzerod`). A 1023-vessel tree has 4606 elements
 and 2558 states. Run ``python bench/vessel_tree.py tree 1023 > tree.yaml`` to look at one.
@@ -52,6 +56,7 @@ class Vessel:
     R: float
     C: float
     L: float
+    S: float = 0.0  # stenosis coefficient: the loss (R + S|Q|) Q; 0 without a stenosis
 
 
 @dataclass
@@ -78,7 +83,19 @@ class Tree:
         return [c for c in (2 * k, 2 * k + 1) if c <= self.n]
 
 
-def make_tree(n_vessels: int) -> Tree:
+# a stenosis (when asked for): its expansion loss, svZeroDSolver's stenosis coefficient
+# S = Kt rho / (2 A0^2) (A0/As - 1)^2 (Young and Tsai's Kt), for a throat of area A0 / ratio
+KT = 1.52
+
+
+def stenosis_coefficient(radius: float, area_ratio: float) -> float:
+    """S of a vessel of this radius narrowed to 1/area_ratio of its area, mmHg s^2/ml^2."""
+    a0 = math.pi * radius ** 2
+    return KT * DENSITY / (2 * a0 ** 2) * (area_ratio - 1) ** 2 / MMHG
+
+
+def make_tree(n_vessels: int, stenosis: float | None = None) -> Tree:
+    """The tree; with ``stenosis`` (an area ratio A0/As > 1), a stenosis on every vessel."""
     if n_vessels < 1:
         raise ValueError("a tree needs at least one vessel")
     radius = {1: ROOT_RADIUS}
@@ -93,7 +110,8 @@ def make_tree(n_vessels: int) -> Tree:
             k, r, length,
             R=8 * VISCOSITY * length / (math.pi * r ** 4) / MMHG,
             C=3 * math.pi * r ** 2 * length / (2 * wall_stiffness(r)) * MMHG,
-            L=DENSITY * length / (math.pi * r ** 2) / MMHG))
+            L=DENSITY * length / (math.pi * r ** 2) / MMHG,
+            S=stenosis_coefficient(r, stenosis) if stenosis else 0.0))
     leaves = [v for v in vessels if 2 * v.k > n_vessels]
     weight = sum(v.radius ** 3 for v in leaves)
     outlets = []
@@ -139,7 +157,9 @@ def tree_netlist(tree: Tree, name: str | None = None) -> str:
              "  inflow: {type: flow_source, nodes: [ground, inlet], Q: q_in}"]
     for v in tree.vessels:
         k, a, b, m = v.k, vessel_in(v.k), vessel_out(v.k), f"m{v.k}"
-        lines += [f"  R{k}: {{type: resistor, nodes: [{a}, {m}], R: {_num(v.R)}}}",
+        loss = (f"  R{k}: {{type: stenosis, nodes: [{a}, {m}], R: {_num(v.R)}, S: {_num(v.S)}}}"
+                if v.S else f"  R{k}: {{type: resistor, nodes: [{a}, {m}], R: {_num(v.R)}}}")
+        lines += [loss,
                   f"  C{k}: {{type: capacitor, nodes: [{m}, ground], C: {_num(v.C)}}}",
                   f"  L{k}: {{type: inductor, nodes: [{m}, {b}], L: {_num(v.L)}}}"]
     for o in tree.outlets:
@@ -162,6 +182,8 @@ def tree_svzerod(tree: Tree, cycles: int, steps_per_cycle: int) -> dict:
         entry = {"vessel_id": index[v.k], "vessel_name": f"V{v.k}", "vessel_length": v.length,
                  "zero_d_element_type": "BloodVessel",
                  "zero_d_element_values": {"R_poiseuille": v.R, "C": v.C, "L": v.L}}
+        if v.S:
+            entry["zero_d_element_values"]["stenosis_coefficient"] = v.S
         bcs = {}
         if v.k == 1:
             bcs["inlet"] = "INFLOW"

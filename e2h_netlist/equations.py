@@ -60,7 +60,8 @@ class Equations:
 class Block:
     """One implicit cluster: unknown pressures ``z`` with residuals (net outflows of their
     groups) that vanish at the solution, and the Newton step -G^-1 g, G = dg/dz, as a
-    straight line (``step_assignments`` then ``step``). ``residuals`` and ``step`` are in
+    straight line (``step_assignments`` then ``step``); the generated step function returns
+    the residuals, the step and the residuals' ``scales``. ``residuals`` and ``step`` are in
     t, the states, the parameters and the unknowns of this and earlier blocks."""
 
     z: list[sp.Symbol]
@@ -73,6 +74,9 @@ class Block:
     # where Newton's method starts when the last solution does not do: each unknown's
     # known neighbour pressures, averaged (a law is defined at no pressure drop)
     guess: list[sp.Expr] = field(default_factory=list)
+    # the sum of the magnitudes of each residual's terms: a residual is balanced where it is
+    # below a small fraction of that (newton.BALANCE), whatever the units of the flows
+    scales: list[sp.Expr] = field(default_factory=list)
 
 
 class _Program:
@@ -544,9 +548,11 @@ class _Derivation:
                 elements.append(name)
         residuals = [self.prog.assign(f"g_{r}", sp.Add(*outflow[r]), always=True)
                      for r in cluster]
+        scales = [sp.Add(*(sp.Abs(q) for q in outflow[r])) for r in cluster]
         guess = [sp.Add(*around[r]) / len(around[r]) if around[r] else ZERO for r in cluster]
         self.blocks.append(Block(zs, list(cluster), elements, residuals,
-                                 end=len(self.prog.assignments), guess=guess))
+                                 end=len(self.prog.assignments), guess=guess,
+                                 scales=scales))
 
     def neighbours(self, around, members, a, b):
         """The known pressure at each end of an edge, less its offset, for the other end's

@@ -58,10 +58,13 @@ class GuardedRhs:
 
     def jac_values(self, t: float, y: np.ndarray) -> np.ndarray:
         try:
-            return self._jac(t, y)
+            values = self._jac(t, y)
         except (ArithmeticError, ValueError) as exc:
             self._record(t, y, exc)
             return np.full(self.n_jac, np.nan)
+        if not math.isfinite(values.dot(values)):  # e.g. a slope without bound at a fold
+            self._record(t, y, None)
+        return values
 
 
 def _element_issue(net, name, message, field=None, *, code):

@@ -24,7 +24,7 @@ from .base import CodeGenerator, NamedSymbolPrinter, inlined_constants, is_boole
 from .c_templates import (C_FILE_COMMENT, C_HEADER, C_HEADER_DEFAULTS, C_HEADER_IMPLICIT,
                           C_NEWTON, C_PRELUDE, C_SOLVE, C_TABLE, C_TABLE_PERIODIC,
                           c_number_list, c_string_list)
-from .newton import MAX_HALVINGS, MAX_ITERATIONS, RTOL
+from .newton import BALANCE, MAX_HALVINGS, MAX_ITERATIONS, RTOL
 from .program import Program
 
 
@@ -176,10 +176,12 @@ class CGenerator(CodeGenerator):
         prog, name = self.prog, self.prog.eq.name
         sizes = [len(b.z) for b in prog.eq.blocks]
         parts = [C_NEWTON.format(max_n=max(sizes), max_iterations=MAX_ITERATIONS,
-                                 max_halvings=MAX_HALVINGS, rtol=repr(RTOL))]
+                                 max_halvings=MAX_HALVINGS, rtol=repr(RTOL),
+                                 balance=repr(BALANCE))]
         for k, (first, exprs) in enumerate(prog.blocks):
             comments = [f"g {node}" for node in prog.eq.blocks[k].nodes] + \
-                [f"dz {node}" for node in prog.eq.blocks[k].nodes]
+                [f"dz {node}" for node in prog.eq.blocks[k].nodes] + \
+                [f"scale {node}" for node in prog.eq.blocks[k].nodes]
             body = self.assignments(exprs, "out[{}]".format, comments)
             parts.append(self.function(
                 f"static void e2h_{name}_step_{k}(double t, const double *y, const double *c, "

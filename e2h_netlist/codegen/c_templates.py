@@ -119,8 +119,9 @@ static const double e2h_{name}_default_parameters[] = {{
 # that both backends take the same steps and agree to rounding.
 C_NEWTON = """\
 /* Newton's method for one implicit cluster (see e2h_netlist/codegen/newton.py, which runs
-   the same loop): step() writes the residuals g[0..n-1] and the Newton step dz[0..n-1] at z
-   into out[0..2n-1]; z[first..first+n-1] is solved in place. Returns 1 when solved. */
+   the same loop): step() writes the residuals g[0..n-1], the Newton step dz[0..n-1] and the
+   residuals' scales at z into out[0..3n-1]; z[first..first+n-1] is solved in place.
+   Returns 1 when solved. */
 typedef void (*e2h_step_fn)(double t, const double *y, const double *c, const double *z,
                             double *out);
 
@@ -134,10 +135,17 @@ static double e2h_norm(const double *out, int n)
     return m;
 }}
 
+static int e2h_balanced(const double *out, int n)
+{{
+    for (int i = 0; i < n; ++i)
+        if (!(fabs(out[i]) <= {balance} * out[2 * n + i])) return 0;
+    return 1;
+}}
+
 static int e2h_newton(e2h_step_fn step, double t, const double *y, const double *c, double *z,
                       int first, int n, double scale)
 {{
-    double out[2 * {max_n}], trial[2 * {max_n}], start[{max_n}];
+    double out[3 * {max_n}], trial[3 * {max_n}], start[{max_n}];
     double lo = NAN, hi = NAN, previous = INFINITY;
     step(t, y, c, z, out);
     double norm = e2h_norm(out, n);
@@ -148,7 +156,7 @@ static int e2h_newton(e2h_step_fn step, double t, const double *y, const double 
             double u = z[first], g = out[0], dz = out[1];
             if (g < 0.0) lo = u; else hi = u;
             double next = u + dz;
-            if (fabs(dz) <= {rtol} * fmax(fabs(u), scale)) {{
+            if (fabs(dz) <= {rtol} * fmax(fabs(u), scale) && e2h_balanced(out, n)) {{
                 z[first] = next;
                 return 1;
             }}
@@ -159,7 +167,6 @@ static int e2h_newton(e2h_step_fn step, double t, const double *y, const double 
                 return 0;
             previous = norm;
             z[first] = next;
-            if (fabs(next - u) <= {rtol} * fmax(fabs(next), scale)) return 1;
             step(t, y, c, z, out);
             norm = e2h_norm(out, n);
             for (int h = 0; h < {max_halvings}; ++h) {{
@@ -170,6 +177,8 @@ static int e2h_newton(e2h_step_fn step, double t, const double *y, const double 
                 step(t, y, c, z, out);
                 norm = e2h_norm(out, n);
             }}
+            if (fabs(z[first] - u) <= {rtol} * fmax(fabs(z[first]), scale)
+                && e2h_balanced(out, n)) return 1;
             continue;
         }}
         int small = 1;
@@ -179,7 +188,7 @@ static int e2h_newton(e2h_step_fn step, double t, const double *y, const double 
             if (!(d - d == 0.0)) return 0;
             if (fabs(d) > {rtol} * fmax(fabs(start[i]), scale)) small = 0;
         }}
-        if (small) {{
+        if (small && e2h_balanced(out, n)) {{
             for (int i = 0; i < n; ++i) z[first + i] = start[i] + out[n + i];
             return 1;
         }}
@@ -196,7 +205,7 @@ static int e2h_newton(e2h_step_fn step, double t, const double *y, const double 
             for (int i = 0; i < n; ++i) z[first + i] = start[i];
             return 0;
         }}
-        for (int i = 0; i < 2 * n; ++i) out[i] = trial[i];
+        for (int i = 0; i < 3 * n; ++i) out[i] = trial[i];
         norm = trial_norm;
     }}
     return 0;

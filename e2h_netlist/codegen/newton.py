@@ -30,7 +30,9 @@ law's branch at the new state) is started once more from the known pressures aro
 
 It stops when a step is below ``RTOL`` of the pressures (Newton's quadratic convergence
 leaves the error at rounding after such a step; with bisection the error is below the
-step), at most ``MAX_ITERATIONS`` iterations. The C backend runs the same loop
+step) and every residual is balanced, below ``BALANCE`` of the sum of its terms'
+magnitudes (a vanishing step alone may be a fold of a law, where the slope is unbounded
+and no root is near); at most ``MAX_ITERATIONS`` iterations. The C backend runs the same loop
 (``c_templates.C_NEWTON``), line for line, so both backends agree to rounding.
 """
 from __future__ import annotations
@@ -41,6 +43,7 @@ from collections.abc import Callable, Sequence
 RTOL = 1e-12  # a step below this fraction of the pressures ends the iteration
 MAX_ITERATIONS = 100
 MAX_HALVINGS = 40
+BALANCE = 1e-8  # a solution's residuals are below this fraction of their terms' magnitudes
 
 
 class ImplicitSolveError(ArithmeticError):
@@ -58,6 +61,16 @@ def evaluate(step: Callable, t: float, y: Sequence[float], c: Sequence[float],
         return step(t, y, c, z)
     except (ArithmeticError, ValueError):  # math's domain errors: as C's NaN
         return None
+
+
+def balanced(out: list[float] | None, n: int) -> bool:
+    """Every residual below BALANCE of the magnitudes of its terms (``out[2n:3n]``)."""
+    if out is None:
+        return False
+    for i in range(n):
+        if not abs(out[i]) <= BALANCE * out[2 * n + i]:
+            return False
+    return True
 
 
 def _norm(out: list[float] | None, n: int) -> float:
@@ -94,7 +107,7 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
             else:
                 hi = u
             new = u + dz
-            if abs(dz) <= RTOL * max(abs(u), scale):
+            if abs(dz) <= RTOL * max(abs(u), scale) and balanced(out, n):
                 z[first] = new
                 return True
             if lo == lo and hi == hi and (not (min(lo, hi) < new < max(lo, hi))
@@ -104,8 +117,6 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
                 return False
             previous = norm
             z[first] = new
-            if abs(new - u) <= RTOL * max(abs(new), scale):
-                return True
             out = evaluate(step, t, y, c, z)
             norm = _norm(out, n)
             for _ in range(MAX_HALVINGS):  # beyond a law's domain: back towards u
@@ -119,6 +130,8 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
                 z[first] = new
                 out = evaluate(step, t, y, c, z)
                 norm = _norm(out, n)
+            if abs(z[first] - u) <= RTOL * max(abs(z[first]), scale) and balanced(out, n):
+                return True
             continue
         start = z[first:first + n]
         dz = out[n:2 * n]
@@ -128,7 +141,7 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
                 return False
             if abs(dz[i]) > RTOL * max(abs(start[i]), scale):
                 small = False
-        if small:
+        if small and balanced(out, n):
             for i in range(n):
                 z[first + i] = start[i] + dz[i]
             return True

@@ -31,7 +31,8 @@ class Program:
     # (element, field, expression in c) of the fields that must be > 0 and that the
     # parameters alone fix, however the netlist spells them ("1 + t - t" is one)
     constant_checks: list[tuple[str, str, sp.Expr]] = field(default_factory=list)
-    # implicit clusters: (first index into z, residuals then Newton step, in t, y, c, z)
+    # implicit clusters: (first index into z, residuals, Newton step and the residuals'
+    # scales, in t, y, c, z)
     blocks: list[tuple[int, list[sp.Expr]]] = field(default_factory=list)
     guesses: list[list[sp.Expr]] = field(default_factory=list)  # each block's cold start
 
@@ -39,6 +40,13 @@ class Program:
     def z(self) -> list[sp.Symbol]:
         """The unknowns of the implicit clusters: inputs of rhs, jac and outputs with them."""
         return self.eq.z
+
+
+def _signed_infinity(expr: sp.Expr) -> sp.Expr:
+    """sympy's complex infinity (1/0, where a slope regularised to 0 at a kink is inverted
+    in an implicit cluster's Newton step or Jacobian) as the real one: no target prints zoo,
+    and the branch that holds it is a degenerate point, where IEEE arithmetic gives inf."""
+    return expr.xreplace({sp.zoo: sp.oo}) if expr.has(sp.zoo) else expr
 
 
 def build(eq: Equations) -> Program:
@@ -54,7 +62,7 @@ def build(eq: Equations) -> Program:
         value[sym] = expr.xreplace(value)
 
     def inline(expr):
-        return sp.sympify(expr).xreplace(value)
+        return _signed_infinity(sp.sympify(expr).xreplace(value))
 
     rhs = [inline(r) for r in eq.rhs]
     blocks, first = [], 0
@@ -63,7 +71,8 @@ def build(eq: Equations) -> Program:
         for sym, expr in block.step_assignments:
             local[sym] = expr.xreplace(local)
         blocks.append((first, [inline(g) for g in block.residuals]
-                       + [sp.sympify(e).xreplace(local) for e in block.step]))
+                       + [_signed_infinity(sp.sympify(e).xreplace(local)) for e in block.step]
+                       + [inline(e) for e in block.scales]))
         first += len(block.z)
     guesses = [[inline(g) for g in block.guess] for block in eq.blocks]
     for sym, expr in eq.jac_assignments:

@@ -9,8 +9,7 @@ through Q = 0 with the sign of the drop::
 
 which has no cancellation for any R >= 0 and S of either sign, holds R = 0 (then
 Q = sign(dp) sqrt(|dp| / S)) and S = 0 (Q = dp / R). At R = 0 and dp = 0 the fraction is
-0/0 with the limit 0: the denominator is taken as 1 there (a removable singularity, not a
-branch of the law). On this branch R + S |Q| = (R + sqrt(R^2 + 4 S |dp|)) / 2 > 0; with
+0/0 with the limit 0, which it is given there (:class:`StenosisFlow`). On this branch R + S |Q| = (R + sqrt(R^2 + 4 S |dp|)) / 2 > 0; with
 S < 0 the branch ends at |dp| = R^2 / (4 |S|), where R + 2 S |Q| (the slope of the drop in
 the flow) reaches 0: a larger drop has no flow at all, and the run stops there with the
 bound ``stenosis-no-flow``. A stenosis between two known pressures is explicit; at a
@@ -25,6 +24,48 @@ import sympy as sp
 
 from .. import symbolic
 from .base import Bound, ElementKind, Field, FieldProblem, Role, Values
+
+
+class StenosisFlow(sp.Function):
+    """Q(dp, R, S) = 2 dp / (R + sqrt(R^2 + 4 S |dp|)), 0 where that is 0/0 (R = 0, dp = 0).
+
+    One function rather than its formula in sympy: its slope is short, dQ/ddp =
+    1/sqrt(R^2 + 4 S |dp|) (= 1 / (R + 2 S |Q|), the law differentiated), where the formula's
+    own derivative is long, and so are the Piecewise conditions sympy builds for |dp|. It
+    prints as the formula, guarded where the denominator is 0 (NaN beyond the end of the
+    branch stays NaN). R and S are parameters: no derivative in them is ever asked for.
+    """
+
+    nargs = 3
+
+    @classmethod
+    def eval(cls, dp, r, s):
+        if dp.is_zero:
+            return sp.Integer(0)
+        return None
+
+    def fdiff(self, argindex=1):
+        if argindex != 1:
+            raise NotImplementedError("R and S of a stenosis depend on parameters only")
+        dp, r, s = self.args
+        return 1 / sp.sqrt(r ** 2 + 4 * s * sp.Abs(dp))
+
+    def _parts(self, printer):
+        dp, r, s = self.args
+        return printer._print(dp), printer._print(r + sp.sqrt(r ** 2 + 4 * s * sp.Abs(dp)))
+
+    def _pythoncode(self, printer):
+        dp, den = self._parts(printer)
+        return f"((2*({dp})/({den})) if ({den}) != 0 else 0.0)"
+
+    def _numpycode(self, printer):
+        dp, den = self._parts(printer)
+        where = printer._module_format("numpy.where")
+        return f"{where}(({den}) != 0, 2*({dp})/({den}), 0.0*({dp}))"
+
+    def _ccode(self, printer):
+        dp, den = self._parts(printer)
+        return f"((({den}) != 0) ? (2*({dp})/({den})) : 0.0)"
 
 
 class Stenosis(ElementKind):
@@ -51,12 +92,10 @@ class Stenosis(ElementKind):
 
     def discriminant(self, f: Values, across: sp.Expr) -> sp.Expr:
         """R^2 + 4 S |dp|: where it is negative, no flow satisfies the law."""
-        return f["R"] ** 2 + 4 * f["S"] * symbolic.absolute(across)
+        return f["R"] ** 2 + 4 * f["S"] * sp.Abs(across)
 
     def flow_of_pressures(self, f: Values, across: sp.Expr) -> sp.Expr:
-        den = f["R"] + sp.sqrt(self.discriminant(f, across))
-        # 1 where den is 0 (R = 0, no drop), and NaN stays NaN beyond the branch's end
-        return 2 * across / sp.Piecewise((sp.Integer(1), sp.Eq(den, 0)), (den, True))
+        return StenosisFlow(across, f["R"], f["S"])
 
     def residual(self, f: Values, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
         return across - (f["R"] + f["S"] * symbolic.absolute(flow)) * flow

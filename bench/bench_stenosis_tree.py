@@ -1,0 +1,104 @@
+"""The stenosis-tree benchmark: a tree with a stenosis on every vessel, beside svZeroDSolver.
+
+Every vessel of the tree (bench/vessel_tree.py, 1023 vessels by default) carries a stenosis
+narrowing it to half its area, svZeroDSolver's BloodVessel with a stenosis coefficient, so
+the pressure of every junction without compliance is implicit: here one Newton iteration
+per junction inside every right-hand-side evaluation (511 clusters of one unknown), in
+svZeroDSolver the global Newton iteration of its generalized-alpha step. Both simulate the
+same tree from rest; the last cycle's pressures and flows at the inlet, the root junction
+and some outlets are compared, and the wall times, measured here side by side, are printed
+with their ratio (svZeroDSolver's: its solver alone; ours: a whole ``simulate`` call).
+
+    python bench/bench_stenosis_tree.py                        # 1023 vessels, C, CVODE + BDF
+    python bench/bench_stenosis_tree.py --vessels 255 --reference
+
+``--reference`` adds finely resolved runs of both (ours at rtol 1e-10, svZeroDSolver at ten
+times the points), so that each result's own error is known. svZeroDSolver is not a
+dependency of the package: ``pip install svzerod`` to run this.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+import warnings
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bench_tree as bt  # noqa: E402
+import vessel_tree as vt  # noqa: E402
+
+import e2h_netlist as e2h  # noqa: E402
+
+AREA_RATIO = 2.0  # every vessel narrowed to half its area
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--vessels", type=int, default=1023)
+    ap.add_argument("--cycles", type=int, default=4)
+    ap.add_argument("--sv-points", type=int, default=1001,
+                    help="svZeroDSolver time points per cycle (its step is period/(points-1))")
+    ap.add_argument("--rtol", default="1e-6", help="our tolerances (atol alike), comma-separated")
+    ap.add_argument("--methods", default="CVODE,BDF", help="our integrators on the C backend")
+    ap.add_argument("--repeat", type=int, default=2, help="best of this many runs")
+    ap.add_argument("--reference", action="store_true",
+                    help="also measure everything against finely resolved runs")
+    args = ap.parse_args(argv)
+    rtols = [float(r) for r in args.rtol.split(",")]
+
+    tree = vt.make_tree(args.vessels, stenosis=AREA_RATIO)
+    net = e2h.load(vt.tree_netlist(tree))
+    t0 = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model = e2h.compile(net, backend="c")
+    blocks = model.equations.blocks
+    print(f"tree: {tree.n} vessels with a stenosis each (area ratio {AREA_RATIO:g}), "
+          f"{len(tree.outlets)} outlets, {len(net.elements)} elements, {len(model.states)} "
+          f"states, {len(blocks)} implicit clusters of at most "
+          f"{max((len(b.z) for b in blocks), default=0)} unknown(s); compile "
+          f"{time.perf_counter() - t0:.2f} s" + "".join(f"\n  warning: {w.message}"
+                                                   for w in caught))
+    sv_seconds, sv_fetch, times, sv = bt.run_svzerod(tree, args.cycles, args.sv_points,
+                                                     args.repeat)
+    print(f"svZeroDSolver: {args.sv_points} points per cycle: solver {sv_seconds:.2f} s")
+    runs = []
+    for method in [m.strip() for m in args.methods.split(",") if m.strip()]:
+        for rtol in rtols:
+            seconds, signals, stats = bt.run_ours(model, tree, args.cycles, times, rtol, rtol,
+                                                  method, args.repeat)
+            runs.append((f"{model.backend}/{method}", rtol, seconds, signals, stats))
+            print(f"  {model.backend}/{method} rtol {rtol:g}: {seconds:.2f} s", flush=True)
+    fine = bt.reference(tree, {model.backend: model}, args, times) if args.reference else None
+
+    print(f"\n{args.cycles} cycles from rest, side by side; ratio = ours / svZeroDSolver "
+          "(below 1: we are faster);\ndifferences: the largest over the last cycle's probes, "
+          "each relative to its largest value")
+    head = f"{'solver':14s} {'rtol':>7s} {'seconds':>8s} {'ratio':>6s} {'rhs calls':>9s} " \
+           f"{'vs svZeroD':>10s}"
+    print(head + (f" {'vs fine run':>11s}" if fine else ""))
+    line = f"{'svZeroDSolver':14s} {'':>7s} {sv_seconds:8.2f} {1.0:6.2f} {'':>9s} {'':>10s}"
+    if fine:
+        line += f" {bt.worst(sv, fine['ours']):11.2e}"
+    print(line + f"  ({args.cycles * (args.sv_points - 1)} fixed steps)")
+    for label, rtol, seconds, signals, stats in runs:
+        line = (f"{label:14s} {rtol:7.0e} {seconds:8.2f} {seconds / sv_seconds:6.2f} "
+                f"{stats.get('nfev', 0):9d} {bt.worst(signals, sv):10.2e}")
+        if fine:
+            line += f" {bt.worst(signals, fine['ours']):11.2e}"
+        print(line)
+    if runs:
+        label, rtol, _, signals, _ = min(runs, key=lambda r: r[2])
+        print(f"\nlast cycle, {label} at rtol {rtol:g} against svZeroDSolver:")
+        for probe, d in bt.difference(signals, sv).items():
+            print(f"  {probe:22s} {d:.2e}")
+    if fine:
+        print(f"\nfine runs: ours ({fine['label']}) and svZeroDSolver at {fine['points']} "
+              f"points per cycle differ by {bt.worst(fine['sv'], fine['ours']):.2e}; "
+              f"svZeroDSolver at {args.sv_points} points differs from its fine run by "
+              f"{bt.worst(sv, fine['sv']):.2e}")
+
+
+if __name__ == "__main__":
+    main()

@@ -10,6 +10,22 @@ The derivation starts only from a valid verdict of the analyser, and asks each e
 kind for its law through its role (``elements.Role``): a switching element's two
 resistances make a chain's flow and its interior pressures piecewise, a flow law is
 evaluated once the pressures it needs are known.
+
+Implicit algebra. Where a cluster of compliance-free pressures is not linear in itself (a
+stenosis or another flow law at a junction, a tube law of the node's own pressure,
+clusters that need each other's pressures), its pressures stay unknowns ``z`` and the
+derivation writes a :class:`Block`: each group's residual (its net outflow) and the Newton
+step -G^-1 g, G = dg/dz eliminated as a straight line over the cluster alone. The generated
+code solves each block by Newton's method inside every right-hand-side evaluation
+(:mod:`e2h_netlist.codegen.newton`, the same loop in numpy and C), from the last solution.
+This was chosen over a DAE integrator (SUNDIALS IDA) because the circuit stays an ODE in its
+states: every integrator (scipy's, CVODE in the compiled driver), the periodic steady state
+and restarts work unchanged, explicit circuits generate exactly the code they did, and the
+implicit part is local and small (one unknown per junction of a vessel tree), so solving
+each cluster on its own, in dependency order, costs work in proportion to the circuit. The
+Jacobian stays exact: dz/dx = -G^-1 dg/dx per block, by the implicit-function theorem,
+solved by the same sparse elimination of that block's G (:func:`_jacobian`); no matrix of
+the whole circuit is formed or inverted.
 """
 from __future__ import annotations
 

@@ -15,6 +15,7 @@ import yaml
 
 import e2h_netlist as e2h
 import e2h_netlist.elements as elements
+from e2h_netlist.elements.stenosis import StenosisFlow
 from e2h_netlist.elements import (ELEMENT_KINDS, INFINITY, PARAMETERS, STATE, TIME, ElementKind,
                                   Role)
 
@@ -25,6 +26,7 @@ ROLES = {
     "capacitor": Role.PRESSURE, "chamber": Role.PRESSURE, "pressure_source": Role.PRESSURE,
     "inductor": Role.FLOW, "flow_source": Role.FLOW,
     "resistor": Role.RESISTIVE, "valve": Role.SWITCHING, "orifice": Role.FLOW_LAW,
+    "stenosis": Role.FLOW_LAW,
 }
 
 
@@ -61,7 +63,8 @@ def test_role_fields_and_example(name):
 
 
 def test_each_kind_answers_only_the_methods_of_its_role():
-    f = {"R": R, "C": C, "L": L, "E": E, "U": U, "V0": V0, "P": P, "Q": Q, "CQ": CQ}
+    f = {"R": R, "C": C, "L": L, "E": E, "U": U, "V0": V0, "P": P, "Q": Q, "CQ": CQ,
+         "S": sp.Symbol("S", real=True)}
     calls = {
         Role.PRESSURE: lambda k: k.pressure_across(f, x),
         Role.FLOW: lambda k: k.flow(f, x),
@@ -77,6 +80,31 @@ def test_each_kind_answers_only_the_methods_of_its_role():
             else:
                 with pytest.raises(NotImplementedError):
                     call(kind)
+
+
+@pytest.mark.parametrize("r, s", [(2.0, 0.5), (0.0, 0.5), (3.0, -0.1), (1.5, 0.0)])
+def test_stenosis_flow_solves_its_law(r, s):
+    """Q = stenosis flow of dp satisfies dp = (R + S|Q|) Q, with the sign of dp, and its
+    slope is 1 / (R + 2 S |Q|), the law differentiated."""
+    k = ELEMENT_KINDS["stenosis"]
+    f = {"R": sp.Float(r), "S": sp.Float(s)}
+    law = k.flow_of_pressures(f, dp)
+    for drop in (7.0, 0.3, -4.0, 1e-9):
+        if s < 0 and abs(drop) > r * r / (4 * -s):
+            continue
+        q = _stenosis_value(law, drop)
+        assert (r + s * abs(q)) * q == pytest.approx(drop, rel=1e-12)
+        slope = float(sp.diff(law, dp).subs(dp, drop))
+        assert slope == pytest.approx(1 / (r + 2 * s * abs(q)), rel=1e-9)
+    assert _stenosis_value(law, 0.0) == 0.0
+
+
+def _stenosis_value(law, drop):
+    """The stenosis flow at a drop, by its own printed formula (what the code computes)."""
+    _, r, s = law.args
+    den = float(r) + np.sqrt(float(r) ** 2 + 4 * float(s) * abs(drop))
+    assert isinstance(law, StenosisFlow)
+    return 2 * drop / den if den != 0 else 0.0
 
 
 def test_capacitor():

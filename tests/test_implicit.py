@@ -224,6 +224,27 @@ def test_a_flow_law_into_a_compliance_free_node_against_a_root_solve(backend, tm
     np.testing.assert_allclose(r.P["m"], [node(p) for p in ref.y[0]], rtol=1e-7, atol=1e-8)
 
 
+FORMERLY_INVALID = """
+name: o
+elements:
+  src: {type: pressure_source, nodes: [a, ground], P: 10}
+  O: {type: orifice, nodes: [a, m], CQ: 1}
+  R1: {type: resistor, nodes: [m, ground], R: 1}
+  R2: {type: resistor, nodes: [m, ground], R: 2}
+"""
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_the_formerly_invalid_orifice_into_a_free_node_against_a_root_solve(backend, tmp_path,
+                                                                           monkeypatch):
+    """tests/invalid/ held this as implicit-algebra: CQ sqrt(10 - m) = m (1/1 + 1/2)."""
+    model = compiled(FORMERLY_INVALID, backend, tmp_path, monkeypatch)
+    m = brentq(lambda u: np.sqrt(10 - u) - 1.5 * u, 0, 10, xtol=1e-15)
+    r = model.simulate(t_end=1.0)
+    np.testing.assert_allclose(r.P["m"], m, rtol=1e-13)
+    np.testing.assert_allclose(r.Q["O"], r.Q["R1"] + r.Q["R2"], rtol=1e-13)
+
+
 TUBE_LAW = """
 name: tube
 elements:

@@ -93,19 +93,24 @@ def test_load_accepts_yaml_text_and_paths():
     assert e2h.load(text).elements.keys() == e2h.load(WK).elements.keys()
 
 
-def test_implicit_algebra_is_refused_by_name(compile_text):
-    with pytest.raises(e2h.NetlistError) as info:
-        compile_text("""
-            name: implicit
-            elements:
-              src: {type: pressure_source, nodes: [s, ground], P: 10}
-              R1: {type: resistor, nodes: [s, n], R: "1 + 0.01*P(n)"}
-              R2: {type: resistor, nodes: [n, c], R: 2}
-              C1: {type: capacitor, nodes: [c, ground], C: 1}
-              R3: {type: resistor, nodes: [n, ground], R: 5}
-        """)
-    assert info.value.element == "R1"
-    assert "implicit" in str(info.value)
+def test_implicit_algebra_is_solved_not_refused(compile_text):
+    """R1 depends on P(n), which depends on R1: formerly refused, now solved by Newton's
+    method; P(n) against a root solve of Kirchhoff's law at n written by hand."""
+    from scipy.optimize import brentq
+    m = compile_text("""
+        name: implicit
+        elements:
+          src: {type: pressure_source, nodes: [s, ground], P: 10}
+          R1: {type: resistor, nodes: [s, n], R: "1 + 0.01*P(n)"}
+          R2: {type: resistor, nodes: [n, c], R: 2}
+          C1: {type: capacitor, nodes: [c, ground], C: 1}
+          R3: {type: resistor, nodes: [n, ground], R: 5}
+    """)
+    res = m.simulate(t_end=3.0)
+    for pc, pn in zip(res.P["c"], res.P["n"]):
+        ref = brentq(lambda u: (10 - u) / (1 + 0.01 * u) - (u - pc) / 2 - u / 5, -50, 100,
+                     xtol=1e-14)
+        assert pn == pytest.approx(ref, rel=1e-12, abs=1e-12)
 
 
 def test_periodic_steady_state_of_the_windkessel(windkessel):

@@ -22,7 +22,6 @@ from collections.abc import Mapping
 
 import sympy as sp
 
-from .. import symbolic
 from .base import Bound, ElementKind, Field, FieldProblem, Role, Values
 
 
@@ -96,9 +95,6 @@ class Stenosis(ElementKind):
 
     def flow_of_pressures(self, f: Values, across: sp.Expr) -> sp.Expr:
         return StenosisFlow(across, f["R"], f["S"])
-
-    def residual(self, f: Values, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
-        return across - (f["R"] + f["S"] * symbolic.absolute(flow)) * flow
 
     def bound_outputs(self, f: Values, flow: sp.Expr, across: sp.Expr) -> dict[str, sp.Expr]:
         return {"D": self.discriminant(f, across)}

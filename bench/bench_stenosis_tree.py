@@ -72,32 +72,7 @@ def main(argv=None):
             print(f"  {model.backend}/{method} rtol {rtol:g}: {seconds:.2f} s", flush=True)
     fine = bt.reference(tree, {model.backend: model}, args, times) if args.reference else None
 
-    print(f"\n{args.cycles} cycles from rest, side by side; ratio = ours / svZeroDSolver "
-          "(below 1: we are faster);\ndifferences: the largest over the last cycle's probes, "
-          "each relative to its largest value")
-    head = f"{'solver':14s} {'rtol':>7s} {'seconds':>8s} {'ratio':>6s} {'rhs calls':>9s} " \
-           f"{'vs svZeroD':>10s}"
-    print(head + (f" {'vs fine run':>11s}" if fine else ""))
-    line = f"{'svZeroDSolver':14s} {'':>7s} {sv_seconds:8.2f} {1.0:6.2f} {'':>9s} {'':>10s}"
-    if fine:
-        line += f" {bt.worst(sv, fine['ours']):11.2e}"
-    print(line + f"  ({args.cycles * (args.sv_points - 1)} fixed steps)")
-    for label, rtol, seconds, signals, stats in runs:
-        line = (f"{label:14s} {rtol:7.0e} {seconds:8.2f} {seconds / sv_seconds:6.2f} "
-                f"{stats.get('nfev', 0):9d} {bt.worst(signals, sv):10.2e}")
-        if fine:
-            line += f" {bt.worst(signals, fine['ours']):11.2e}"
-        print(line)
-    if runs:
-        label, rtol, _, signals, _ = min(runs, key=lambda r: r[2])
-        print(f"\nlast cycle, {label} at rtol {rtol:g} against svZeroDSolver:")
-        for probe, d in bt.difference(signals, sv).items():
-            print(f"  {probe:22s} {d:.2e}")
-    if fine:
-        print(f"\nfine runs: ours ({fine['label']}) and svZeroDSolver at {fine['points']} "
-              f"points per cycle differ by {bt.worst(fine['sv'], fine['ours']):.2e}; "
-              f"svZeroDSolver at {args.sv_points} points differs from its fine run by "
-              f"{bt.worst(sv, fine['sv']):.2e}")
+    bt.report(args, sv_seconds, sv, runs, fine)
 
 
 if __name__ == "__main__":

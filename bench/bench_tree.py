@@ -150,6 +150,11 @@ def main(argv=None):
                 print(f"  {backend}/{method} rtol {rtol:g}: {seconds:.2f} s", flush=True)
 
     fine = reference(tree, models, args, times) if args.reference else None
+    report(args, sv_seconds, sv, runs, fine)
+
+
+def report(args, sv_seconds, sv, runs, fine):
+    """The side-by-side table: times, ratios and differences of every run, then details."""
     print(f"\nsimulation of {args.cycles} cycles from rest; ratio = ours / svZeroDSolver "
           "(below 1: we are faster);\ndifferences: the largest over the last cycle's probes, "
           "each relative to its largest value")

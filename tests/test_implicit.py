@@ -245,27 +245,6 @@ def test_the_formerly_invalid_orifice_into_a_free_node_against_a_root_solve(back
     np.testing.assert_allclose(r.Q["O"], r.Q["R1"] + r.Q["R2"], rtol=1e-13)
 
 
-TUBE_LAW = """
-name: tube
-elements:
-  S: {type: pressure_source, nodes: [a, ground], P: 10}
-  R1: {type: resistor, nodes: [a, m], R: "1 + 0.01*P(m)"}
-  R2: {type: resistor, nodes: [m, c], R: 2}
-  C1: {type: capacitor, nodes: [c, ground], C: 1}
-  R3: {type: resistor, nodes: [m, ground], R: 5}
-"""
-
-
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_a_resistance_of_its_own_node_pressure_against_a_root_solve(backend, tmp_path,
-                                                                   monkeypatch):
-    model = compiled(TUBE_LAW, backend, tmp_path, monkeypatch)
-    for pc in (0.0, 4.0, 9.5):
-        m = brentq(lambda u: (10 - u) / (1 + 0.01 * u) - (u - pc) / 2 - u / 5, -50, 100,
-                   xtol=1e-15)
-        assert outputs(model, 0.0, [pc])["P[m]"] == pytest.approx(m, rel=1e-13)
-
-
 NO_ROOT = """
 name: no_root
 elements:

@@ -75,6 +75,7 @@ LIVE = [
     ("pressure_vessel_crl", (1, 2, 4)),
     ("chamber_tanh_valve", (1, 2, 4)),
     ("chamber_inductor", (1, 2, 4)),
+    ("chamber_tanh_implicit", (1, 2, 4)),        # a tanh valve into a compliance-free node
 ]
 
 
@@ -93,17 +94,20 @@ def test_matches_svzerodsolver(name, levels):
 
 # The contract's elements that the core does not run yet (CONTRACT.md section 4): the
 # import writes them; these flip to failures-to-fix once the core supports them.
-PENDING = [pytest.param(name, marks=pytest.mark.xfail(strict=True, raises=NetlistError,
+PENDING = [pytest.param(name, marks=pytest.mark.xfail(strict=True, raises=raises,
                                                     reason=reason), id=name)
-           for name, reason in [
-               ("stenosis_vessel", "the core has no `stenosis` element yet"),
-               ("chamber_tanh_implicit", "a tanh valve into a compliance-free node is "
-                                         "implicit algebra, refused by the core"),
-               ("pressure_crl", "a capacitor across a pressure source is refused by the core"),
-               ("pulsatileFlow_CStenosis_steadyPressure", "a stenosis (R = 0) whose capacitor "
-                                                           "sits across a pressure source"),
-               ("flow_inductor", "an inductor in series with a flow source is refused by the "
-                                 "core"),
+           for name, raises, reason in [
+               ("stenosis_vessel", AssertionError,
+                "runs (the stenosis's algebra agrees), but the last of its 4 cycles still "
+                "differs by a start-up transient decaying with the RCR's Rd C = 0.75 s: "
+                "svZeroDSolver's output at t = 0 has a flow of 3.36 where its table has 1 "
+                "(its initial state is not the import's)"),
+               ("pressure_crl", NetlistError,
+                "a capacitor across a pressure source is refused by the core"),
+               ("pulsatileFlow_CStenosis_steadyPressure", NetlistError,
+                "a stenosis (R = 0) whose capacitor sits across a pressure source"),
+               ("flow_inductor", NetlistError,
+                "an inductor in series with a flow source is refused by the core"),
            ]]
 
 

@@ -13,10 +13,10 @@ from collections.abc import Collection
 
 import sympy as sp
 
-from .base import STATE, ElementKind, Field, FieldProblem, Role, Values
+from .base import RESISTANCE, STATE, ElementKind, Field, FieldProblem, Role, Values
 
-_FIELDS = {"R": Field(required=False, depends=STATE, positive=True),
-           "Q": Field(required=False, depends=STATE)}
+_FIELDS = {"R": Field(required=False, depends=STATE, positive=True, dimension=RESISTANCE),
+           "Q": Field(required=False, depends=STATE, dimension="volume/time")}
 
 
 class Resistor(ElementKind):

@@ -22,7 +22,7 @@ from collections.abc import Mapping
 
 import sympy as sp
 
-from .base import Bound, ElementKind, Field, FieldProblem, Role, Values
+from .base import RESISTANCE, Bound, ElementKind, Field, FieldProblem, Role, Values
 
 
 class StenosisFlow(sp.Function):
@@ -72,7 +72,7 @@ class Stenosis(ElementKind):
 
     type = "stenosis"
     role = Role.FLOW_LAW
-    fields = {"R": Field(), "S": Field()}
+    fields = {"R": Field(dimension=RESISTANCE), "S": Field(dimension="pressure*time**2/volume**2")}
     bounds = (Bound("D", 0.0, "stenosis-no-flow",
                     "the pressure drop across it has no flow under its law (R + S|Q|)Q with "
                     "S < 0: R^2 + 4 S |dp| = {value:.6g} at t = {t:.6g} (R + 2 S |Q| reached 0, "

@@ -99,6 +99,7 @@ LIVE = [
     ("chamber_tanh_valve", (1, 2, 4)),
     ("chamber_inductor", (1, 2, 4)),
     ("chamber_tanh_implicit", (1, 2, 4)),        # a tanh valve into a compliance-free node
+    ("pulsatileFlow_CStenosis_steadyPressure", (1, 2, 4)),  # a stenosis with R = 0
     ("pressure_crl", (1, 2, 4)),                 # a capacitor across a pressure source
     ("flow_inductor", (8, 16, 32)),              # an inductor in series with a flow source:
     # after a knot of its table, svZeroDSolver's generalised-alpha step carries the jump of
@@ -114,7 +115,9 @@ def test_matches_svzerodsolver(name, levels):
         # cycle, since at a sample just after an activation onset or a valve switch its fixed
         # step is first order and locally erratic, which a maximum would single out
         compare_live(name, levels, atol=1e-14, kind="rms")
-    elif name == "steadyFlow_bifurcationR_R1":  # no state at all: CVODE has nothing to do
+    elif name in ("steadyFlow_bifurcationR_R1", "pulsatileFlow_CStenosis_steadyPressure"):
+        # no state at all (the capacitor is across the pressure source): CVODE has nothing
+        # to do
         compare_live(name, levels, fast=False)
     else:
         compare_live(name, levels, knots=name in DRIVEN)
@@ -130,8 +133,6 @@ PENDING = [pytest.param(name, marks=pytest.mark.xfail(strict=True, raises=raises
                 "differs by a start-up transient decaying with the RCR's Rd C = 0.75 s: "
                 "svZeroDSolver's output at t = 0 has a flow of 3.36 where its table has 1 "
                 "(its initial state is not the import's)"),
-               ("pulsatileFlow_CStenosis_steadyPressure", NetlistError,
-                "a stenosis (R = 0): the core has no `stenosis` element yet"),
            ]]
 
 

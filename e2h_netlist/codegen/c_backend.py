@@ -25,7 +25,7 @@ from .base import (CodeGenerator, NamedSymbolPrinter, inlined_constants, is_bool
 from .c_templates import (C_FILE_COMMENT, C_HEADER, C_HEADER_DEFAULTS, C_HEADER_IMPLICIT,
                           C_NEWTON, C_PRELUDE, C_SOLVE, C_TABLE, C_TABLE_PERIODIC,
                           C_TABLE_SLOPE, c_number_list, c_string_list)
-from .newton import BALANCE, MAX_HALVINGS, MAX_ITERATIONS, RTOL
+from .newton import BALANCE, MAX_HALVINGS, MAX_ITERATIONS, NARROWEST, PROBE, RTOL
 from .program import Program
 
 
@@ -185,7 +185,8 @@ class CGenerator(CodeGenerator):
         sizes = [len(b.z) for b in prog.eq.blocks]
         parts = [C_NEWTON.format(max_n=max(sizes), max_iterations=MAX_ITERATIONS,
                                  max_halvings=MAX_HALVINGS, rtol=repr(RTOL),
-                                 balance=repr(BALANCE))]
+                                 balance=repr(BALANCE), probe=repr(PROBE),
+                                 narrowest=repr(NARROWEST))]
         for k, (first, exprs) in enumerate(prog.blocks):
             comments = [f"g {node}" for node in prog.eq.blocks[k].nodes] + \
                 [f"dz {node}" for node in prog.eq.blocks[k].nodes] + \

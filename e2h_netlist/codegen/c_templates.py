@@ -164,6 +164,8 @@ static int e2h_newton(e2h_step_fn step, double t, const double *y, const double 
 {{
     double out[3 * {max_n}], trial[3 * {max_n}], start[{max_n}];
     double lo = NAN, hi = NAN, previous = INFINITY;
+    int lo_finite = 0, hi_finite = 0;
+    double probe = {probe} * fmax(fmax(fabs(z[first]), scale), 1.0);
     step(t, y, c, z, out);
     double norm = e2h_norm(out, n);
     for (int it = 0; it < {max_iterations}; ++it) {{
@@ -171,7 +173,9 @@ static int e2h_newton(e2h_step_fn step, double t, const double *y, const double 
         if (norm == 0.0) return 1;
         if (n == 1) {{
             double u = z[first], g = out[0], dz = out[1];
-            if (g < 0.0) lo = u; else hi = u;
+            if (g < 0.0) {{ lo = u; lo_finite = 1; }} else {{ hi = u; hi_finite = 1; }}
+            if (lo_finite && hi_finite && fabs(hi - lo) <= {narrowest} * fmax(fabs(lo), fabs(hi)))
+                return 1;
             double next = u + dz;
             if (fabs(dz) <= {rtol} * fmax(fabs(u), scale) && e2h_balanced(out, n)) {{
                 z[first] = next;
@@ -180,15 +184,17 @@ static int e2h_newton(e2h_step_fn step, double t, const double *y, const double 
             if (lo == lo && hi == hi && (!(fmin(lo, hi) < next && next < fmax(lo, hi))
                                          || norm > 0.5 * previous))
                 next = 0.5 * (lo + hi);
-            else if (!(next - next == 0.0))
-                return 0;
+            else if (!(next - next == 0.0)) {{
+                next = u - copysign(probe, g);
+                probe *= 4.0;
+            }}
             previous = norm;
             z[first] = next;
             step(t, y, c, z, out);
             norm = e2h_norm(out, n);
             for (int h = 0; h < {max_halvings}; ++h) {{
                 if (norm < INFINITY) break;
-                if (g < 0.0) hi = next; else lo = next;
+                if (g < 0.0) {{ hi = next; hi_finite = 0; }} else {{ lo = next; lo_finite = 0; }}
                 next = 0.5 * (u + next);
                 z[first] = next;
                 step(t, y, c, z, out);

@@ -19,6 +19,9 @@ from the last solution (a warm start: the solver's next evaluation is close by):
   vanishing slope (a root at its kink, where Newton's method oscillates) cannot stall it,
   and a step to where the residual is not finite (beyond the end of a law's branch) is
   halved back towards the last iterate, the point beyond bounding the search on its side;
+  where the step is not finite and nothing brackets the root yet (a slope of 0 at a kink,
+  a stenosis without linear loss at no flow), a probe steps against the residual's sign,
+  growing four-fold until the residual changes sign (outflows grow with the pressure);
 - several unknowns: the step is halved until the largest residual falls by a fraction
   lambda/2 of itself for the step fraction lambda (a full step must halve it, which keeps
   Newton's method from oscillating about a kink; a full step below the tolerance is taken
@@ -30,7 +33,9 @@ law's branch at the new state) is started once more from the known pressures aro
 
 It stops when a step is below ``RTOL`` of the pressures (Newton's quadratic convergence
 leaves the error at rounding after such a step; with bisection the error is below the
-step) and every residual is balanced, below ``BALANCE`` of the sum of its terms'
+step) and every residual is balanced, or (one unknown) when residuals of both signs lie
+within rounding of each other (a root where the law's slope is unbounded, sqrt at its kink,
+cannot be balanced better than the floats around it allow), below ``BALANCE`` of the sum of its terms'
 magnitudes (a vanishing step alone may be a fold of a law, where the slope is unbounded
 and no root is near); at most ``MAX_ITERATIONS`` iterations. The C backend runs the same loop
 (``c_templates.C_NEWTON``), line for line, so both backends agree to rounding.
@@ -44,6 +49,8 @@ RTOL = 1e-12  # a step below this fraction of the pressures ends the iteration
 MAX_ITERATIONS = 100
 MAX_HALVINGS = 40
 BALANCE = 1e-8  # a solution's residuals are below this fraction of their terms' magnitudes
+PROBE = 1e-6  # without a finite step and no bracket: first probe, relative to the pressures
+NARROWEST = 4 * 2.220446049250313e-16  # a bracket this narrow (relative) holds the root
 
 
 class ImplicitSolveError(ArithmeticError):
@@ -94,7 +101,9 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
     out = evaluate(step, t, y, c, z)
     norm = _norm(out, n)
     lo = hi = math.nan  # one unknown: iterates with negative and with positive residual
+    lo_finite = hi_finite = False  # ... which were finite there (not a domain's end)
     previous = math.inf  # one unknown: the residual before the last step
+    probe = PROBE * max(abs(z[first]), scale, 1.0)  # one unknown: a step where none is
     for _ in range(MAX_ITERATIONS):
         if not norm < math.inf:
             return False
@@ -103,9 +112,11 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
         if n == 1:
             u, g, dz = z[first], out[0], out[1]
             if g < 0.0:
-                lo = u
+                lo, lo_finite = u, True
             else:
-                hi = u
+                hi, hi_finite = u, True
+            if lo_finite and hi_finite and abs(hi - lo) <= NARROWEST * max(abs(lo), abs(hi)):
+                return True  # a sign change within rounding: as close as floats allow
             new = u + dz
             if abs(dz) <= RTOL * max(abs(u), scale) and balanced(out, n):
                 z[first] = new
@@ -113,8 +124,9 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
             if lo == lo and hi == hi and (not (min(lo, hi) < new < max(lo, hi))
                                           or norm > 0.5 * previous):
                 new = 0.5 * (lo + hi)  # outside the bracket, not finite, or slow: bisect
-            elif not new - new == 0.0:
-                return False
+            elif not new - new == 0.0:  # no slope to go by (0 at a kink): probe downhill
+                new = u - math.copysign(probe, g)
+                probe *= 4.0
             previous = norm
             z[first] = new
             out = evaluate(step, t, y, c, z)
@@ -123,9 +135,9 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
                 if norm < math.inf:
                     break
                 if g < 0.0:  # and the domain's end bounds the search on that side
-                    hi = new
+                    hi, hi_finite = new, False
                 else:
-                    lo = new
+                    lo, lo_finite = new, False
                 new = 0.5 * (u + new)
                 z[first] = new
                 out = evaluate(step, t, y, c, z)

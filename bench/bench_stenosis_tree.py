@@ -35,15 +35,8 @@ AREA_RATIO = 2.0  # every vessel narrowed to half its area
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--vessels", type=int, default=1023)
-    ap.add_argument("--cycles", type=int, default=4)
-    ap.add_argument("--sv-points", type=int, default=1001,
-                    help="svZeroDSolver time points per cycle (its step is period/(points-1))")
-    ap.add_argument("--rtol", default="1e-6", help="our tolerances (atol alike), comma-separated")
+    bt.tree_arguments(ap)
     ap.add_argument("--methods", default="CVODE,BDF", help="our integrators on the C backend")
-    ap.add_argument("--repeat", type=int, default=2, help="best of this many runs")
-    ap.add_argument("--reference", action="store_true",
-                    help="also measure everything against finely resolved runs")
     args = ap.parse_args(argv)
     rtols = [float(r) for r in args.rtol.split(",")]
 

@@ -100,8 +100,8 @@ def difference(ours, theirs):
                          np.max(np.abs(theirs[label]))) for label in theirs}
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def tree_arguments(ap: argparse.ArgumentParser) -> None:
+    """The options both tree benchmarks take: the tree, the run and svZeroDSolver's step."""
     ap.add_argument("--vessels", type=int, default=1023)
     ap.add_argument("--cycles", type=int, default=4)
     ap.add_argument("--sv-points", type=int, default=1001,
@@ -109,11 +109,16 @@ def main(argv=None):
     ap.add_argument("--rtol", default="1e-6",
                     help="our tolerances, comma-separated (atol is the same number: the "
                          "pressures and flows are tens to hundreds of mmHg and ml/s)")
-    ap.add_argument("--backends", default="numpy,c",
-                    help="comma-separated: numpy (scipy BDF), c (scipy BDF and CVODE)")
     ap.add_argument("--repeat", type=int, default=2, help="best of this many runs")
     ap.add_argument("--reference", action="store_true",
                     help="also measure everything against finely resolved runs")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    tree_arguments(ap)
+    ap.add_argument("--backends", default="numpy,c",
+                    help="comma-separated: numpy (scipy BDF), c (scipy BDF and CVODE)")
     args = ap.parse_args(argv)
     rtols = [float(r) for r in args.rtol.split(",")]
 

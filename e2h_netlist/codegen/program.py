@@ -39,10 +39,26 @@ class Program:
     # (element, field, expression in c) of the fields that must be > 0 and that the
     # parameters alone fix, however the netlist spells them ("1 + t - t" is one)
     constant_checks: list[tuple[str, str, sp.Expr]] = field(default_factory=list)
+    # implicit clusters: (first index into z, residuals, Newton step and the residuals'
+    # scales, in t, y, c, z)
+    blocks: list[tuple[int, list[sp.Expr]]] = field(default_factory=list)
+    guesses: list[list[sp.Expr]] = field(default_factory=list)  # each block's cold start
     # the straight line (symbol, expression) of what depends on time or the state, in
-    # order, when the expressions above are written in its symbols (a big circuit); None
-    # when they are inlined
+    # order, when the expressions above are written in its symbols (a big circuit without
+    # implicit clusters); None when they are inlined
     steps: list[tuple[sp.Symbol, sp.Expr]] | None = None
+
+    @property
+    def z(self) -> list[sp.Symbol]:
+        """The unknowns of the implicit clusters: inputs of rhs, jac and outputs with them."""
+        return self.eq.z
+
+
+def _signed_infinity(expr: sp.Expr) -> sp.Expr:
+    """sympy's complex infinity (1/0, where a slope regularised to 0 at a kink is inverted
+    in an implicit cluster's Newton step or Jacobian) as the real one: no target prints zoo,
+    and the branch that holds it is a degenerate point, where IEEE arithmetic gives inf."""
+    return expr.xreplace({sp.zoo: sp.oo}) if expr.has(sp.zoo) else expr
 
 
 # Assignments from which the derivation's straight line is kept rather than inlined: five
@@ -59,6 +75,7 @@ def build(eq: Equations, straight: bool | None = None) -> Program:
     """The program of ``eq``; ``straight`` keeps the straight line (default: for a big one)."""
     if straight is None:
         straight = len(eq.assignments) >= STRAIGHT_FROM
+    straight = straight and not eq.blocks  # a Newton loop is printed by the inlined path
     params = set(eq.p)
     constants, const_syms = [], set()
     known = set(params)  # parameters and the constants so far (one set, not a union a step)
@@ -77,9 +94,24 @@ def build(eq: Equations, straight: bool | None = None) -> Program:
             value[sym] = expr.xreplace(value)
 
     def inline(expr):
-        return sp.sympify(expr) if straight else sp.sympify(expr).xreplace(value)
+        return _signed_infinity(sp.sympify(expr) if straight else sp.sympify(expr).xreplace(value))
 
     rhs = [inline(r) for r in eq.rhs]
+    blocks, first = [], 0
+    for block in eq.blocks:
+        local = dict(value)
+        for sym, expr in block.step_assignments:
+            local[sym] = expr.xreplace(local)
+        blocks.append((first, [inline(g) for g in block.residuals]
+                       + [_signed_infinity(sp.sympify(e).xreplace(local)) for e in block.step]
+                       + [inline(e) for e in block.scales]))
+        first += len(block.z)
+    guesses = [[inline(g) for g in block.guess] for block in eq.blocks]
+    for sym, expr in eq.jac_assignments:
+        if straight:
+            steps.append((sym, expr))
+        else:
+            value[sym] = expr.xreplace(value)
     entries = sorted(eq.jacobian)
     jac_values = [inline(eq.jacobian[k]) for k in entries]
     rows = np.array([i for i, _ in entries], dtype=np.intp)
@@ -93,6 +125,8 @@ def build(eq: Equations, straight: bool | None = None) -> Program:
         names.append(f"Q[{el}]"), outputs.append(inline(e))
     for el, e in eq.volumes.items():
         names.append(f"V[{el}]"), outputs.append(inline(e))
+    for name, e in eq.bound_outputs.items():
+        names.append(name), outputs.append(inline(e))
     checks, constant_checks = [], []
     for el, fname, e in eq.positive:
         if e.free_symbols <= known:  # checked once a run, on c
@@ -102,4 +136,4 @@ def build(eq: Equations, straight: bool | None = None) -> Program:
         names.append(f"{fname}[{el}]"), outputs.append(inline(e))
     initial = [sp.sympify(e) for e in eq.initial]
     return Program(eq, constants, c, rhs, rows, cols, jac_values, initial, names, outputs, checks,
-                   constant_checks, steps if straight else None)
+                   constant_checks, blocks, guesses, steps if straight else None)

@@ -8,8 +8,12 @@ Directory: ``$E2H_CACHE_DIR``, default ``~/.cache/e2h-netlist``. Entries:
   line numbers or variants: a program holds none of these, and the errors that name them
   are raised, never cached) and the package's own source, sympy's and numpy's versions:
   any change of the compiler itself invalidates every entry.
+- ``<text key>.netlist``: a big netlist as read and checked (pickled), by the hash of its
+  text, its file name and the package's source (one that includes no other file).
 - ``<library key>.so`` and its ``.sha256``: the library built from a C source (kept beside
-  it as ``<library key>.c``). The library key hashes the source, the compiler's path and
+  it as ``<library key>.c``). A source cut into translation units (the C of a big circuit,
+  :data:`UNIT_MARK`) is compiled unit by unit, as many at once as there are cores, then
+  linked: the same functions, the same flags, in a fraction of the time. The library key hashes the source, the compiler's path and
   version, the flags and the package version; ``compiler-<id>.version`` remembers the
   version of each compiler binary, so that a cached compile starts no program at all.
 
@@ -22,9 +26,11 @@ keep the cache directory private (it is created with mode 0700).
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 import pickle
+import re
 import shlex
 import shutil
 import subprocess
@@ -34,6 +40,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeVar
 
+from . import symbolic
 from .version import __version__
 
 if TYPE_CHECKING:  # for annotations only: the cache needs nothing of them at run time
@@ -53,7 +60,27 @@ LARGE_FLAGS = ("-O1",) + FLAGS[1:]
 
 def flags_for(source: str) -> tuple[str, ...]:
     return LARGE_FLAGS if len(source) > LARGE_SOURCE else FLAGS
+
+
 COMPILE_TIMEOUT = 600  # s
+# the lines a generated C source is cut at into translation units (codegen.straight writes
+# them); what comes before the first one starts every unit. A unit of functions called
+# once per output time rather than once per solver step (COLD_UNIT_MARK) is compiled
+# without optimisation: it is a large part of the text and a small part of a run's time.
+UNIT_MARK = "/* e2h: translation unit */"
+COLD_UNIT_MARK = "/* e2h: translation unit, not optimised */"
+COLD_FLAGS = ("-O0",)
+
+
+def translation_units(source: str) -> list[tuple[str, bool]]:
+    """(text, cold) of each unit of ``source``, each with the common head; the source
+    itself if it is not cut."""
+    pieces = re.split(r"\n(/\* e2h: translation unit(?:, not optimised)? \*/)\n", source)
+    if len(pieces) == 1:
+        return [(source, False)]
+    head = pieces[0]
+    return [(head + "\n" + text, mark == COLD_UNIT_MARK)
+            for mark, text in zip(pieces[1::2], pieces[2::2])]
 _MAGIC = b"e2h-cache-1 "
 
 
@@ -174,11 +201,29 @@ def _cached(name: str, make: Callable[[], _T], dump: Callable[[_T], bytes],
     return value
 
 
+class _Pickler(pickle.Pickler):
+    def reducer_override(self, obj: object):  # noqa: D102 - pickle's hook
+        return symbolic.reduce_unevaluated(obj)
+
+
+def _dumps(value: object) -> bytes:
+    """``pickle.dumps``, sympy trees stored unevaluated (:func:`symbolic.reduce_unevaluated`):
+    the program of a big circuit loads in a fraction of the time its evaluation took."""
+    out = io.BytesIO()
+    _Pickler(out, protocol=pickle.HIGHEST_PROTOCOL).dump(value)
+    return out.getvalue()
+
+
 def derived(key: str, derive: Callable[[], Program]) -> Program:
     """The program of the netlist with ``key`` (:func:`netlist_key`), derived once."""
-    return _cached(f"{key}.program", derive,
-                   lambda prog: pickle.dumps(prog, protocol=pickle.HIGHEST_PROTOCOL),
-                   pickle.loads)
+    return _cached(f"{key}.program", derive, _dumps, pickle.loads)
+
+
+def parsed(source: str, file: str | None, parse: Callable[[], Netlist]) -> Netlist:
+    """The netlist read from the YAML ``source`` (named ``file``), parsed once."""
+    key = _sha256(f"{package_digest()}\n{file}\n{source}".encode())
+    return _cached(f"{key}.netlist", parse,
+                   lambda net: pickle.dumps(net, protocol=pickle.HIGHEST_PROTOCOL), pickle.loads)
 
 
 def text(key: str, kind: str, generate: Callable[[], str]) -> str:
@@ -245,24 +290,85 @@ def shared_library(source: str, rebuild: bool = False) -> Path:
     # A fixed source name keeps the build reproducible (the name lands in the symbol table).
     source_file = directory / f"{key}.c"
     _write_atomic(source_file, source.encode())
+    units = translation_units(source)
     fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".so")
     os.close(fd)
+    objects: list[str] = []
     try:
-        try:
-            run = subprocess.run([*command, *flags_for(source), "-o", tmp, source_file.name,
-                                  "-lm"],
-                                 cwd=directory, capture_output=True, text=True,
-                                 timeout=COMPILE_TIMEOUT)
-        except (OSError, subprocess.SubprocessError) as exc:
-            raise CompilerError(f"cannot run the C compiler {command[0]}: {exc}") from None
-        if run.returncode != 0:
-            tail = "\n".join((run.stderr or run.stdout).strip().splitlines()[-15:])
-            raise CompilerError(f"{command[0]} failed (exit {run.returncode}) on "
-                                f"{source_file}:\n{tail}")
+        flags = flags_for(source)
+        if len(units) == 1:
+            try:
+                run = subprocess.run([*command, *flags, "-o", tmp, source_file.name, "-lm"],
+                                     cwd=directory, capture_output=True, text=True,
+                                     timeout=COMPILE_TIMEOUT)
+            except (OSError, subprocess.SubprocessError) as exc:
+                raise CompilerError(f"cannot run the C compiler {command[0]}: {exc}") from None
+            if run.returncode != 0:
+                tail = "\n".join((run.stderr or run.stdout).strip().splitlines()[-15:])
+                raise CompilerError(f"{command[0]} failed (exit {run.returncode}) on "
+                                    f"{source_file}:\n{tail}")
+        else:
+            compile_flags = [f for f in flags if f != "-shared"]
+            unit_files, jobs = [], []
+            for i, (unit, cold) in enumerate(units):
+                unit_file = directory / f"{key}.{i}.c"
+                _write_atomic(unit_file, unit.encode())
+                fd, obj = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".o")
+                os.close(fd)
+                objects.append(obj)
+                unit_files.append(unit_file)
+                level = COLD_FLAGS if cold else compile_flags[:1]
+                jobs.append([*command, *level, *compile_flags[1:], "-c", "-o", obj,
+                             unit_file.name])
+            try:
+                _run_compiler(jobs, directory, unit_files)
+            finally:
+                for unit_file in unit_files:
+                    _remove(unit_file)
+            _run_compiler([[*command, *flags, "-o", tmp, *objects, "-lm"]], directory,
+                          [source_file])
         digest = _sha256(Path(tmp).read_bytes())
         # library first, then its checksum: a reader in between sees a mismatch and rebuilds
         os.replace(tmp, library)
         _write_atomic(directory / f"{key}.so.sha256", digest.encode())
     finally:
         _remove(tmp)
+        for obj in objects:
+            _remove(obj)
     return library
+
+
+def _run_compiler(jobs: list[list[str]], directory: Path, sources: list[Path]) -> None:
+    """Run the compiler commands, as many at once as there are cores; raise on a failure."""
+    width = max(1, min(len(jobs), os.cpu_count() or 1))
+    pending = list(zip(jobs, sources))
+    running: list[tuple[subprocess.Popen, Path]] = []
+    failure = None
+    try:
+        while pending or running:
+            while pending and len(running) < width and failure is None:
+                job, src = pending.pop(0)
+                try:
+                    running.append((subprocess.Popen(job, cwd=directory, stdout=subprocess.PIPE,
+                                                     stderr=subprocess.PIPE, text=True), src))
+                except OSError as exc:
+                    raise CompilerError(f"cannot run the C compiler {job[0]}: {exc}") from None
+            if not running:
+                break
+            proc, src = running.pop(0)
+            try:
+                out, err = proc.communicate(timeout=COMPILE_TIMEOUT)
+            except subprocess.SubprocessError as exc:
+                proc.kill()
+                proc.communicate()
+                raise CompilerError(f"cannot run the C compiler {jobs[0][0]}: {exc}") from None
+            if proc.returncode != 0 and failure is None:
+                tail = "\n".join((err or out).strip().splitlines()[-15:])
+                failure = CompilerError(f"{jobs[0][0]} failed (exit {proc.returncode}) on "
+                                        f"{directory / src.name}:\n{tail}")
+    finally:
+        for proc, _ in running:
+            proc.kill()
+            proc.communicate()
+    if failure is not None:
+        raise failure

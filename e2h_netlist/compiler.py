@@ -6,13 +6,14 @@ raises its issues); everything after it works on a valid structure.
 from __future__ import annotations
 
 import os
+import re
 
 from . import analysis, c_runtime, cache, equations
 from .codegen import program as programs
 from .codegen.numpy_backend import NumpyFunctions
 from .errors import NetlistError
 from .errors import Issue
-from .netlist import Netlist, in_line_order, parse
+from .netlist import Netlist, in_line_order, parse, source_text
 from .solve import Model
 
 BACKENDS = ("numpy", "c")
@@ -32,6 +33,22 @@ def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
     return net
 
 
+# Netlists of this many characters or more (vessel trees of a few hundred vessels) are kept
+# in the compile cache once read: reading and checking a thousand-vessel tree takes a
+# second, loading what that made a twentieth of it. A refused netlist is never kept, nor
+# one that includes other files (the key is its own text only).
+CACHED_FROM = 100_000
+_INCLUDES = re.compile(r"^include\s*:", re.MULTILINE)
+
+
+def read(source: str | os.PathLike) -> Netlist:
+    """The netlist of a path or YAML text, as :func:`load` reads it; a big one from the cache."""
+    text, file = source_text(source)
+    if len(text) < CACHED_FROM or _INCLUDES.search(text):
+        return load(source)
+    return cache.parsed(text, file, lambda: load(text, file=file))
+
+
 def program(net: Netlist, key: str | None = None) -> programs.Program:
     """Verdict, equations and their split into a program; from the cache when done before."""
     def derive() -> programs.Program:
@@ -43,7 +60,7 @@ def program(net: Netlist, key: str | None = None) -> programs.Program:
 def compile(net: Netlist | str | os.PathLike, backend: str = "numpy") -> Model:  # noqa: A001 - the contract's name
     """Compile a netlist (a :class:`Netlist`, a path or YAML text) into a :class:`Model`."""
     if not isinstance(net, Netlist):
-        net = load(net)
+        net = read(net)
     if backend not in BACKENDS:
         raise NetlistError(f"unknown backend {backend!r} (one of: {', '.join(BACKENDS)})")
     key = cache.netlist_key(net)

@@ -6,6 +6,7 @@ mapping and scalar comes back as a :class:`Located` value that knows its 1-based
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -40,18 +41,21 @@ def _check_flow_depth(text: str, file: str | None):
     A quick scan, not a YAML parser: brackets in comments and in quoted scalars do not
     count; a quote opens a scalar only where one can start, and none outlives its line.
     """
-    depth, line, quote, comment, last = 0, 1, None, False, "\n"
-    for i, ch in enumerate(text):
+    depth, line, quote, comment, start = 0, 1, None, False, 0
+    for match in _FLOW_CHARACTERS.finditer(text):  # only these characters change anything
+        i, ch = match.start(), match.group()
         if ch == "\n":
-            line, quote, comment, last = line + 1, None, False, "\n"
+            line, quote, comment, start = line + 1, None, False, i + 1
             continue
         if comment:
             continue
         if quote:
             if ch == quote and not (quote == '"' and text[i - 1] == "\\"):
                 quote = None
-        elif ch in "'\"" and last in "\n:[{,-?":
-            quote = ch
+        elif ch in "'\"":
+            before = text[start:i].rstrip(" \t")  # the last character before it on its line
+            if (before[-1] if before else "\n") in "\n:[{,-?":
+                quote = ch
         elif ch == "#" and (i == 0 or text[i - 1] in " \t"):
             comment = True
         elif ch in "[{":
@@ -61,14 +65,15 @@ def _check_flow_depth(text: str, file: str | None):
                                          "[ and {", file, line, code="yaml-too-deep"))
         elif ch in "]}":
             depth = max(depth - 1, 0)
-        if ch not in " \t":
-            last = ch
+
+
+_FLOW_CHARACTERS = re.compile(r"[\n'\"#\[\]{}]")
 
 
 def _check_events(text: str, file: str | None):
     """Refuse anchors, aliases and explicit tags before anything is constructed."""
     try:
-        for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        for event in yaml.parse(text, Loader=_LOADER):
             line = getattr(event, "start_mark", None)
             line = line.line + 1 if line is not None else None
             if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
@@ -91,6 +96,11 @@ def _yaml_error(exc, file):
 
 
 _constructor = yaml.SafeLoader("")
+
+# libyaml's parser when PyYAML was built with it: the same events, nodes and marks as the
+# pure-Python one at a small part of its cost (a netlist of a thousand vessels is parsed
+# in a fraction of a second rather than seconds)
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 _SECTIONS = {"elements": "element", "parameters": "parameter", "signals": "signal",
@@ -147,7 +157,7 @@ def read(text: str, file: str | None, issues: list[Issue] | None = None) -> Loca
     own = issues is None
     issues = [] if own else issues
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = yaml.compose(text, Loader=_LOADER)
         if root is None:
             raise NetlistError(Issue("the netlist is empty", file, 1, code="empty-netlist"))
         result = _convert(root, file, (), issues)

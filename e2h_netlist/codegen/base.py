@@ -29,7 +29,7 @@ def table_slopes(prog: Program) -> list[int]:
     only those get a slope function, so that other programs print as they always did."""
     used: set[int] = set()
     for expr in [*prog.rhs, *prog.jac_values, *prog.outputs, *prog.initial,
-                 *(e for _, e in prog.constants)]:
+                 *(e for _, e in prog.constants), *(e for _, e in prog.steps or ())]:
         used.update(int(s.args[0]) for s in sp.sympify(expr).atoms(TableSlope))
     return sorted(used)
 

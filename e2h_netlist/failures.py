@@ -69,13 +69,21 @@ def _pressures_used(net, ename, fname, out_at, index_of):
     return f" ({', '.join(shown)})" if shown else ""
 
 
-def _all_well(model, y, out) -> bool:
-    """True when nothing below would be found: every value finite, every checked field
-    positive, every chamber volume non-negative."""
+def checked_outputs(model) -> tuple[list[int], list[int]]:
+    """The outputs that must stay positive (the checked fields) and those that must stay
+    non-negative (chamber volumes): what :func:`first_violation` looks at besides
+    finiteness, for a checker that runs elsewhere (the CVODE driver)."""
     names = model.program.output_names
     checked = [idx for _, _, idx in model.program.checks]
     chambers = [names.index(f"V[{n}]") for n in model.states
                 if model.netlist.elements[n].type == "chamber" and f"V[{n}]" in names]
+    return checked, chambers
+
+
+def _all_well(model, y, out) -> bool:
+    """True when nothing below would be found: every value finite, every checked field
+    positive, every chamber volume non-negative."""
+    checked, chambers = checked_outputs(model)
     out = np.asarray(out)
     return bool(np.isfinite(y).all() and np.isfinite(out).all()
                 and (out[checked] > 0).all() and (out[chambers] >= 0).all())

@@ -116,15 +116,15 @@ class _BeatMap:
         from .integrators import cvode
 
         model, f, c = self.model, self.model.functions, self.c
-        try:
-            out, step_t, step_y, st = cvode.beat(f, c, t0, t1, y, rtol, atol,
-                                                 self.period / 100.0, t_eval, sampled)
+        try:  # the returned (sampled) beat is checked at every step, in the driver
+            out, _, _, st = cvode.beat(model, c, t0, t1, y, rtol, atol, self.period / 100.0,
+                                       t_eval, values=self.values, checked=sampled)
         except cvode.CvodeError as exc:
             raise cvode.failure(model, c, t0, y, exc) from None
-        # the steps are checked if this beat is the one returned
+        except cvode.CheckFailed as exc:
+            raise cvode.violation(model, c, exc) from None
         sol = cvode.Solution(t_eval, out.T, st["nfev"], st["njev"], st["nlu"],
-                             f"CVODE: {st['steps']} steps",
-                             steps=(step_t, step_y) if sampled else None)
+                             f"CVODE: {st['steps']} steps", stats=st)
         return out[-1].copy(), sol
 
     def check(self, sol):

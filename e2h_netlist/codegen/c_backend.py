@@ -256,6 +256,8 @@ class CFunctions:
         # the raw entry points, for a compiled integrator that calls them without Python
         self.rhs_pointer = ctypes.cast(self._rhs, ctypes.c_void_p).value
         self.jac_pointer = ctypes.cast(self._jac, ctypes.c_void_p).value
+        self.outputs_pointer = ctypes.cast(function("outputs", dbl, vp, vp, vp),
+                                           ctypes.c_void_p).value
         self._local = threading.local()
         self._c_seen = (None, None, 0)  # (the list, its array, the array's address)
 

@@ -29,7 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import cache
+from .. import cache, events, failures
+from ..errors import SimulationError
 
 DRIVER_SOURCE = Path(__file__).with_name("cvode_driver.c")
 LIBRARIES = ("core", "nvecserial", "sunmatrixdense", "sunlinsoldense", "sunmatrixband",
@@ -37,7 +38,12 @@ LIBRARIES = ("core", "nvecserial", "sunmatrixdense", "sunlinsoldense", "sunmatri
 SPARSE_LIBRARIES = ("sunmatrixsparse", "sunlinsolsuperlumt")
 SUNDIALS_MAJOR = 7  # the ABI the driver's prototypes are written for
 MAX_STEPS = 500_000  # per output time; a run that needs more has gone wrong
-STEP_CHUNK = 4096  # solver steps returned per call when the caller wants every step
+STEP_CHUNK = 4096  # solver steps returned per call when the caller wants every step ...
+STEP_BUFFER = 1 << 21  # ... at most this many doubles of states a call (16 MB)
+CHATTER_SPAN = 1e-7  # of the run's length: switches this close in a row are chattering
+DONE, VIOLATION = 1, 3  # e2h_cvode_advance's returns beside 0 (call again) and failures
+STAT_KEYS = ("steps", "nfev", "njev", "nlu", "error_test_failures", "convergence_failures",
+             "switch_calls", "switch_stops", "chattering", "breakpoint_stops")
 TOLERANCE_FACTOR = 0.1  # see tolerances()
 BAND_GAIN = 0.8  # band LU where its solves cost less than this fraction of dense ones
 FLAG_NAMES = {
@@ -167,10 +173,11 @@ _failure: CvodeUnavailable | None = None
 def _declare(driver: ctypes.CDLL) -> None:
     vp, i, d, lng = ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_long
     for name, args, res in (
-            ("e2h_cvode_new", [i, i, vp, vp, i, vp, vp, vp, i, i, i, i, vp, vp, vp, i, vp, i],
-             vp),
-            ("e2h_cvode_start", [vp, vp, i, d, vp, d, d, d, lng, d], i),
-            ("e2h_cvode_advance", [vp, d, i, vp, vp, vp, i, vp, vp, vp, vp], i),
+            ("e2h_cvode_new", [i, i, vp, vp, i, vp, vp, vp, i, i, i, i, vp, vp, vp, i, i, vp,
+                               vp, i], vp),
+            ("e2h_cvode_checks", [vp, vp, i, i, vp, i, vp], i),
+            ("e2h_cvode_start", [vp, vp, i, d, vp, d, d, d, lng, d, i, vp, d], i),
+            ("e2h_cvode_advance", [vp, d, i, vp, vp, vp, i, vp, vp, vp, vp, vp, vp], i),
             ("e2h_cvode_state", [vp, vp], None),
             ("e2h_cvode_stats", [vp, vp], None),
             ("e2h_cvode_message", [vp], ctypes.c_char_p),
@@ -267,11 +274,13 @@ def linear_solver(n: int, rows, cols) -> int:
 class Solver:
     """CVODE on one circuit's compiled functions, kept for every run of the model.
 
-    ``start`` begins a run (constants, initial time and state, tolerances); ``advance``
-    then returns the state at given times and, if asked, at the solver's own steps.
+    ``start`` begins a run (constants, initial time and state, tolerances, breakpoints);
+    ``advance`` then returns the state at given times and, if asked, at the solver's own
+    steps. With ``switches`` (:class:`events.CSwitches`) CVODE locates every switch and
+    restarts there.
     """
 
-    def __init__(self, functions, kind: int, threads: int = 1):
+    def __init__(self, functions, kind: int, threads: int = 1, switches=None):
         rt = runtime()
         if kind == SPARSE:
             rt.load_sparse(threads)
@@ -294,18 +303,25 @@ class Solver:
 
         # the library behind the function pointers must outlive the solver
         self._library = getattr(functions, "library", None)
+        self._switches = switches  # (its library too must outlive the solver)
+        self.n_switches = switches.n if switches is not None else 0
         why = ctypes.create_string_buffer(512)
         self._h = self._driver.e2h_cvode_new(
             n, self.n_constants, functions.rhs_pointer, functions.jac_pointer, len(rows),
             rows.ctypes.data, cols.ctypes.data, address(perm), kind, mu, ml,
             0 if csc_rows is None else len(csc_rows), address(csc_rows), address(colptr),
-            address(csc_pos), threads, why, len(why))
+            address(csc_pos), threads, self.n_switches,
+            switches.pointer if self.n_switches else None,
+            why, len(why))
         if not self._h:
             raise CvodeUnavailable(f"CVODE: {why.value.decode(errors='replace')}")
         self._t_reached = ctypes.c_double()
+        self._t_before = ctypes.c_double()
         self._done = ctypes.c_int()
         self._n_steps = ctypes.c_int()
-        self._stats = (ctypes.c_long * 6)()
+        self._stats = (ctypes.c_long * len(STAT_KEYS))()
+        self._before = np.empty(n)
+        self._checked = None  # the outputs pointer the checks were set up with
         self.t0 = 0.0
 
     def __del__(self):
@@ -318,16 +334,34 @@ class Solver:
         what = FLAG_NAMES.get(flag, f"CVODE flag {flag}")
         return CvodeError(what + (f" [{detail}]" if detail else ""), t, y)
 
+    def checks(self, outputs_pointer, n_outputs: int, positive, nonneg) -> None:
+        """Check every step: the states and outputs finite, outputs[positive] > 0 and
+        outputs[nonneg] >= 0 (outputs_pointer None: the states only)."""
+        key = (outputs_pointer, tuple(positive), tuple(nonneg))
+        if key == self._checked:
+            return
+        pos = np.ascontiguousarray(positive, dtype=np.intc)
+        neg = np.ascontiguousarray(nonneg, dtype=np.intc)
+        if self._driver.e2h_cvode_checks(self._h, outputs_pointer, int(n_outputs), len(pos),
+                                         pos.ctypes.data, len(neg), neg.ctypes.data) != 0:
+            raise MemoryError("CVODE driver: out of memory")
+        self._checked = key
+
     def start(self, c, t0: float, y0, t_stop: float, rtol: float, atol: float,
-              max_step: float | None, max_steps: int = MAX_STEPS) -> None:
+              max_step: float | None, max_steps: int = MAX_STEPS, breaks=(),
+              chatter_span: float | None = None) -> None:
         c = np.ascontiguousarray(c, dtype=float)
         y0 = np.ascontiguousarray(y0, dtype=float)
         if c.shape != (self.n_constants,) or y0.shape != (self.n,):
             raise ValueError("constants or initial state of the wrong size")
+        b = np.ascontiguousarray(breaks, dtype=float)
+        if chatter_span is None:
+            chatter_span = CHATTER_SPAN * (float(t_stop) - float(t0))
         flag = self._driver.e2h_cvode_start(self._h, c.ctypes.data, self.n_constants,
                                             float(t0), y0.ctypes.data, float(rtol),
                                             float(atol), float(max_step or 0.0), max_steps,
-                                            float(t_stop))
+                                            float(t_stop), len(b), b.ctypes.data,
+                                            float(chatter_span))
         if flag != 0:
             raise self._fail(flag, t0, y0)
         self.t0, self._y0 = float(t0), y0
@@ -337,7 +371,8 @@ class Solver:
 
         Returns the state at each of ``times`` (increasing, within the run; shape
         (len, n)) and, with ``steps``, the start and every solver step (times (k,),
-        states (k, n)); else None for those.
+        states (k, n)); else None for those. A step that fails the checks raises
+        :class:`CheckFailed` with that step and the one before it.
         """
         times = np.ascontiguousarray([] if times is None else times, dtype=float)
         out = np.empty((len(times), self.n))
@@ -345,7 +380,8 @@ class Solver:
         out[:first] = self._y0
         rest = times[first:]
         self._done.value = 0
-        capacity = STEP_CHUNK if steps else 0
+        self._t_reached.value = self.t0
+        capacity = max(16, min(STEP_CHUNK, STEP_BUFFER // max(self.n, 1))) if steps else 0
         step_t = np.empty(max(capacity, 1))
         step_y = np.empty((max(capacity, 1), self.n))
         chunks_t, chunks_y = [np.array([self.t0])], [self._y0[None, :]]
@@ -353,15 +389,19 @@ class Solver:
             flag = self._driver.e2h_cvode_advance(
                 self._h, float(t_end), len(rest), rest.ctypes.data, out[first:].ctypes.data,
                 ctypes.byref(self._done), capacity, step_t.ctypes.data, step_y.ctypes.data,
-                ctypes.byref(self._n_steps), ctypes.byref(self._t_reached))
+                ctypes.byref(self._n_steps), ctypes.byref(self._t_reached),
+                ctypes.byref(self._t_before), self._before.ctypes.data)
             if steps:
                 k = self._n_steps.value
                 chunks_t.append(step_t[:k].copy()), chunks_y.append(step_y[:k].copy())
-            if flag < 0:
+            if flag < 0 or flag == VIOLATION:
                 y_fail = np.empty(self.n)
                 self._driver.e2h_cvode_state(self._h, y_fail.ctypes.data)
+                if flag == VIOLATION:
+                    raise CheckFailed(np.array([self._t_before.value, self._t_reached.value]),
+                                      np.array([self._before.copy(), y_fail]))
                 raise self._fail(flag, self._t_reached.value, y_fail)
-            if flag == 1:
+            if flag == DONE:
                 break
         if not steps:
             return out, None, None
@@ -370,8 +410,16 @@ class Solver:
     def stats(self) -> dict[str, int]:
         """Counts of the current run."""
         self._driver.e2h_cvode_stats(self._h, self._stats)
-        keys = ("steps", "nfev", "njev", "nlu", "error_test_failures", "convergence_failures")
-        return dict(zip(keys, self._stats))
+        return dict(zip(STAT_KEYS, self._stats))
+
+
+class CheckFailed(Exception):
+    """A solver step left the physical or numerical domain: that step (and the one before
+    it) as times ``t`` (2,) and states ``y`` (2, n), for :func:`failures.check_run`."""
+
+    def __init__(self, t, y):
+        super().__init__("a step failed the checks")
+        self.t, self.y = t, y
 
 
 class CvodeError(RuntimeError):
@@ -385,9 +433,10 @@ class CvodeError(RuntimeError):
 _local = threading.local()  # a CVODE memory serves one run at a time: one per thread
 
 
-def solver(functions, kind: int | None = None) -> Solver:
+def solver(functions, kind: int | None = None, switches=None) -> Solver:
     """The solver of these compiled functions in this thread (made once, reused by every
-    run); ``kind``: the linear solver, by default :func:`linear_solver`'s choice."""
+    run); ``kind``: the linear solver, by default :func:`linear_solver`'s choice;
+    ``switches``: the model's compiled switching functions (:class:`events.CSwitches`)."""
     solvers = getattr(_local, "solvers", None)
     if solvers is None:
         solvers = _local.solvers = weakref.WeakKeyDictionary()
@@ -396,9 +445,10 @@ def solver(functions, kind: int | None = None) -> Solver:
         if "auto" not in per:
             per["auto"] = linear_solver(functions.n, functions.rows, functions.cols)
         kind = per["auto"]
-    if kind not in per:
-        per[kind] = Solver(functions, kind)
-    return per[kind]
+    key = (kind, id(switches) if switches is not None else None)
+    if key not in per:
+        per[key] = Solver(functions, kind, switches=switches)
+    return per[key]
 
 
 @dataclass
@@ -414,6 +464,7 @@ class Solution:
     status: int = 0
     sol: object = None
     steps: tuple | None = None  # (times, states) of every solver step, when kept
+    stats: dict | None = None  # the driver's counts
 
 
 def tolerances(rtol: float, atol: float) -> tuple[float, float]:
@@ -427,19 +478,34 @@ def tolerances(rtol: float, atol: float) -> tuple[float, float]:
     return rtol * TOLERANCE_FACTOR, atol * TOLERANCE_FACTOR
 
 
-def beat(functions, c, t0, t1, y0, rtol, atol, max_step, times=None, steps=False):
-    """One run without checks (the periodic-steady-state iterations): the state at
-    ``times`` (default: t1 alone) and, with ``steps``, the solver steps; and the stats."""
-    s = solver(functions)
-    s.start(c, t0, y0, t1, *tolerances(rtol, atol), max_step)
+def beat(model, c, t0, t1, y0, rtol, atol, max_step, times=None, steps=False, values=None,
+         checked=False):
+    """One run of ``model`` from (t0, y0) to t1 with the constants ``c``, stopping at its
+    breakpoints and switches: the state at ``times`` (default: t1 alone) and, with
+    ``steps``, at the solver steps; and the stats. ``checked``: every step passes the
+    failure checks, else :class:`CheckFailed`."""
+    ev = events.of(model)
+    f = model.functions
+    s = solver(f, switches=ev.c)
+    if checked:
+        positive, nonneg = checked_outputs(model)
+        s.checks(f.outputs_pointer, f.n_outputs, positive, nonneg)
+    else:
+        s.checks(None, 0, (), ())
+    s.start(c, t0, y0, t1, *tolerances(rtol, atol), max_step,
+            breaks=ev.breakpoints(model, c, t0, t1, values))
     out, step_t, step_y = s.advance(t1, [t1] if times is None else times, steps)
     return out, step_t, step_y, s.stats()
 
 
+def checked_outputs(model) -> tuple[list[int], list[int]]:
+    """The outputs that must stay positive (R, C, L that vary) and those that must stay
+    non-negative (chamber volumes), as :func:`failures.first_violation` checks them."""
+    return failures.checked_outputs(model)
+
+
 def failure(model, c, t0, y_start, exc: CvodeError):
     """The :class:`SimulationError` of a failed run, in the netlist's terms."""
-    from .. import failures
-
     t, y = [t0], [y_start]
     if exc.y is not None and exc.t != t0:
         t, y = [t0, exc.t], [y_start, exc.y]
@@ -448,31 +514,47 @@ def failure(model, c, t0, y_start, exc: CvodeError):
     return failures.solver_error(model, c, guard, failed, str(exc))
 
 
-def run(model, c, t0, t_end, y_start, t_eval, rtol, atol, max_step, dense_output):
-    """:meth:`Model._integrate` on CVODE: a solve_ivp-like result, checked at every solver
-    step like scipy's runs. None (after a warning) when CVODE cannot run this model."""
-    from .. import failures
+def violation(model, c, exc: CheckFailed):
+    """The :class:`SimulationError` of a step that left the domain (the driver's checks)."""
+    f = model.functions
+    with np.errstate(all="ignore"):
+        out = f.outputs(exc.t, exc.y.T, list(c))
+    issue = failures.first_violation(model, exc.t, exc.y.T, out)
+    if issue is None:  # the driver and the checks here disagree: say so rather than pass
+        return failures.solver_error(model, c, failures.GuardedRhs(None, None, f.n, 0),
+                                     Solution(exc.t, exc.y.T, 0, 0, 0, "", -1),
+                                     "a step left the domain")
+    return SimulationError(issue)
 
+
+def run(model, c, t0, t_end, y_start, t_eval, rtol, atol, max_step, dense_output,
+        values=None):
+    """:meth:`Model._integrate` on CVODE: a solve_ivp-like result, checked at every solver
+    step (in the driver) like scipy's runs; only the states at ``t_eval`` (or at the steps
+    when it is None) are kept. None (after a warning) when CVODE cannot run this model."""
     reason = unavailable(model.functions)
     if reason is None and dense_output:
         reason = "it gives no dense output"
     if reason is not None:
         warn_fallback(model.name, reason, "BDF")
         return None
-    f = model.functions
     try:
-        out, step_t, step_y, st = beat(f, c, t0, t_end, y_start, rtol, atol, max_step,
-                                       times=[] if t_eval is None else t_eval, steps=True)
+        out, step_t, step_y, st = beat(model, c, t0, t_end, y_start, rtol, atol, max_step,
+                                       times=[] if t_eval is None else t_eval,
+                                       steps=t_eval is None, values=values, checked=True)
     except CvodeError as exc:
         raise failure(model, c, t0, y_start, exc) from None
+    except CheckFailed as exc:
+        raise violation(model, c, exc) from None
     message = (f"CVODE: {st['steps']} steps, {st['error_test_failures']} error test "
-               "failures")
+               f"failures, {st['breakpoint_stops']} breakpoints, {st['switch_stops']} "
+               f"switches located" + (f", {st['chattering']} chattering switches stepped "
+                                      "over" if st["chattering"] else ""))
     if t_eval is None:
-        return Solution(step_t, step_y.T, st["nfev"], st["njev"], st["nlu"], message)
-    with np.errstate(all="ignore"):
-        failures.check_run(model, step_t, step_y.T, f.outputs(step_t, step_y.T, c))
+        return Solution(step_t, step_y.T, st["nfev"], st["njev"], st["nlu"], message,
+                        stats=st)
     return Solution(np.asarray(t_eval, dtype=float), out.T, st["nfev"], st["njev"], st["nlu"],
-                    message)
+                    message, stats=st)
 
 
 def warn_fallback(name: str, reason: str, method: str) -> None:

@@ -14,6 +14,23 @@
    functions are looked up with dlsym only when a sparse run asks for them, so that other
    runs never load SuperLU_MT (and the BLAS and OpenMP runtime it pulls in).
 
+   Non-smooth inputs (see docs/events.md):
+     void g(double t, const double *y, const double *c, double *out);
+   gives the circuit's switching functions (a valve's pressure across, a `where` condition's
+   two sides' difference ...): CVODE's rootfinding locates each sign change and the run is
+   restarted there (CVodeReInit), so no step straddles a switch of the right-hand side.
+   Breakpoints known in advance (table knots, `t % T` wraps, switches on time alone) are
+   CVODE stop times, the run restarted at each one likewise. A switching function that
+   changes sign CHATTER_ROOTS times in a row within a time span of chatter_span (a valve
+   chattering about a sliding state) is masked (held at +1) until the next breakpoint:
+   the solver then steps over that switch with its error control, as without events, and
+   the run goes on; the masked switches are counted.
+
+   The failure checks (every state and output finite, the listed outputs positive or
+   non-negative) run here at every solver step on one buffer of outputs, so that a run's
+   memory is what it returns: the states at the output times (and at the steps only when
+   asked for), never the outputs of every step.
+
    Linear solvers: dense LU; band LU, with the states reordered (perm) so that the
    Jacobian's band is narrow (a small circuit's Jacobian is sparse, and the solves with
    its LU factors are what CVODE spends most of its time in); or SuperLU_MT. */
@@ -38,6 +55,7 @@ typedef struct _generic_N_Vector *N_Vector;
 typedef struct _generic_SUNMatrix *SUNMatrix;
 typedef struct _generic_SUNLinearSolver *SUNLinearSolver;
 typedef int (*CVRhsFn)(sunrealtype t, N_Vector y, N_Vector ydot, void *user_data);
+typedef int (*CVRootFn)(sunrealtype t, N_Vector y, sunrealtype *gout, void *user_data);
 typedef int (*CVLsJacFn)(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix Jac,
                          void *user_data, N_Vector tmp1, N_Vector tmp2, N_Vector tmp3);
 typedef void (*SUNErrHandlerFn)(int line, const char *func, const char *file, const char *msg,
@@ -45,6 +63,8 @@ typedef void (*SUNErrHandlerFn)(int line, const char *func, const char *file, co
 
 #define CV_BDF 2
 #define CV_ONE_STEP 2
+#define CV_TSTOP_RETURN 1
+#define CV_ROOT_RETURN 2
 #define CSC_MAT 0
 
 SUNErrCode SUNContext_Create(SUNComm comm, SUNContext *ctx);
@@ -83,6 +103,10 @@ int CVodeSetMaxStep(void *mem, sunrealtype hmax);
 int CVodeSetMaxNumSteps(void *mem, long mxsteps);
 int CVodeSetMaxHnilWarns(void *mem, int mxhnil);
 int CVodeSetStopTime(void *mem, sunrealtype tstop);
+int CVodeRootInit(void *mem, int nrtfn, CVRootFn g);
+int CVodeGetRootInfo(void *mem, int *rootsfound);
+int CVodeSetNoInactiveRootWarn(void *mem);
+int CVodeGetNumGEvals(void *mem, long *n);
 int CVodeSetLinearSolver(void *mem, SUNLinearSolver ls, SUNMatrix a);
 int CVodeSetJacFn(void *mem, CVLsJacFn jac);
 int CVode(void *mem, sunrealtype tout, N_Vector yout, sunrealtype *tret, int itask);
@@ -100,6 +124,9 @@ typedef void (*e2h_rhs_fn)(double t, const double *y, const double *c, double *d
 typedef void (*e2h_jac_fn)(double t, const double *y, const double *c, double *values);
 
 enum { E2H_DENSE = 0, E2H_SPARSE = 1, E2H_BAND = 2 };
+/* e2h_cvode_advance's own returns, beside CVODE's negative flags */
+enum { E2H_FULL = 0, E2H_DONE = 1, E2H_VIOLATION = 3 };
+#define CHATTER_ROOTS 8  /* sign changes in a row, each within chatter_span of the last */
 
 typedef struct {
     int n, nnz, kind, initialised;
@@ -115,6 +142,23 @@ typedef struct {
     double *values;    /* Jacobian values, in coordinate order */
     SparseDataFn sparse_data;
     SparseIndexFn sparse_rows, sparse_colptr;
+    /* switching functions */
+    int n_roots;
+    e2h_rhs_fn g;
+    int *masked, *burst, *found;
+    double *last_root;
+    double chatter_span;
+    long n_root_stops, n_chatter, n_breaks_hit;
+    long earlier[7];   /* the counts of the run's pieces before the current one */
+    /* breakpoints of the current run, increasing; next: the first not yet reached */
+    double *breaks;
+    int n_breaks, next_break;
+    double t_stop;
+    /* checks */
+    e2h_rhs_fn outputs;
+    int n_out, n_positive, n_nonneg;
+    int *positive, *nonneg;
+    double *obuf;
     SUNContext ctx;
     void *mem;
     N_Vector y, work;
@@ -122,7 +166,6 @@ typedef struct {
     SUNLinearSolver ls;
     char message[512];
 } e2h_cvode;
-
 static void on_error(int line, const char *func, const char *file, const char *msg,
                      SUNErrCode code, void *data, SUNContext ctx)
 {
@@ -189,6 +232,16 @@ static int jac_wrapper(sunrealtype t, N_Vector z, N_Vector fz, SUNMatrix jm, voi
     return 0;
 }
 
+/* The switching functions, a masked one held at +1 (it never changes sign). */
+static int root_wrapper(sunrealtype t, N_Vector z, sunrealtype *gout, void *data)
+{
+    e2h_cvode *h = (e2h_cvode *)data;
+    h->g(t, to_circuit(h, N_VGetArrayPointer(z), h->ybuf), h->c, gout);
+    for (int i = 0; i < h->n_roots; ++i)
+        if (h->masked[i] || !isfinite(gout[i])) gout[i] = 1.0;
+    return 0;
+}
+
 void e2h_cvode_free(e2h_cvode *h)
 {
     if (!h) return;
@@ -201,6 +254,8 @@ void e2h_cvode_free(e2h_cvode *h)
     free(h->c); free(h->pos); free(h->perm); free(h->ybuf); free(h->dbuf);
     free(h->csc_rows); free(h->csc_colptr);
     free(h->values);
+    free(h->masked); free(h->burst); free(h->found); free(h->last_root);
+    free(h->breaks); free(h->positive); free(h->nonneg); free(h->obuf);
     free(h);
 }
 
@@ -211,27 +266,33 @@ const char *e2h_cvode_message(const e2h_cvode *h) { return h->message; }
    NULL: the same order). kind: E2H_DENSE; E2H_BAND with mu, ml the upper and lower
    bandwidths; E2H_SPARSE (SuperLU_MT, `threads` threads) with the CSC pattern csc_rows,
    csc_colptr (csc_nnz entries; it must hold the whole diagonal, as CVODE forms I - gamma J
-   in place) and csc_pos, where each coordinate entry goes in it. NULL on failure, with
-   the reason in `why`. */
+   in place) and csc_pos, where each coordinate entry goes in it. n_roots switching
+   functions g (none: 0, NULL). NULL on failure, with the reason in `why`. */
 e2h_cvode *e2h_cvode_new(int n, int nc, e2h_rhs_fn rhs, e2h_jac_fn jac, int nnz,
                          const int *rows, const int *cols, const int *perm, int kind,
                          int mu, int ml, int csc_nnz, const int *csc_rows,
                          const int *csc_colptr, const int *csc_pos, int threads,
-                         char *why, int why_len)
+                         int n_roots, e2h_rhs_fn g, char *why, int why_len)
 {
     size_t one = 1;
     e2h_cvode *h = calloc(1, sizeof *h);
     if (!h) { snprintf(why, (size_t)why_len, "out of memory"); return NULL; }
     h->n = n; h->nnz = nnz; h->kind = kind; h->rhs = rhs; h->jac = jac;
+    h->n_roots = g ? n_roots : 0; h->g = g;
     h->c = calloc(nc > 0 ? (size_t)nc : one, sizeof(double));
     h->values = calloc(nnz > 0 ? (size_t)nnz : one, sizeof(double));
     h->pos = calloc(nnz > 0 ? (size_t)nnz : one, sizeof(int));
-    if (!h->c || !h->values || !h->pos) goto no_memory;
+    h->masked = calloc(h->n_roots > 0 ? (size_t)h->n_roots : one, sizeof(int));
+    h->burst = calloc(h->n_roots > 0 ? (size_t)h->n_roots : one, sizeof(int));
+    h->found = calloc(h->n_roots > 0 ? (size_t)h->n_roots : one, sizeof(int));
+    h->last_root = calloc(h->n_roots > 0 ? (size_t)h->n_roots : one, sizeof(double));
+    h->ybuf = malloc(sizeof(double) * (size_t)(n > 0 ? n : 1));
+    if (!h->c || !h->values || !h->pos || !h->masked || !h->burst || !h->found
+        || !h->last_root || !h->ybuf) goto no_memory;
     if (perm) {
         h->perm = malloc(sizeof(int) * (size_t)n);
-        h->ybuf = malloc(sizeof(double) * (size_t)n);
         h->dbuf = malloc(sizeof(double) * (size_t)n);
-        if (!h->perm || !h->ybuf || !h->dbuf) goto no_memory;
+        if (!h->perm || !h->dbuf) goto no_memory;
         memcpy(h->perm, perm, sizeof(int) * (size_t)n);
     }
     if (SUNContext_Create(0, &h->ctx) != 0) {
@@ -300,21 +361,113 @@ fail:
     return NULL;
 }
 
-/* Start a run at (t0, y0) with the constants c, up to t_stop (never stepped past). */
+/* The checks of every solver step: outputs (n_out of them) computed by `outputs`, all
+   finite, those at positive[...] > 0 and those at nonneg[...] >= 0; the states finite.
+   outputs NULL: the states alone are checked. Kept for every later run. */
+int e2h_cvode_checks(e2h_cvode *h, e2h_rhs_fn outputs, int n_out, int n_positive,
+                     const int *positive, int n_nonneg, const int *nonneg)
+{
+    free(h->positive); free(h->nonneg); free(h->obuf);
+    h->positive = h->nonneg = NULL; h->obuf = NULL;
+    h->outputs = outputs;
+    h->n_out = outputs ? n_out : 0;
+    h->n_positive = outputs ? n_positive : 0;
+    h->n_nonneg = outputs ? n_nonneg : 0;
+    h->obuf = malloc(sizeof(double) * (size_t)(h->n_out > 0 ? h->n_out : 1));
+    h->positive = malloc(sizeof(int) * (size_t)(h->n_positive > 0 ? h->n_positive : 1));
+    h->nonneg = malloc(sizeof(int) * (size_t)(h->n_nonneg > 0 ? h->n_nonneg : 1));
+    if (!h->obuf || !h->positive || !h->nonneg) return -20;
+    if (h->n_positive) memcpy(h->positive, positive, sizeof(int) * (size_t)h->n_positive);
+    if (h->n_nonneg) memcpy(h->nonneg, nonneg, sizeof(int) * (size_t)h->n_nonneg);
+    return 0;
+}
+
+/* 1 when the state z (CVODE's order) at t passes the checks, else 0. */
+static int passes(e2h_cvode *h, double t, const double *z)
+{
+    if (!finite_all(z, h->n)) return 0;
+    if (!h->outputs) return 1;
+    h->outputs(t, to_circuit(h, z, h->ybuf), h->c, h->obuf);
+    if (!finite_all(h->obuf, h->n_out)) return 0;
+    for (int k = 0; k < h->n_positive; ++k)
+        if (!(h->obuf[h->positive[k]] > 0.0)) return 0;
+    for (int k = 0; k < h->n_nonneg; ++k)
+        if (!(h->obuf[h->nonneg[k]] >= 0.0)) return 0;
+    return 1;
+}
+
+/* Where the current piece of the run ends: the next breakpoint, or the end of the run. */
+static double piece_end(const e2h_cvode *h)
+{
+    return h->next_break < h->n_breaks ? h->breaks[h->next_break] : h->t_stop;
+}
+
+/* CVODE's counts of the current piece (reinitialisation clears them) */
+static void counts(e2h_cvode *h, long *out)
+{
+    CVodeGetNumSteps(h->mem, out);
+    CVodeGetNumRhsEvals(h->mem, out + 1);
+    CVodeGetNumJacEvals(h->mem, out + 2);
+    CVodeGetNumLinSolvSetups(h->mem, out + 3);
+    CVodeGetNumErrTestFails(h->mem, out + 4);
+    CVodeGetNumNonlinSolvConvFails(h->mem, out + 5);
+    out[6] = 0;
+    if (h->n_roots > 0) CVodeGetNumGEvals(h->mem, out + 6);
+}
+
+/* Restart CVODE at (t, the state in h->y) for the piece up to the next stop: a clean
+   start at order 1, as the right-hand side (or its derivatives) may jump at t. */
+static int restart(e2h_cvode *h, double t)
+{
+    int flag;
+    long now[7];
+    counts(h, now);
+    for (int k = 0; k < 7; ++k) h->earlier[k] += now[k];
+    while (h->next_break < h->n_breaks && h->breaks[h->next_break] <= t) ++h->next_break;
+    if ((flag = CVodeReInit(h->mem, t, h->y)) != 0) return flag;
+    return CVodeSetStopTime(h->mem, piece_end(h));
+}
+
+/* Start a run at (t0, y0) with the constants c, up to t_stop (never stepped past), stopping
+   and restarting at each of the n_breaks breakpoints (increasing; those outside (t0,
+   t_stop) are ignored). A switch that sign-changes CHATTER_ROOTS times in a row, each
+   within chatter_span of the one before, is masked until the next breakpoint. */
 int e2h_cvode_start(e2h_cvode *h, const double *c, int nc, double t0, const double *y0,
-                    double rtol, double atol, double max_step, long max_steps, double t_stop)
+                    double rtol, double atol, double max_step, long max_steps, double t_stop,
+                    int n_breaks, const double *breaks, double chatter_span)
 {
     int flag;
     h->message[0] = '\0';
     memcpy(h->c, c, sizeof(double) * (size_t)nc);
     double *z0 = N_VGetArrayPointer(h->y);
     for (int k = 0; k < h->n; ++k) z0[k] = y0[h->perm ? h->perm[k] : k];
+    free(h->breaks);
+    h->breaks = malloc(sizeof(double) * (size_t)(n_breaks > 0 ? n_breaks : 1));
+    if (!h->breaks) return -20;
+    h->n_breaks = 0;
+    for (int k = 0; k < n_breaks; ++k)
+        if (breaks[k] > t0 && breaks[k] < t_stop
+            && (h->n_breaks == 0 || breaks[k] > h->breaks[h->n_breaks - 1]))
+            h->breaks[h->n_breaks++] = breaks[k];
+    h->next_break = 0;
+    h->t_stop = t_stop;
+    h->chatter_span = chatter_span;
+    h->n_root_stops = h->n_chatter = h->n_breaks_hit = 0;
+    for (int k = 0; k < 7; ++k) h->earlier[k] = 0;
+    for (int i = 0; i < h->n_roots; ++i) {
+        h->masked[i] = h->burst[i] = 0;
+        h->last_root[i] = -INFINITY;
+    }
     if (!h->initialised) {
         if ((flag = CVodeInit(h->mem, rhs_wrapper, t0, h->y)) != 0) return flag;
         if ((flag = CVodeSetUserData(h->mem, h)) != 0) return flag;
         if ((flag = CVodeSetLinearSolver(h->mem, h->ls, h->a)) != 0) return flag;
         if ((flag = CVodeSetJacFn(h->mem, jac_wrapper)) != 0) return flag;
         if ((flag = CVodeSetMaxHnilWarns(h->mem, -1)) != 0) return flag;
+        if (h->n_roots > 0) {
+            if ((flag = CVodeRootInit(h->mem, h->n_roots, root_wrapper)) != 0) return flag;
+            if ((flag = CVodeSetNoInactiveRootWarn(h->mem)) != 0) return flag;
+        }
         h->initialised = 1;
     } else if ((flag = CVodeReInit(h->mem, t0, h->y)) != 0) {
         return flag;
@@ -322,24 +475,47 @@ int e2h_cvode_start(e2h_cvode *h, const double *c, int nc, double t0, const doub
     if ((flag = CVodeSStolerances(h->mem, rtol, atol)) != 0) return flag;
     if ((flag = CVodeSetMaxStep(h->mem, max_step > 0 ? max_step : 0.0)) != 0) return flag;
     if ((flag = CVodeSetMaxNumSteps(h->mem, max_steps)) != 0) return flag;
-    return CVodeSetStopTime(h->mem, t_stop);
+    return CVodeSetStopTime(h->mem, piece_end(h));
 }
 
-/* Advance the run to t_end (its stop time), step by step. The state at each output time
-   times[*done] ... (increasing, after the start) is interpolated by CVODE, to its order,
-   within the step that passes it and written to states; *done counts them (kept across
-   calls). With capacity > 0 every solver step's time and state are written as well, at most
-   capacity a call (*n_steps of them). Returns 1 once t_end is reached, 0 when the step
-   buffer is full (call again), or CVODE's negative flag (the time reached in *t_reached;
-   the state there stays in the solver). */
+/* After a root return at t: count the switches found, mask the chattering ones. */
+static void on_roots(e2h_cvode *h, double t)
+{
+    ++h->n_root_stops;
+    CVodeGetRootInfo(h->mem, h->found);
+    for (int i = 0; i < h->n_roots; ++i) {
+        if (!h->found[i]) continue;
+        h->burst[i] = (t - h->last_root[i] <= h->chatter_span) ? h->burst[i] + 1 : 1;
+        h->last_root[i] = t;
+        if (h->burst[i] >= CHATTER_ROOTS && !h->masked[i]) {
+            h->masked[i] = 1;
+            ++h->n_chatter;
+        }
+    }
+}
+
+/* Advance the run to t_end (its stop time), step by step, stopping and restarting at
+   every breakpoint and located switch. The state at each output time times[*done] ...
+   (increasing, after the start) is interpolated by CVODE, to its order, within the step
+   that passes it and written to states; *done counts them (kept across calls). With
+   capacity > 0 every solver step's time and state are written as well, at most capacity a
+   call (*n_steps of them). Every step is checked (e2h_cvode_checks). Returns E2H_DONE once
+   t_end is reached, E2H_FULL when the step buffer is full (call again), E2H_VIOLATION at
+   the first step that fails the checks (its time in *t_reached, its state in the solver,
+   the step before it in *t_before and before), or CVODE's negative flag (the time reached
+   in *t_reached; the state there stays in the solver). */
 int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times,
                       double *states, int *done, int capacity, double *step_times,
-                      double *step_states, int *n_steps, double *t_reached)
+                      double *step_states, int *n_steps, double *t_reached,
+                      double *t_before, double *before)
 {
     double t = 0.0;
     size_t n = (size_t)h->n;
     *n_steps = 0;
     while (capacity <= 0 || *n_steps < capacity) {
+        double *z = N_VGetArrayPointer(h->y);
+        *t_before = *t_reached;
+        copy_out(h, z, before);
         int flag = CVode(h->mem, t_end, h->y, &t, CV_ONE_STEP);
         *t_reached = t;
         if (flag < 0) return flag;
@@ -349,14 +525,25 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
             copy_out(h, N_VGetArrayPointer(h->work), states + (size_t)*done * n);
             ++*done;
         }
+        if (!passes(h, t, z)) return E2H_VIOLATION;
         if (capacity > 0) {
             step_times[*n_steps] = t;
-            copy_out(h, N_VGetArrayPointer(h->y), step_states + (size_t)*n_steps * n);
+            copy_out(h, z, step_states + (size_t)*n_steps * n);
             ++*n_steps;
         }
-        if (t >= t_end) return 1;
+        if (t >= t_end) return E2H_DONE;
+        if (flag == CV_ROOT_RETURN || flag == CV_TSTOP_RETURN || t >= piece_end(h)) {
+            if (flag == CV_ROOT_RETURN) {
+                on_roots(h, t);
+            } else {
+                ++h->n_breaks_hit;
+                for (int i = 0; i < h->n_roots; ++i) h->masked[i] = h->burst[i] = 0;
+            }
+            int rflag = restart(h, t);
+            if (rflag != 0) return rflag;
+        }
     }
-    return 0;
+    return E2H_FULL;
 }
 
 /* The state the solver holds (the last step reached, also after a failure). */
@@ -365,13 +552,14 @@ void e2h_cvode_state(e2h_cvode *h, double *y)
     copy_out(h, N_VGetArrayPointer(h->y), y);
 }
 
-/* steps, rhs calls, Jacobians, LU factorisations, error test and convergence failures */
+/* steps, rhs calls, Jacobians, LU factorisations, error test and convergence failures,
+   switching-function calls, stops at located switches, switches masked as chattering,
+   stops at breakpoints */
 void e2h_cvode_stats(e2h_cvode *h, long *out)
 {
-    CVodeGetNumSteps(h->mem, out);
-    CVodeGetNumRhsEvals(h->mem, out + 1);
-    CVodeGetNumJacEvals(h->mem, out + 2);
-    CVodeGetNumLinSolvSetups(h->mem, out + 3);
-    CVodeGetNumErrTestFails(h->mem, out + 4);
-    CVodeGetNumNonlinSolvConvFails(h->mem, out + 5);
+    counts(h, out);
+    for (int k = 0; k < 7; ++k) out[k] += h->earlier[k];
+    out[7] = h->n_root_stops;
+    out[8] = h->n_chatter;
+    out[9] = h->n_breaks_hit;
 }

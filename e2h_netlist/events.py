@@ -1,0 +1,353 @@
+"""Where a circuit's right-hand side is not smooth: breakpoints and switching functions.
+
+Real 0D models are non-smooth everywhere: measured inflows are tables (a kink at every
+sample), valves open and close, ``where``, ``min``, ``max``, ``abs`` and ``starling_tube``
+switch between laws, ``t % T`` wraps around. An integrator that steps across such a point
+pays for it with many rejected steps, or worse, with an error it does not see (a valve's
+switch stepped over, not found). So every such point is found and the integration restarts
+there, on the other side, at order one:
+
+- **Breakpoints**, known before the run from the parameters alone: the knots of every
+  table (periodic ones repeated, phase-locked to their first time), the wraps of every
+  ``u % T`` with u linear in t, and the switches of conditions on time alone (``t % Tc <
+  Ts`` switches at k Tc + Ts). They are kept as data of the program (:class:`Events`:
+  expressions of the run-time constants) and turned into times per parameter set by
+  :meth:`Events.breakpoints`. The integrators stop exactly there (CVODE's stop time, one
+  scipy run per piece) and restart cleanly.
+- **Switching functions**, the conditions that depend on the state (a valve's pressure
+  across, the argument of ``abs``, the difference of ``max``'s arguments): each is the
+  difference of a comparison's two sides, so its sign change is the switch. CVODE's
+  rootfinding (or scipy's events) locates each one and the run restarts there. A condition
+  on time alone that is not of the simple forms above is a switching function too.
+
+Every comparison lives in a ``Piecewise`` condition (:mod:`e2h_netlist.symbolic` turns
+every non-smooth function of the expression language into one), so this module finds them
+all by walking the right-hand side; the element kinds need not be asked.
+
+Chattering (a switch that would flip back and forth without end, e.g. an ideal valve held
+at zero pressure across) is detected by the CVODE driver: a switching function that changes
+sign ``CHATTER_ROOTS`` times in a row, each within a tiny span of time of the last, is
+masked until the next breakpoint, the solver stepping over it with its error control as
+without events (see ``integrators/cvode_driver.c``); the scipy path stops locating a
+switch after as many such sign changes. Either way the run ends, and ``stats`` counts it.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+
+from . import cache, symbolic
+from .codegen import c_backend
+from .codegen.numpy_backend import table_function
+from .codegen.program import Program
+from .codegen.templates import C_PRELUDE
+
+SLOPE_TOLERANCE = 1e-12  # a table knot where the slope changes by less (relative) is no kink
+
+
+@dataclass(frozen=True)
+class Linear:
+    """u = a t + b, a and b expressions of the run-time constants."""
+
+    a: sp.Expr
+    b: sp.Expr
+
+
+@dataclass
+class TableKnots:
+    knots: np.ndarray  # the table's times where it is not smooth
+    span: float | None  # its period (periodic tables), else None
+    arg: Linear  # the table is read at arg(t)
+
+
+@dataclass
+class Wrap:
+    """u % T wraps around (u = arg(t)) where u = k T + offset, for every integer k."""
+
+    arg: Linear
+    period: sp.Expr
+    offset: sp.Expr = sp.Integer(0)
+
+
+@dataclass
+class Events:
+    tables: list[TableKnots] = field(default_factory=list)
+    wraps: list[Wrap] = field(default_factory=list)  # wraps and switches on time alone
+    times: list[tuple[Linear, sp.Expr]] = field(default_factory=list)  # a t + b = s
+    switches: list[sp.Expr] = field(default_factory=list)  # g(t, y, c): a sign change each
+    _numeric: object = None
+
+    @property
+    def smooth(self) -> bool:
+        return not (self.tables or self.wraps or self.times or self.switches)
+
+    def _values(self, c):
+        if self._numeric is None:
+            exprs = []
+            for tab in self.tables:
+                exprs += [tab.arg.a, tab.arg.b]
+            for w in self.wraps:
+                exprs += [w.arg.a, w.arg.b, w.period, w.offset]
+            for lin, s in self.times:
+                exprs += [lin.a, lin.b, s]
+            symbols = sorted(set().union(*(sp.sympify(e).free_symbols for e in exprs)),
+                             key=lambda s: s.name) if exprs else []
+            f = sp.lambdify([symbols], exprs, modules="math") if exprs else None
+            self._numeric = (symbols, f)
+        symbols, f = self._numeric
+        if f is None:
+            return []
+        return [float(v) for v in f([c[s] for s in symbols])]
+
+    def breakpoints(self, c_by_symbol: dict, t0: float, t1: float,
+                    period: float | None = None) -> np.ndarray:
+        """The breakpoints in (t0, t1), increasing, for the run-time constants given as
+        {symbol: value} (:meth:`Model.resolve`'s ``c`` by ``Program.c``), and the period
+        ends k * period when a period is given."""
+        values = iter(self._values(c_by_symbol))
+        out = []
+        for tab in self.tables:
+            a, b = next(values), next(values)
+            if a == 0 or not (math.isfinite(a) and math.isfinite(b)):
+                continue
+            if tab.span is None:
+                out.append((tab.knots - b) / a)
+            else:  # arg(t) = knot + k span
+                lo, hi = sorted(((a * t0 + b), (a * t1 + b)))
+                first = math.floor((lo - tab.knots[0]) / tab.span) - 1
+                last = math.ceil((hi - tab.knots[0]) / tab.span) + 1
+                ks = np.arange(first, last + 1, dtype=float)
+                out.append(((tab.knots[None, :] + ks[:, None] * tab.span).ravel() - b) / a)
+        for w in self.wraps:
+            a, b, T, s = next(values), next(values), next(values), next(values)
+            if a == 0 or not (T > 0 and math.isfinite(a * b * s)):
+                continue
+            out.append(_lattice(a, b, T, s, t0, t1))
+        for _ in self.times:
+            a, b, s = next(values), next(values), next(values)
+            if a != 0 and math.isfinite(a * b * s):
+                out.append(np.array([(s - b) / a]))
+        if period is not None and period > 0:
+            out.append(_lattice(1.0, 0.0, period, 0.0, t0, t1))
+        if not out:
+            return np.zeros(0)
+        t = np.unique(np.concatenate(out))
+        scale = max(abs(t0), abs(t1), t1 - t0)
+        t = t[(t > t0 + 1e-12 * scale) & (t < t1 - 1e-12 * scale)]
+        if len(t) > 1:  # the same time reached by two routes, rounded apart
+            t = t[np.concatenate([[True], np.diff(t) > 1e-12 * scale])]
+        return t
+
+
+def _lattice(a, b, T, s, t0, t1):
+    """The times t in [t0, t1] where a t + b = k T + s for an integer k."""
+    lo, hi = sorted((a * t0 + b, a * t1 + b))
+    ks = np.arange(math.floor((lo - s) / T) - 1, math.ceil((hi - s) / T) + 2, dtype=float)
+    return (ks * T + s - b) / a
+
+
+def _linear(u, t, states) -> Linear | None:
+    u = sp.sympify(u)
+    if u.free_symbols & states:
+        return None
+    a = sp.diff(u, t)
+    if a.free_symbols & ({t} | states) or a.has(symbolic.FlooredMod, symbolic.Table):
+        return None
+    b = sp.expand(u - a * t)
+    if t in b.free_symbols or b.has(symbolic.FlooredMod, symbolic.Table):
+        return None
+    return Linear(a, b)
+
+
+def _kinks(ts, vs, periodic):
+    """The knots of a piecewise-linear table where it is not smooth."""
+    ts, vs = np.asarray(ts, dtype=float), np.asarray(vs, dtype=float)
+    slopes = np.diff(vs) / np.diff(ts)
+    scale = max(float(np.max(np.abs(slopes))), 1e-300)
+    change = np.abs(np.diff(slopes)) > SLOPE_TOLERANCE * scale
+    keep = np.concatenate([[True], change, [True]])
+    if periodic:  # the wrap: a jump, or a kink between the last and the first slope
+        smooth = vs[0] == vs[-1] and abs(slopes[-1] - slopes[0]) <= SLOPE_TOLERANCE * scale
+        keep[0] = keep[-1] = not smooth
+        if not keep.any():
+            return np.zeros(0)
+        return ts[keep][:-1] if keep[-1] else ts[keep]
+    return ts[keep]
+
+
+def _time_switch(d, t, states, events: Events) -> bool:
+    """Record d(t) = 0 (d of time and constants) as breakpoints if it has a simple form:
+    alpha u + beta with u = (a t + b) % T or u = t, alpha and beta constants."""
+    mods = list(d.atoms(symbolic.FlooredMod))
+    if len(mods) > 1:
+        return False
+    u = sp.Dummy("u")
+    if mods:
+        m = mods[0]
+        arg, T = m.args
+        lin = _linear(arg, t, states)
+        if lin is None or T.free_symbols & ({t} | states):
+            return False
+        e = d.xreplace({m: u})
+    else:
+        lin, T, e = Linear(sp.Integer(1), sp.Integer(0)), None, d.xreplace({t: u})
+    if t in e.free_symbols or e.has(symbolic.Table):
+        return False
+    alpha = sp.diff(e, u)
+    if u in alpha.free_symbols:
+        return False
+    beta = sp.expand(e - alpha * u)
+    if u in beta.free_symbols or alpha == 0:
+        return False
+    s = -beta / alpha
+    if T is None:
+        events.times.append((lin, s))
+    else:
+        events.wraps.append(Wrap(lin, T, s))
+    return True
+
+
+def _canonical(d):
+    d = sp.expand(d) if d.is_Add else d
+    return -d if d.could_extract_minus_sign() else d
+
+
+def collect(prog: Program) -> Events:
+    """The breakpoints and switching functions of a program's right-hand side.
+
+    The comparisons are read from the derivation's assignments, before they are inlined
+    into the right-hand side: there a valve's pressure across is one expression (with the
+    activation's ``where`` inside it), where the inlined form would hold a copy of it for
+    each branch of every ``Piecewise`` it contains, each a spurious switch.
+    """
+    eq = prog.eq
+    t, states = eq.t, set(eq.x)
+    params = set(eq.p)
+    defined = {}
+    constant = set(params)
+    for sym, expr in eq.assignments:
+        if expr.free_symbols <= constant:
+            constant.add(sym)  # a run-time constant of the program: stays a symbol
+        else:
+            defined[sym] = expr
+    inlined: dict = {}
+
+    def inline(expr):
+        expr = sp.sympify(expr)
+        todo = [s for s in expr.free_symbols if s in defined]
+        if not todo:
+            return expr
+        return expr.xreplace({s: inline_symbol(s) for s in todo})
+
+    def inline_symbol(sym):
+        if sym not in inlined:
+            inlined[sym] = inline(defined[sym])
+        return inlined[sym]
+
+    events = Events()
+    exprs = [sp.sympify(e) for _, e in eq.assignments] + [sp.sympify(e) for e in eq.rhs]
+    tables_seen, wraps_seen, switches_seen = set(), set(), set()
+    for e in exprs:
+        for tab in e.atoms(symbolic.Table):
+            key = (int(tab.args[0]), tab.args[1])
+            if key in tables_seen:
+                continue
+            tables_seen.add(key)
+            lin = _linear(inline(tab.args[1]), t, states)
+            ts, vs, periodic = eq.tables[key[0]]
+            knots = _kinks(ts, vs, periodic)
+            if lin is None or not len(knots):
+                continue  # read at a state (no signal is: signals depend on time only)
+            events.tables.append(TableKnots(knots, float(ts[-1] - ts[0]) if periodic else None,
+                                            lin))
+        for m in e.atoms(symbolic.FlooredMod):
+            m = inline(m)
+            if m in wraps_seen:
+                continue
+            wraps_seen.add(m)
+            lin = _linear(m.args[0], t, states)
+            if lin is not None and not (m.args[1].free_symbols & ({t} | states)):
+                events.wraps.append(Wrap(lin, m.args[1]))
+        for rel in e.atoms(sp.core.relational.Relational):
+            if not isinstance(rel, (sp.Gt, sp.Ge, sp.Lt, sp.Le)):
+                continue
+            d = _canonical(inline(rel.lhs - rel.rhs))
+            if d in switches_seen or d.is_number:
+                continue
+            switches_seen.add(d)
+            if not (d.free_symbols & states) and _time_switch(d, t, states, events):
+                continue
+            events.switches.append(d)
+    return events
+
+
+# --- the switching functions, compiled ---------------------------------------------------
+def c_switch_source(prog: Program, switches) -> str:
+    """A C source of ``void e2h_<name>_switches(t, y, c, out)``: out[i] = switches[i], with
+    the tables and helpers it may need. A library of its own beside the circuit's, so that
+    the generated solver (``e2h-compile``) stays what it is."""
+    name = prog.eq.name
+    body = c_backend._assignments(prog, list(switches), "out[{}]".format,
+                                  [f"switch {i}" for i in range(len(switches))])
+    parts = [f"/* the switching functions of the netlist \"{name}\" (e2h_netlist.events) */",
+             C_PRELUDE.format(math_macros=c_backend._math_macros()), *c_backend._tables(prog),
+             c_backend._function(f"void e2h_{name}_switches(double t, const double *y, "
+                                 "const double *c, double *out)", ["t", "y", "c", "out"],
+                                 body)]
+    return "\n".join(parts)
+
+
+class CSwitches:
+    """The compiled switching functions: ``pointer`` for the CVODE driver, ``n`` of them."""
+
+    def __init__(self, prog: Program, switches, key: str | None = None):
+        source = c_switch_source(prog, switches)
+        path = cache.shared_library(source)
+        self.library = ctypes.CDLL(str(path))
+        f = getattr(self.library, f"e2h_{prog.eq.name}_switches")
+        f.argtypes = [ctypes.c_double] + [ctypes.c_void_p] * 3
+        f.restype = None
+        self._f = f
+        self.pointer = ctypes.cast(f, ctypes.c_void_p).value
+        self.n = len(switches)
+
+
+def numpy_switches(prog: Program, switches):
+    """The switching functions as one Python callable g(t, y, c) -> list (scipy's events)."""
+    eq = prog.eq
+    tables = {f"table_{i}": table_function(*tab, vectorised=False)
+              for i, tab in enumerate(eq.tables)}
+    return sp.lambdify([eq.t, list(eq.x), prog.c], list(switches), modules=[tables, "math"],
+                       cse=True)
+
+
+@dataclass
+class ModelEvents:
+    """A compiled model's events: the collected :class:`Events`, and its switching
+    functions compiled for the model's backend (``c``: a :class:`CSwitches`, else None;
+    ``python``: g(t, y, c) for scipy)."""
+
+    events: Events
+    c: CSwitches | None
+    python: object
+
+    def breakpoints(self, model, c, t0: float, t1: float, values=None) -> np.ndarray:
+        period = model.netlist.period_value(values if values is not None else model.parameters)
+        return self.events.breakpoints(dict(zip(model.program.c, c)), t0, t1, period)
+
+
+def of(model) -> ModelEvents:
+    """The events of a model, collected (and compiled) on first use."""
+    found = getattr(model, "_events", None)
+    if found is None:
+        ev = collect(model.program)
+        compiled = None
+        if ev.switches and getattr(model.functions, "rhs_pointer", None) is not None:
+            compiled = CSwitches(model.program, ev.switches)
+        python = numpy_switches(model.program, ev.switches) if ev.switches else None
+        found = model._events = ModelEvents(ev, compiled, python)
+    return found

@@ -62,6 +62,7 @@ class TableKnots:
     knots: np.ndarray  # the table's times where it is not smooth
     span: float | None  # its period (periodic tables), else None
     arg: Linear  # the table is read at arg(t)
+    wrap_jumps: bool = False  # a periodic table whose last value is not its first
 
 
 @dataclass
@@ -104,43 +105,60 @@ class Events:
         return [float(v) for v in f([c[s] for s in symbols])]
 
     def breakpoints(self, c_by_symbol: dict, t0: float, t1: float,
-                    period: float | None = None) -> np.ndarray:
+                    period: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The breakpoints in (t0, t1), increasing, for the run-time constants given as
-        {symbol: value} (:meth:`Model.resolve`'s ``c`` by ``Program.c``), and the period
-        ends k * period when a period is given."""
+        {symbol: value} (:meth:`Model.resolve`'s ``c`` by ``Program.c``), with the period
+        ends k * period when a period is given; and whether the right-hand side may jump
+        at each (True: restart there) or merely has a kink (a table knot, a period end)."""
         values = iter(self._values(c_by_symbol))
-        out = []
+        out, jumps = [], []
+
+        def add(times, jump):
+            out.append(np.asarray(times, dtype=float).ravel())
+            jumps.append(np.full(out[-1].shape, jump))
+
         for tab in self.tables:
             a, b = next(values), next(values)
             if a == 0 or not (math.isfinite(a) and math.isfinite(b)):
                 continue
             if tab.span is None:
-                out.append((tab.knots - b) / a)
-            else:  # arg(t) = knot + k span
-                lo, hi = sorted(((a * t0 + b), (a * t1 + b)))
-                first = math.floor((lo - tab.knots[0]) / tab.span) - 1
-                last = math.ceil((hi - tab.knots[0]) / tab.span) + 1
-                ks = np.arange(first, last + 1, dtype=float)
-                out.append(((tab.knots[None, :] + ks[:, None] * tab.span).ravel() - b) / a)
+                add((tab.knots - b) / a, False)
+                continue
+            lo, hi = sorted(((a * t0 + b), (a * t1 + b)))  # arg(t) = knot + k span
+            first = math.floor((lo - tab.knots[0]) / tab.span) - 1
+            last = math.ceil((hi - tab.knots[0]) / tab.span) + 1
+            ks = np.arange(first, last + 1, dtype=float)
+            knots = tab.knots[None, :] + ks[:, None] * tab.span
+            jump = np.zeros(knots.shape, dtype=bool)
+            jump[:, 0] = tab.wrap_jumps
+            out.append((knots.ravel() - b) / a)
+            jumps.append(jump.ravel())
         for w in self.wraps:
             a, b, T, s = next(values), next(values), next(values), next(values)
             if a == 0 or not (T > 0 and math.isfinite(a * b * s)):
                 continue
-            out.append(_lattice(a, b, T, s, t0, t1))
+            add(_lattice(a, b, T, s, t0, t1), True)
         for _ in self.times:
             a, b, s = next(values), next(values), next(values)
             if a != 0 and math.isfinite(a * b * s):
-                out.append(np.array([(s - b) / a]))
+                add([(s - b) / a], True)
         if period is not None and period > 0:
-            out.append(_lattice(1.0, 0.0, period, 0.0, t0, t1))
+            add(_lattice(1.0, 0.0, period, 0.0, t0, t1), False)
         if not out:
-            return np.zeros(0)
-        t = np.unique(np.concatenate(out))
+            return np.zeros(0), np.zeros(0, dtype=bool)
+        t, jump = np.concatenate(out), np.concatenate(jumps)
+        order = np.lexsort((~jump, t))  # by time, a jump first among equal times
+        t, jump = t[order], jump[order]
         scale = max(abs(t0), abs(t1), t1 - t0)
-        t = t[(t > t0 + 1e-12 * scale) & (t < t1 - 1e-12 * scale)]
-        if len(t) > 1:  # the same time reached by two routes, rounded apart
-            t = t[np.concatenate([[True], np.diff(t) > 1e-12 * scale])]
-        return t
+        inside = (t > t0 + 1e-12 * scale) & (t < t1 - 1e-12 * scale)
+        t, jump = t[inside], jump[inside]
+        if len(t) > 1:  # the same time reached by two routes (rounded apart): one stop
+            new = np.concatenate([[True], np.diff(t) > 1e-12 * scale])
+            group = np.cumsum(new) - 1
+            merged = np.zeros(int(group[-1]) + 1, dtype=bool)
+            np.logical_or.at(merged, group, jump)
+            t, jump = t[new], merged
+        return t, jump
 
 
 def _lattice(a, b, T, s, t0, t1):
@@ -262,8 +280,9 @@ def collect(prog: Program) -> Events:
             knots = _kinks(ts, vs, periodic)
             if lin is None or not len(knots):
                 continue  # read at a state (no signal is: signals depend on time only)
-            events.tables.append(TableKnots(knots, float(ts[-1] - ts[0]) if periodic else None,
-                                            lin))
+            events.tables.append(TableKnots(
+                knots, float(ts[-1] - ts[0]) if periodic else None, lin,
+                bool(periodic and ts[0] in knots and vs[0] != vs[-1])))
         for m in e.atoms(symbolic.FlooredMod):
             m = inline(m)
             if m in wraps_seen:

@@ -176,7 +176,7 @@ def _declare(driver: ctypes.CDLL) -> None:
             ("e2h_cvode_new", [i, i, vp, vp, i, vp, vp, vp, i, i, i, i, vp, vp, vp, i, i, vp,
                                vp, i], vp),
             ("e2h_cvode_checks", [vp, vp, i, i, vp, i, vp], i),
-            ("e2h_cvode_start", [vp, vp, i, d, vp, d, d, d, lng, d, i, vp, d], i),
+            ("e2h_cvode_start", [vp, vp, i, d, vp, d, d, d, lng, d, i, vp, vp, d], i),
             ("e2h_cvode_advance", [vp, d, i, vp, vp, vp, i, vp, vp, vp, vp, vp, vp], i),
             ("e2h_cvode_state", [vp, vp], None),
             ("e2h_cvode_stats", [vp, vp], None),
@@ -348,20 +348,23 @@ class Solver:
         self._checked = key
 
     def start(self, c, t0: float, y0, t_stop: float, rtol: float, atol: float,
-              max_step: float | None, max_steps: int = MAX_STEPS, breaks=(),
+              max_step: float | None, max_steps: int = MAX_STEPS, breaks=None,
               chatter_span: float | None = None) -> None:
+        """``breaks``: (times, jumps) of :meth:`events.Events.breakpoints`."""
         c = np.ascontiguousarray(c, dtype=float)
         y0 = np.ascontiguousarray(y0, dtype=float)
         if c.shape != (self.n_constants,) or y0.shape != (self.n,):
             raise ValueError("constants or initial state of the wrong size")
-        b = np.ascontiguousarray(breaks, dtype=float)
+        times, jumps = breaks if breaks is not None else ((), ())
+        b = np.ascontiguousarray(times, dtype=float)
+        j = np.ascontiguousarray(jumps, dtype=np.intc)
         if chatter_span is None:
             chatter_span = CHATTER_SPAN * (float(t_stop) - float(t0))
         flag = self._driver.e2h_cvode_start(self._h, c.ctypes.data, self.n_constants,
                                             float(t0), y0.ctypes.data, float(rtol),
                                             float(atol), float(max_step or 0.0), max_steps,
                                             float(t_stop), len(b), b.ctypes.data,
-                                            float(chatter_span))
+                                            j.ctypes.data, float(chatter_span))
         if flag != 0:
             raise self._fail(flag, t0, y0)
         self.t0, self._y0 = float(t0), y0

@@ -20,11 +20,14 @@
    two sides' difference ...): CVODE's rootfinding locates each sign change and the run is
    restarted there (CVodeReInit), so no step straddles a switch of the right-hand side.
    Breakpoints known in advance (table knots, `t % T` wraps, switches on time alone) are
-   CVODE stop times, the run restarted at each one likewise. A switching function that
+   CVODE stop times: no step straddles one. Where the right-hand side jumps there, the run
+   is restarted likewise; at a mere kink (a knot of a piecewise-linear table: the
+   right-hand side is continuous, its slope is not) CVODE goes on from the stop with its
+   history, whose error test sees the kink, rather than climbing from order one again. A switching function that
    changes sign CHATTER_ROOTS times in a row within a time span of chatter_span (a valve
-   chattering about a sliding state) is masked (held at +1) until the next breakpoint:
+   chattering about a sliding state) is masked (held at +1) until the next restart at a breakpoint:
    the solver then steps over that switch with its error control, as without events, and
-   the run goes on; the masked switches are counted.
+   the run goes on; the masked switches are counted. (A restart at a breakpoint unmasks.)
 
    The failure checks (every state and output finite, the listed outputs positive or
    non-negative) run here at every solver step on one buffer of outputs, so that a run's
@@ -152,6 +155,7 @@ typedef struct {
     long earlier[7];   /* the counts of the run's pieces before the current one */
     /* breakpoints of the current run, increasing; next: the first not yet reached */
     double *breaks;
+    int *jumps;        /* restart at breaks[k] (1) or only stop there (0) */
     int n_breaks, next_break;
     double t_stop;
     /* checks */
@@ -255,7 +259,7 @@ void e2h_cvode_free(e2h_cvode *h)
     free(h->csc_rows); free(h->csc_colptr);
     free(h->values);
     free(h->masked); free(h->burst); free(h->found); free(h->last_root);
-    free(h->breaks); free(h->positive); free(h->nonneg); free(h->obuf);
+    free(h->breaks); free(h->jumps); free(h->positive); free(h->nonneg); free(h->obuf);
     free(h);
 }
 
@@ -429,26 +433,30 @@ static int restart(e2h_cvode *h, double t)
 }
 
 /* Start a run at (t0, y0) with the constants c, up to t_stop (never stepped past), stopping
-   and restarting at each of the n_breaks breakpoints (increasing; those outside (t0,
-   t_stop) are ignored). A switch that sign-changes CHATTER_ROOTS times in a row, each
+   at each of the n_breaks breakpoints (increasing; those outside (t0, t_stop) are
+   ignored), and restarting there where jumps[k]. A switch that sign-changes CHATTER_ROOTS times in a row, each
    within chatter_span of the one before, is masked until the next breakpoint. */
 int e2h_cvode_start(e2h_cvode *h, const double *c, int nc, double t0, const double *y0,
                     double rtol, double atol, double max_step, long max_steps, double t_stop,
-                    int n_breaks, const double *breaks, double chatter_span)
+                    int n_breaks, const double *breaks, const int *jumps,
+                    double chatter_span)
 {
     int flag;
     h->message[0] = '\0';
     memcpy(h->c, c, sizeof(double) * (size_t)nc);
     double *z0 = N_VGetArrayPointer(h->y);
     for (int k = 0; k < h->n; ++k) z0[k] = y0[h->perm ? h->perm[k] : k];
-    free(h->breaks);
+    free(h->breaks); free(h->jumps);
     h->breaks = malloc(sizeof(double) * (size_t)(n_breaks > 0 ? n_breaks : 1));
-    if (!h->breaks) return -20;
+    h->jumps = malloc(sizeof(int) * (size_t)(n_breaks > 0 ? n_breaks : 1));
+    if (!h->breaks || !h->jumps) return -20;
     h->n_breaks = 0;
     for (int k = 0; k < n_breaks; ++k)
         if (breaks[k] > t0 && breaks[k] < t_stop
-            && (h->n_breaks == 0 || breaks[k] > h->breaks[h->n_breaks - 1]))
+            && (h->n_breaks == 0 || breaks[k] > h->breaks[h->n_breaks - 1])) {
+            h->jumps[h->n_breaks] = jumps[k];
             h->breaks[h->n_breaks++] = breaks[k];
+        }
     h->next_break = 0;
     h->t_stop = t_stop;
     h->chatter_span = chatter_span;
@@ -533,13 +541,24 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
         }
         if (t >= t_end) return E2H_DONE;
         if (flag == CV_ROOT_RETURN || flag == CV_TSTOP_RETURN || t >= piece_end(h)) {
+            int jump = 1;
             if (flag == CV_ROOT_RETURN) {
                 on_roots(h, t);
             } else {
                 ++h->n_breaks_hit;
-                for (int i = 0; i < h->n_roots; ++i) h->masked[i] = h->burst[i] = 0;
+                jump = h->next_break < h->n_breaks && h->breaks[h->next_break] <= t
+                       ? h->jumps[h->next_break] : 1;
             }
-            int rflag = restart(h, t);
+            int rflag;
+            if (jump) {  /* (and a chattering switch is located again) */
+                if (flag != CV_ROOT_RETURN)
+                    for (int i = 0; i < h->n_roots; ++i) h->masked[i] = h->burst[i] = 0;
+                rflag = restart(h, t);
+            } else {  /* a kink: on to the next stop, with the history */
+                while (h->next_break < h->n_breaks && h->breaks[h->next_break] <= t)
+                    ++h->next_break;
+                rflag = CVodeSetStopTime(h->mem, piece_end(h));
+            }
             if (rflag != 0) return rflag;
         }
     }

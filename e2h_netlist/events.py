@@ -80,6 +80,7 @@ class Events:
     wraps: list[Wrap] = field(default_factory=list)  # wraps and switches on time alone
     times: list[tuple[Linear, sp.Expr]] = field(default_factory=list)  # a t + b = s
     switches: list[sp.Expr] = field(default_factory=list)  # g(t, y, c): a sign change each
+    owners: list[str] = field(default_factory=list)  # the element (or signal) of each
     _numeric: object = None
 
     @property
@@ -267,9 +268,10 @@ def collect(prog: Program) -> Events:
         return inlined[sym]
 
     events = Events()
-    exprs = [sp.sympify(e) for _, e in eq.assignments] + [sp.sympify(e) for e in eq.rhs]
+    exprs = [(sym.name, sp.sympify(e)) for sym, e in eq.assignments]
+    exprs += [(name, sp.sympify(e)) for name, e in zip(eq.states, eq.rhs)]
     tables_seen, wraps_seen, switches_seen = set(), set(), set()
-    for e in exprs:
+    for owner, e in exprs:
         for tab in e.atoms(symbolic.Table):
             key = (int(tab.args[0]), tab.args[1])
             if key in tables_seen:
@@ -301,6 +303,8 @@ def collect(prog: Program) -> Events:
             if not (d.free_symbols & states) and _time_switch(d, t, states, events):
                 continue
             events.switches.append(d)
+            # the derivation names its quantities Q_<element>, G_<element>, sig_<signal> ...
+            events.owners.append(owner.partition("_")[2] or owner)
     return events
 
 

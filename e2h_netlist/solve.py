@@ -203,6 +203,7 @@ class Model:
             elif kind == "V":
                 V[key] = row
         stats = {"nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu, "message": sol.message}
+        stats.update(getattr(sol, "stats", None) or {})  # CVODE's steps, switches, ...
         res = Result(sol.t, sol.y, self.states, P, Q, V, values, stats)
         if getattr(sol, "sol", None) is not None:
             res.dense = sol.sol

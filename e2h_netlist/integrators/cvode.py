@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import cache, events, failures
-from ..errors import SimulationError
+from ..errors import Issue, SimulationError
 
 DRIVER_SOURCE = Path(__file__).with_name("cvode_driver.c")
 LIBRARIES = ("core", "nvecserial", "sunmatrixdense", "sunlinsoldense", "sunmatrixband",
@@ -41,10 +41,10 @@ MAX_STEPS = 500_000  # per output time; a run that needs more has gone wrong
 STEP_CHUNK = 4096  # solver steps returned per call when the caller wants every step ...
 STEP_BUFFER = 1 << 21  # ... at most this many doubles of states a call (16 MB)
 CHATTER_SPAN = 1e-7  # of the run's length: switches this close in a row are chattering
-DONE, VIOLATION = 1, 3  # e2h_cvode_advance's returns beside 0 (call again) and failures
+DONE, VIOLATION, SLIDING = 1, 3, 4  # e2h_cvode_advance's returns beside 0 (call again)
 STAT_KEYS = ("steps", "nfev", "njev", "nlu", "error_test_failures", "convergence_failures",
-             "switch_calls", "switch_stops", "chattering", "breakpoint_stops")
-TOLERANCE_FACTOR = 0.1  # see tolerances()
+             "switch_calls", "switches", "chattering", "breakpoints", "sliding")
+TOLERANCE_FACTOR = 0.03  # see tolerances()
 BAND_GAIN = 0.8  # band LU where its solves cost less than this fraction of dense ones
 FLAG_NAMES = {
     -1: "too much work (the step limit was reached)", -2: "too much accuracy requested",
@@ -397,9 +397,11 @@ class Solver:
             if steps:
                 k = self._n_steps.value
                 chunks_t.append(step_t[:k].copy()), chunks_y.append(step_y[:k].copy())
-            if flag < 0 or flag == VIOLATION:
+            if flag < 0 or flag in (VIOLATION, SLIDING):
                 y_fail = np.empty(self.n)
                 self._driver.e2h_cvode_state(self._h, y_fail.ctypes.data)
+                if flag == SLIDING:
+                    raise Sliding(self.stats()["sliding"], self._t_reached.value, y_fail)
                 if flag == VIOLATION:
                     raise CheckFailed(np.array([self._t_before.value, self._t_reached.value]),
                                       np.array([self._before.copy(), y_fail]))
@@ -414,6 +416,15 @@ class Solver:
         """Counts of the current run."""
         self._driver.e2h_cvode_stats(self._h, self._stats)
         return dict(zip(STAT_KEYS, self._stats))
+
+
+class Sliding(Exception):
+    """Switching function ``index`` chatters at time ``t`` (state ``y``) and the solver
+    cannot get past it: a sliding state of the switched equations."""
+
+    def __init__(self, index: int, t: float, y):
+        super().__init__(f"switch {index} chatters at t = {t:g}")
+        self.index, self.t, self.y = index, t, y
 
 
 class CheckFailed(Exception):
@@ -530,6 +541,21 @@ def violation(model, c, exc: CheckFailed):
     return SimulationError(issue)
 
 
+def sliding(model, exc: Sliding) -> SimulationError:
+    """The :class:`SimulationError` of a switch that chatters and holds the solver."""
+    ev = events.of(model).events
+    owner = ev.owners[exc.index] if 0 <= exc.index < len(ev.owners) else ""
+    net = model.netlist
+    what = (f"a switch of its law chatters at t = {exc.t:.6g}: both sides of it drive the "
+            "circuit back towards it (a sliding state), so the switched equations cannot be "
+            "integrated across it; make the law continuous there (e.g. a finite resistance "
+            "instead of a jump)")
+    if owner in net.elements:
+        el = net.elements[owner]
+        return SimulationError(Issue(what, net.file, el.line, f"element '{owner}'", owner))
+    return SimulationError(Issue(f"{owner + ': ' if owner else ''}{what}", net.file))
+
+
 def run(model, c, t0, t_end, y_start, t_eval, rtol, atol, max_step, dense_output,
         values=None):
     """:meth:`Model._integrate` on CVODE: a solve_ivp-like result, checked at every solver
@@ -549,8 +575,10 @@ def run(model, c, t0, t_end, y_start, t_eval, rtol, atol, max_step, dense_output
         raise failure(model, c, t0, y_start, exc) from None
     except CheckFailed as exc:
         raise violation(model, c, exc) from None
+    except Sliding as exc:
+        raise sliding(model, exc) from None
     message = (f"CVODE: {st['steps']} steps, {st['error_test_failures']} error test "
-               f"failures, {st['breakpoint_stops']} breakpoints, {st['switch_stops']} "
+               f"failures, {st['breakpoints']} breakpoints, {st['switches']} "
                f"switches located" + (f", {st['chattering']} chattering switches stepped "
                                       "over" if st["chattering"] else ""))
     if t_eval is None:

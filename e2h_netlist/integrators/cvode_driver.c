@@ -28,6 +28,10 @@
    chattering about a sliding state) is masked (held at +1) until the next restart at a breakpoint:
    the solver then steps over that switch with its error control, as without events, and
    the run goes on; the masked switches are counted. (A restart at a breakpoint unmasks.)
+   If the solver cannot get past it either (CRAWL_STEPS steps that stay within chatter_span
+   of the time it was masked at: a sliding state, which no step-by-step integrator of the
+   switched equations crosses), the run ends with E2H_SLIDING and the switch's index in the
+   stats, rather than crawling on without end.
 
    The failure checks (every state and output finite, the listed outputs positive or
    non-negative) run here at every solver step on one buffer of outputs, so that a run's
@@ -128,8 +132,9 @@ typedef void (*e2h_jac_fn)(double t, const double *y, const double *c, double *v
 
 enum { E2H_DENSE = 0, E2H_SPARSE = 1, E2H_BAND = 2 };
 /* e2h_cvode_advance's own returns, beside CVODE's negative flags */
-enum { E2H_FULL = 0, E2H_DONE = 1, E2H_VIOLATION = 3 };
+enum { E2H_FULL = 0, E2H_DONE = 1, E2H_VIOLATION = 3, E2H_SLIDING = 4 };
 #define CHATTER_ROOTS 8  /* sign changes in a row, each within chatter_span of the last */
+#define CRAWL_STEPS 2000 /* steps after a chattering switch that may stay within its span */
 
 typedef struct {
     int n, nnz, kind, initialised;
@@ -151,6 +156,9 @@ typedef struct {
     int *masked, *burst, *found;
     double *last_root;
     double chatter_span;
+    int chattering;    /* the switch masked last (-1: none) ... */
+    double crawl_from; /* ... the time it was masked at, and the steps since then */
+    long crawl_steps, max_steps, steps_since_progress;
     long n_root_stops, n_chatter, n_breaks_hit;
     long earlier[7];   /* the counts of the run's pieces before the current one */
     /* breakpoints of the current run, increasing; next: the first not yet reached */
@@ -460,6 +468,9 @@ int e2h_cvode_start(e2h_cvode *h, const double *c, int nc, double t0, const doub
     h->next_break = 0;
     h->t_stop = t_stop;
     h->chatter_span = chatter_span;
+    h->chattering = -1;
+    h->crawl_steps = h->steps_since_progress = 0;
+    h->max_steps = max_steps;
     h->n_root_stops = h->n_chatter = h->n_breaks_hit = 0;
     for (int k = 0; k < 7; ++k) h->earlier[k] = 0;
     for (int i = 0; i < h->n_roots; ++i) {
@@ -498,6 +509,9 @@ static void on_roots(e2h_cvode *h, double t)
         if (h->burst[i] >= CHATTER_ROOTS && !h->masked[i]) {
             h->masked[i] = 1;
             ++h->n_chatter;
+            h->chattering = i;
+            h->crawl_from = t;
+            h->crawl_steps = 0;
         }
     }
 }
@@ -510,7 +524,8 @@ static void on_roots(e2h_cvode *h, double t)
    call (*n_steps of them). Every step is checked (e2h_cvode_checks). Returns E2H_DONE once
    t_end is reached, E2H_FULL when the step buffer is full (call again), E2H_VIOLATION at
    the first step that fails the checks (its time in *t_reached, its state in the solver,
-   the step before it in *t_before and before), or CVODE's negative flag (the time reached
+   the step before it in *t_before and before), E2H_SLIDING when a chattering switch holds
+   the solver (the index of the switch in the stats), or CVODE's negative flag (the time reached
    in *t_reached; the state there stays in the solver). */
 int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times,
                       double *states, int *done, int capacity, double *step_times,
@@ -527,11 +542,18 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
         int flag = CVode(h->mem, t_end, h->y, &t, CV_ONE_STEP);
         *t_reached = t;
         if (flag < 0) return flag;
+        /* CVODE's own step limit counts within one call (one step here): count them */
+        if (++h->steps_since_progress > h->max_steps) return -1;
+        if (h->chattering >= 0) {  /* a masked switch the solver cannot get past */
+            if (t - h->crawl_from > h->chatter_span) h->chattering = -1;
+            else if (++h->crawl_steps > CRAWL_STEPS) return E2H_SLIDING;
+        }
         while (*done < n_out && times[*done] <= t) {
             int dflag = CVodeGetDky(h->mem, times[*done], 0, h->work);
             if (dflag < 0) return dflag;
             copy_out(h, N_VGetArrayPointer(h->work), states + (size_t)*done * n);
             ++*done;
+            h->steps_since_progress = 0;
         }
         if (!passes(h, t, z)) return E2H_VIOLATION;
         if (capacity > 0) {
@@ -546,6 +568,7 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
                 on_roots(h, t);
             } else {
                 ++h->n_breaks_hit;
+                h->steps_since_progress = 0;
                 jump = h->next_break < h->n_breaks && h->breaks[h->next_break] <= t
                        ? h->jumps[h->next_break] : 1;
             }
@@ -573,7 +596,7 @@ void e2h_cvode_state(e2h_cvode *h, double *y)
 
 /* steps, rhs calls, Jacobians, LU factorisations, error test and convergence failures,
    switching-function calls, stops at located switches, switches masked as chattering,
-   stops at breakpoints */
+   stops at breakpoints, the chattering switch that holds the solver (-1: none) */
 void e2h_cvode_stats(e2h_cvode *h, long *out)
 {
     counts(h, out);
@@ -581,4 +604,5 @@ void e2h_cvode_stats(e2h_cvode *h, long *out)
     out[7] = h->n_root_stops;
     out[8] = h->n_chatter;
     out[9] = h->n_breaks_hit;
+    out[10] = h->chattering;
 }

@@ -42,9 +42,9 @@ import sympy as sp
 
 from . import cache, symbolic
 from .codegen import c_backend
+from .codegen.c_templates import C_PRELUDE
 from .codegen.numpy_backend import table_function
 from .codegen.program import Program
-from .codegen.templates import C_PRELUDE
 
 SLOPE_TOLERANCE = 1e-12  # a table knot where the slope changes by less (relative) is no kink
 
@@ -311,16 +311,17 @@ def collect(prog: Program) -> Events:
 # --- the switching functions, compiled ---------------------------------------------------
 def c_switch_source(prog: Program, switches) -> str:
     """A C source of ``void e2h_<name>_switches(t, y, c, out)``: out[i] = switches[i], with
-    the tables and helpers it may need. A library of its own beside the circuit's, so that
-    the generated solver (``e2h-compile``) stays what it is."""
+    the tables and helpers it may need, printed as the circuit's own source is. A library
+    of its own beside the circuit's, so that the generated solver (``e2h-compile``) stays
+    what it is."""
     name = prog.eq.name
-    body = c_backend._assignments(prog, list(switches), "out[{}]".format,
-                                  [f"switch {i}" for i in range(len(switches))])
+    gen = c_backend.CGenerator(prog)
+    body = gen.assignments(list(switches), "out[{}]".format,
+                           [f"switch {i}" for i in range(len(switches))])
     parts = [f"/* the switching functions of the netlist \"{name}\" (e2h_netlist.events) */",
-             C_PRELUDE.format(math_macros=c_backend._math_macros()), *c_backend._tables(prog),
-             c_backend._function(f"void e2h_{name}_switches(double t, const double *y, "
-                                 "const double *c, double *out)", ["t", "y", "c", "out"],
-                                 body)]
+             C_PRELUDE.format(math_macros=c_backend._math_macros()), *gen.tables(),
+             gen.function(f"void e2h_{name}_switches(double t, const double *y, "
+                          "const double *c, double *out)", ["t", "y", "c", "out"], body)]
     return "\n".join(parts)
 
 

@@ -5,7 +5,7 @@ Jacobian) runs inside a small C driver (``cvode_driver.c``) that calls the circu
 compiled ``rhs`` and ``jac`` through function pointers: no Python call per solver step, only
 one per run. The linear solver follows the Jacobian's sparsity (:func:`linear_solver`):
 band LU on the states reordered by reverse Cuthill-McKee where that band is narrow (Eye2Heart:
-5 + 5 of 23), dense LU otherwise, SuperLU_MT from ``solve.SPARSE_FROM`` states on.
+5 + 5 of 23), dense LU otherwise, SuperLU_MT from ``results.SPARSE_FROM`` states on.
 
 SUNDIALS comes from the ``scikit-sundae`` wheel (the ``fast`` extra), which ships the
 SUNDIALS 7 shared libraries but no headers, so the driver declares the few prototypes it
@@ -26,11 +26,13 @@ import warnings
 import weakref
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .. import cache, events, failures
 from ..errors import Issue, SimulationError
+from ..results import SPARSE_FROM
 
 DRIVER_SOURCE = Path(__file__).with_name("cvode_driver.c")
 LIBRARIES = ("core", "nvecserial", "sunmatrixdense", "sunlinsoldense", "sunmatrixband",
@@ -151,7 +153,7 @@ class _Runtime:
     directory: Path
     sparse_loaded: bool = False
 
-    def load_sparse(self, threads: int):
+    def load_sparse(self, threads: int) -> None:
         """Load SuperLU_MT, and give its OpenMP runtime ``threads`` threads in this thread.
 
         Left at its default (one thread per core), SuperLU_MT's OpenMP threads wait for
@@ -175,7 +177,7 @@ def _declare(driver: ctypes.CDLL) -> None:
     for name, args, res in (
             ("e2h_cvode_new", [i, i, vp, vp, i, vp, vp, vp, i, i, i, i, vp, vp, vp, i, i, vp,
                                vp, i], vp),
-            ("e2h_cvode_checks", [vp, vp, i, i, vp, i, vp], i),
+            ("e2h_cvode_checks", [vp, vp, i, i, vp, i, vp, vp], i),
             ("e2h_cvode_start", [vp, vp, i, d, vp, d, d, d, lng, d, i, vp, vp, d], i),
             ("e2h_cvode_advance", [vp, d, i, vp, vp, vp, i, vp, vp, vp, vp, vp, vp], i),
             ("e2h_cvode_state", [vp, vp], None),
@@ -216,7 +218,7 @@ def runtime() -> _Runtime:
     return _runtime
 
 
-def unavailable(functions) -> str | None:
+def unavailable(functions: Any) -> str | None:
     """Why CVODE cannot run the model with these compiled functions, or None if it can."""
     if getattr(functions, "rhs_pointer", None) is None:
         return (f"the {getattr(functions, 'backend', '?')} backend has no compiled "
@@ -260,10 +262,9 @@ def _band_order(n: int, rows: np.ndarray, cols: np.ndarray):
         int(max(0, np.max(r - c, initial=0))), r, c
 
 
-def linear_solver(n: int, rows, cols) -> int:
+def linear_solver(n: int, rows: np.ndarray, cols: np.ndarray) -> int:
     """The linear solver for a circuit: sparse from SPARSE_FROM states; else band where its
     LU solves take clearly fewer operations than dense ones."""
-    from ..solve import SPARSE_FROM
     if n >= SPARSE_FROM:
         return SPARSE
     _, mu, ml, _, _ = _band_order(n, np.asarray(rows), np.asarray(cols))
@@ -334,16 +335,20 @@ class Solver:
         what = FLAG_NAMES.get(flag, f"CVODE flag {flag}")
         return CvodeError(what + (f" [{detail}]" if detail else ""), t, y)
 
-    def checks(self, outputs_pointer, n_outputs: int, positive, nonneg) -> None:
+    def checks(self, outputs_pointer: int | None, n_outputs: int, positive,
+               bounded=()) -> None:
         """Check every step: the states and outputs finite, outputs[positive] > 0 and
-        outputs[nonneg] >= 0 (outputs_pointer None: the states only)."""
-        key = (outputs_pointer, tuple(positive), tuple(nonneg))
+        outputs[k] >= minimum for each (k, minimum) of ``bounded`` (outputs_pointer None:
+        the states only)."""
+        key = (outputs_pointer, tuple(positive), tuple(bounded))
         if key == self._checked:
             return
         pos = np.ascontiguousarray(positive, dtype=np.intc)
-        neg = np.ascontiguousarray(nonneg, dtype=np.intc)
+        idx = np.ascontiguousarray([k for k, _ in bounded], dtype=np.intc)
+        low = np.ascontiguousarray([m for _, m in bounded], dtype=float)
         if self._driver.e2h_cvode_checks(self._h, outputs_pointer, int(n_outputs), len(pos),
-                                         pos.ctypes.data, len(neg), neg.ctypes.data) != 0:
+                                         pos.ctypes.data, len(idx), idx.ctypes.data,
+                                         low.ctypes.data) != 0:
             raise MemoryError("CVODE driver: out of memory")
         self._checked = key
 
@@ -369,7 +374,8 @@ class Solver:
             raise self._fail(flag, t0, y0)
         self.t0, self._y0 = float(t0), y0
 
-    def advance(self, t_end: float, times=None, steps: bool = False):
+    def advance(self, t_end: float, times: np.ndarray | None = None, steps: bool = False
+                ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         """Run to t_end (the stop time given to :meth:`start`).
 
         Returns the state at each of ``times`` (increasing, within the run; shape
@@ -439,7 +445,7 @@ class CheckFailed(Exception):
 class CvodeError(RuntimeError):
     """CVODE stopped at time ``t`` (state ``y`` there, when known); the message says why."""
 
-    def __init__(self, reason: str, t: float, y=None):
+    def __init__(self, reason: str, t: float, y: np.ndarray | None = None) -> None:
         super().__init__(f"CVODE failed at t = {t:.6g}: {reason}")
         self.reason, self.t, self.y = reason, t, y
 
@@ -467,7 +473,7 @@ def solver(functions, kind: int | None = None, switches=None) -> Solver:
 
 @dataclass
 class Solution:
-    """What :meth:`Model._result` reads from a solver run (solve_ivp's names)."""
+    """What :meth:`Model.result_of` reads from a solver run (solve_ivp's names)."""
 
     t: np.ndarray
     y: np.ndarray  # states x times
@@ -502,20 +508,13 @@ def beat(model, c, t0, t1, y0, rtol, atol, max_step, times=None, steps=False, va
     f = model.functions
     s = solver(f, switches=ev.c)
     if checked:
-        positive, nonneg = checked_outputs(model)
-        s.checks(f.outputs_pointer, f.n_outputs, positive, nonneg)
+        s.checks(f.outputs_pointer, f.n_outputs, *failures.checked_outputs(model))
     else:
-        s.checks(None, 0, (), ())
+        s.checks(None, 0, ())
     s.start(c, t0, y0, t1, *tolerances(rtol, atol), max_step,
             breaks=ev.breakpoints(model, c, t0, t1, values))
     out, step_t, step_y = s.advance(t1, [t1] if times is None else times, steps)
     return out, step_t, step_y, s.stats()
-
-
-def checked_outputs(model) -> tuple[list[int], list[int]]:
-    """The outputs that must stay positive (R, C, L that vary) and those that must stay
-    non-negative (chamber volumes), as :func:`failures.first_violation` checks them."""
-    return failures.checked_outputs(model)
 
 
 def failure(model, c, t0, y_start, exc: CvodeError):
@@ -552,8 +551,10 @@ def sliding(model, exc: Sliding) -> SimulationError:
             "instead of a jump)")
     if owner in net.elements:
         el = net.elements[owner]
-        return SimulationError(Issue(what, net.file, el.line, f"element '{owner}'", owner))
-    return SimulationError(Issue(f"{owner + ': ' if owner else ''}{what}", net.file))
+        return SimulationError(Issue(what, net.file, el.line, f"element '{owner}'", owner,
+                                     code="switch-chatters"))
+    return SimulationError(Issue(f"{owner + ': ' if owner else ''}{what}", net.file,
+                                 code="switch-chatters"))
 
 
 def run(model, c, t0, t_end, y_start, t_eval, rtol, atol, max_step, dense_output,

@@ -34,7 +34,7 @@
    stats, rather than crawling on without end.
 
    The failure checks (every state and output finite, the listed outputs positive or
-   non-negative) run here at every solver step on one buffer of outputs, so that a run's
+   above their bounds) run here at every solver step on one buffer of outputs, so that a run's
    memory is what it returns: the states at the output times (and at the steps only when
    asked for), never the outputs of every step.
 
@@ -168,8 +168,9 @@ typedef struct {
     double t_stop;
     /* checks */
     e2h_rhs_fn outputs;
-    int n_out, n_positive, n_nonneg;
-    int *positive, *nonneg;
+    int n_out, n_positive, n_bounded;
+    int *positive, *bounded;
+    double *minimum;
     double *obuf;
     SUNContext ctx;
     void *mem;
@@ -267,7 +268,8 @@ void e2h_cvode_free(e2h_cvode *h)
     free(h->csc_rows); free(h->csc_colptr);
     free(h->values);
     free(h->masked); free(h->burst); free(h->found); free(h->last_root);
-    free(h->breaks); free(h->jumps); free(h->positive); free(h->nonneg); free(h->obuf);
+    free(h->breaks); free(h->jumps); free(h->positive); free(h->bounded); free(h->minimum);
+    free(h->obuf);
     free(h);
 }
 
@@ -374,23 +376,28 @@ fail:
 }
 
 /* The checks of every solver step: outputs (n_out of them) computed by `outputs`, all
-   finite, those at positive[...] > 0 and those at nonneg[...] >= 0; the states finite.
-   outputs NULL: the states alone are checked. Kept for every later run. */
+   finite, those at positive[...] > 0 and those at bounded[k] >= minimum[k]; the states
+   finite. outputs NULL: the states alone are checked. Kept for every later run. */
 int e2h_cvode_checks(e2h_cvode *h, e2h_rhs_fn outputs, int n_out, int n_positive,
-                     const int *positive, int n_nonneg, const int *nonneg)
+                     const int *positive, int n_bounded, const int *bounded,
+                     const double *minimum)
 {
-    free(h->positive); free(h->nonneg); free(h->obuf);
-    h->positive = h->nonneg = NULL; h->obuf = NULL;
+    free(h->positive); free(h->bounded); free(h->minimum); free(h->obuf);
+    h->positive = h->bounded = NULL; h->minimum = h->obuf = NULL;
     h->outputs = outputs;
     h->n_out = outputs ? n_out : 0;
     h->n_positive = outputs ? n_positive : 0;
-    h->n_nonneg = outputs ? n_nonneg : 0;
+    h->n_bounded = outputs ? n_bounded : 0;
     h->obuf = malloc(sizeof(double) * (size_t)(h->n_out > 0 ? h->n_out : 1));
     h->positive = malloc(sizeof(int) * (size_t)(h->n_positive > 0 ? h->n_positive : 1));
-    h->nonneg = malloc(sizeof(int) * (size_t)(h->n_nonneg > 0 ? h->n_nonneg : 1));
-    if (!h->obuf || !h->positive || !h->nonneg) return -20;
+    h->bounded = malloc(sizeof(int) * (size_t)(h->n_bounded > 0 ? h->n_bounded : 1));
+    h->minimum = malloc(sizeof(double) * (size_t)(h->n_bounded > 0 ? h->n_bounded : 1));
+    if (!h->obuf || !h->positive || !h->bounded || !h->minimum) return -20;
     if (h->n_positive) memcpy(h->positive, positive, sizeof(int) * (size_t)h->n_positive);
-    if (h->n_nonneg) memcpy(h->nonneg, nonneg, sizeof(int) * (size_t)h->n_nonneg);
+    if (h->n_bounded) {
+        memcpy(h->bounded, bounded, sizeof(int) * (size_t)h->n_bounded);
+        memcpy(h->minimum, minimum, sizeof(double) * (size_t)h->n_bounded);
+    }
     return 0;
 }
 
@@ -403,8 +410,8 @@ static int passes(e2h_cvode *h, double t, const double *z)
     if (!finite_all(h->obuf, h->n_out)) return 0;
     for (int k = 0; k < h->n_positive; ++k)
         if (!(h->obuf[h->positive[k]] > 0.0)) return 0;
-    for (int k = 0; k < h->n_nonneg; ++k)
-        if (!(h->obuf[h->nonneg[k]] >= 0.0)) return 0;
+    for (int k = 0; k < h->n_bounded; ++k)
+        if (!(h->obuf[h->bounded[k]] >= h->minimum[k])) return 0;
     return 1;
 }
 

@@ -22,6 +22,7 @@ from . import cache
 from .codegen.c_backend import c_source
 from .codegen.numpy_backend import NumpyFunctions
 from .codegen.program import Program
+from .results import notice
 
 
 class CBackendWarning(RuntimeWarning):
@@ -157,11 +158,13 @@ def load(prog: Program, source: str) -> CFunctions:
     raise AssertionError("unreachable")
 
 
-def functions_or_fallback(prog: Program, key: str | None = None
+def functions_or_fallback(prog: Program, key: str | None = None, quiet: bool = False
                           ) -> CFunctions | NumpyFunctions:
     """The C functions of ``prog``, or the numpy ones with a warning saying why not.
 
     ``key`` (:func:`cache.netlist_key`) lets the generated source come from the cache too.
+    ``quiet``: the fallback is said as one line (:func:`results.notice`), not a warning:
+    the default path, where no backend was asked for.
     """
     try:
         if key is None:
@@ -170,6 +173,10 @@ def functions_or_fallback(prog: Program, key: str | None = None
             source = cache.text(key, "c-source", lambda: c_source(prog))
         return load(prog, source)
     except (cache.CompilerError, OSError) as exc:
-        warnings.warn(f"{prog.eq.name}: the C backend is not available ({exc}); using the "
-                      "numpy backend instead", CBackendWarning, stacklevel=3)
+        if quiet:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            notice(f"{prog.eq.name}: no C backend ({first}); numpy backend and scipy's BDF")
+        else:
+            warnings.warn(f"{prog.eq.name}: the C backend is not available ({exc}); using "
+                          "the numpy backend instead", CBackendWarning, stacklevel=3)
         return NumpyFunctions(prog)

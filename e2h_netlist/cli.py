@@ -78,21 +78,25 @@ def simulate_main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="override a parameter (repeatable)")
     parser.add_argument("--variant", help="a named parameter variant of the netlist")
-    parser.add_argument("--backend", choices=("numpy", "c"), default="numpy")
-    parser.add_argument("--method", choices=("BDF", "LSODA", "Radau", "CVODE"), default="BDF",
-                        help="scipy's BDF, LSODA or Radau, or SUNDIALS CVODE (compiled, with "
-                             "--backend c; default %(default)s)")
+    parser.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
+                        help="generated C or numpy; auto (the default): C where a compiler "
+                             "is found")
+    parser.add_argument("--method", choices=("auto", "BDF", "LSODA", "Radau", "CVODE"),
+                        default="auto",
+                        help="SUNDIALS CVODE (compiled, on the C backend), or scipy's BDF, "
+                             "LSODA or Radau; auto (the default): CVODE where it can run, "
+                             "else BDF")
     parser.add_argument("--rtol", type=float, default=1e-8)
     parser.add_argument("--atol", type=float, default=1e-8)
     parser.add_argument("--periodic", action="store_true",
                         help="write one whole beat at the periodic steady state instead")
     parser.add_argument("--tol", type=float, default=1e-6,
                         help="periodic steady state tolerance (with --periodic)")
+    parser.add_argument("--max-beats", type=int, default=None,
+                        help="give up the periodic steady state after this many beats "
+                             "(with --periodic; default: the library's)")
     parser.add_argument("-o", "--output", help="CSV file to write (default: standard output)")
     args = parser.parse_args(argv)
-    # the periodic state picks the fastest available integrator unless one is asked for
-    explicit = any(a == "--method" or a.startswith("--method=") for a in (argv or sys.argv))
-    args.pss_method = args.method if explicit else "auto"
 
     def main():
         from . import compile as compile_model
@@ -105,19 +109,22 @@ def simulate_main(argv: list[str] | None = None) -> int:
             name, value = parse_assignment(item)
             params[name] = value
         model = compile_model(net, backend=args.backend)
+        method = model.method_for(args.method)
+        print(f"{model.name}: {model.backend} backend, {method}", file=sys.stderr)
         if args.periodic:
             def progress(beats, change):
                 print(f"beat {beats}: relative change {change:.2e}", file=sys.stderr)
+            options = {} if args.max_beats is None else {"max_beats": args.max_beats}
             result = model.periodic_steady_state(params=params, tol=args.tol, rtol=args.rtol,
-                                                 atol=args.atol, method=args.pss_method,
-                                                 progress=progress)
+                                                 atol=args.atol, method=method,
+                                                 progress=progress, **options)
             print(f"periodic steady state after {result.beats} beats", file=sys.stderr)
         else:
             if args.t_end is None and net.period is None:
                 raise NetlistError(f"{args.netlist}: --t-end is required: the netlist has no "
                                    "period")
             result = model.simulate(t_end=args.t_end, t0=args.t0, params=params,
-                                    rtol=args.rtol, atol=args.atol, method=args.method)
+                                    rtol=args.rtol, atol=args.atol, method=method)
         if args.output:
             write_csv(result, args.output)
             print(f"wrote {len(result.t)} rows to {args.output}", file=sys.stderr)

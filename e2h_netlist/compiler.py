@@ -12,9 +12,10 @@ from .codegen import program as programs
 from .codegen.numpy_backend import NumpyFunctions
 from .errors import NetlistError
 from .netlist import Netlist, load
+from .results import AUTO
 from .solve import Model
 
-BACKENDS = ("numpy", "c")
+BACKENDS = ("numpy", "c", AUTO)
 
 
 def program(net: Netlist, key: str | None = None) -> programs.Program:
@@ -25,8 +26,13 @@ def program(net: Netlist, key: str | None = None) -> programs.Program:
     return cache.derived(key or cache.netlist_key(net), derive)
 
 
-def compile(net: Netlist | str | os.PathLike, backend: str = "numpy") -> Model:  # noqa: A001 - the contract's name
-    """Compile a netlist (a :class:`Netlist`, a path or YAML text) into a :class:`Model`."""
+def compile(net: Netlist | str | os.PathLike, backend: str | None = None) -> Model:  # noqa: A001 - the contract's name
+    """Compile a netlist (a :class:`Netlist`, a path or YAML text) into a :class:`Model`.
+
+    ``backend``: ``"c"`` (generated C, the fastest, and what CVODE runs on), ``"numpy"``, or
+    None / ``"auto"``: C where a compiler is found, else numpy, the fallback said in one
+    line on stderr (:func:`results.notice`)."""
+    backend = AUTO if backend is None else backend
     if not isinstance(net, Netlist):
         net = load(net)
     if backend not in BACKENDS:
@@ -35,8 +41,8 @@ def compile(net: Netlist | str | os.PathLike, backend: str = "numpy") -> Model: 
     prog = program(net, key)
     eq = prog.eq
     net.check_values(net.resolve_parameters())
-    if backend == "c":
-        functions = c_runtime.functions_or_fallback(prog, key)
+    if backend in ("c", AUTO):
+        functions = c_runtime.functions_or_fallback(prog, key, quiet=backend == AUTO)
     else:
         functions = NumpyFunctions(prog)
     return Model(net, eq, prog, functions)

@@ -7,11 +7,24 @@ another in a circle.
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 
 import numpy as np
 
 METHODS = ("BDF", "LSODA", "Radau", "CVODE")  # CVODE: integrators/cvode.py, backend "c"
+AUTO = "auto"  # the fastest accurate path available: C + CVODE, else numpy + scipy's BDF
+LOG = logging.getLogger("e2h_netlist")
+_told: set[str] = set()
+
+
+def notice(message: str) -> None:
+    """Say once per process, as one line on stderr, which path a run takes instead of the
+    fastest one and why (through :mod:`logging`: no source line, and a program that
+    configures logging decides where it goes)."""
+    if message not in _told:
+        _told.add(message)
+        LOG.warning("e2h-netlist: %s", message)
 SPARSE_FROM = 60  # states; from here on the Jacobian is handed over as a sparse matrix
 
 

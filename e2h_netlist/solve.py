@@ -11,7 +11,7 @@ from . import expressions as ex
 from . import failures, steady
 from .errors import NetlistError
 from .integrators import cvode
-from .results import METHODS, SPARSE_FROM, Result
+from .results import AUTO, METHODS, SPARSE_FROM, Result, notice
 
 if TYPE_CHECKING:  # annotations only: nothing is imported at run time
     from .codegen.program import Program
@@ -93,11 +93,14 @@ class Model:
     def simulate(self, t_end: float | None = None, params: dict[str, float] | None = None,
                  t_eval: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-8,
                  t0: float = 0.0, y0: dict[str, float] | np.ndarray | None = None,
-                 method: str = "BDF", max_step: float | None = None,
+                 method: str | None = None, max_step: float | None = None,
                  dense_output: bool = False) -> Result:
-        """Integrate from ``t0`` to ``t_end``; see CONTRACT.md section 2."""
-        if method not in METHODS:
-            raise NetlistError(f"unknown method {method!r} (one of: {', '.join(METHODS)})")
+        """Integrate from ``t0`` to ``t_end``; see CONTRACT.md section 2.
+
+        ``method``: None / ``"auto"``, the fastest accurate path available (CVODE on the C
+        backend; scipy's BDF where CVODE cannot run, said in one line on stderr), or one of
+        :data:`METHODS` (scipy's stay the reference path)."""
+        method = self.method_for(method, dense_output)
         values, c = self.resolve(params)
         if t_end is None:
             period = self.netlist.period_value(values)
@@ -109,7 +112,25 @@ class Model:
         y_start = self.start_vector(y0, c)
         sol = self.integrate(c, t0, t_end, y_start, t_eval, rtol, atol, method, max_step,
                               dense_output, values)
-        return self.result_of(sol, c, values)
+        res = self.result_of(sol, c, values)
+        res.stats["method"] = "CVODE" if isinstance(sol, cvode.Solution) else method
+        return res
+
+    def method_for(self, method: str | None, dense_output: bool = False) -> str:
+        """The integrator a run asked for with ``method`` uses (see :meth:`simulate`)."""
+        if method is None or method == AUTO:
+            reason = cvode.unavailable(self.functions)
+            if reason is None and not dense_output:
+                return "CVODE"
+            if reason is None:
+                reason = "CVODE gives no dense output"
+            if self.backend == "c" or "numpy backend" not in reason:
+                notice(f"{self.name}: scipy's BDF instead of CVODE ({reason})")
+            return "BDF"
+        if method not in METHODS:
+            raise NetlistError(f"unknown method {method!r} (one of: {', '.join(METHODS)}, "
+                               f"{AUTO})")
+        return method
 
     def periodic_steady_state(self, params: dict[str, float] | None = None,
                               tol: float = 1e-6, **options) -> steady.Beat:

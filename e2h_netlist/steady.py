@@ -32,6 +32,7 @@ returned one included. ``accelerate=False`` iterates F plainly (the brute-force 
 """
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
@@ -39,7 +40,7 @@ import numpy as np
 from typing import Any, Callable, Protocol
 
 from . import failures
-from .errors import NetlistError, SimulationError
+from .errors import Issue, NetlistError, SimulationError
 from .integrators import cvode
 from .results import Result
 
@@ -58,6 +59,8 @@ REACH = 10.0  # an extrapolation goes at most this many times the beat's change 
 RCOND = 1e-10  # singular values of the (column-normalised) secant matrix below this are cut
 SCALE_FLOOR = 1e-3  # a state's scale is at least this times the largest state
 NOISE_MARGIN = 30  # the beats are integrated at an rtol of at most tol / this
+STALL_WINDOW = 15  # beats over which the best change so far must shrink ...
+STALL_RHO = 0.999  # ... by more than this a beat (geometric mean), or the search stops
 
 
 class PeriodicModel(Protocol):
@@ -203,10 +206,14 @@ def periodic_steady_state(model: PeriodicModel, params: dict[str, float] | None 
         raise NetlistError(f"{model.name}: periodic_steady_state needs a 'period' in the netlist")
     if not tol > 0:
         raise NetlistError(f"tol must be positive, got {tol}")
+    if not (isinstance(max_beats, int) and max_beats >= 1):
+        raise NetlistError(f"max_beats must be a positive whole number, got {max_beats!r}")
+    _check_periods(model, period)
     method = integrator(model, method)
     # beats integrated well below tol, so that the change measured is not integration noise
     tighten = min(1.0, tol / NOISE_MARGIN / rtol)
     beat_map = _BeatMap(model, c, values, period, method, rtol * tighten, atol * tighten)
+    beat_map.watch = _Progress(model, tol, max_beats)
     y = model.start_vector(y0, c)
     find = _accelerated if accelerate else _brute_force
     y, sol, change = find(model, beat_map, y, tol, max_beats, progress)
@@ -216,6 +223,65 @@ def periodic_steady_state(model: PeriodicModel, params: dict[str, float] | None 
     beat.beats, beat.period, beat.change = beat_map.beats, period, change
     beat.method, beat.accelerated = method, accelerate
     return beat
+
+
+def _check_periods(model, period: float) -> None:
+    """A periodic table must repeat a whole number of times in the netlist's period, or no
+    state repeats from beat to beat: refused before the first beat, with the signal."""
+    net = model.netlist
+    for name, sig in net.signals.items():
+        if not (sig.is_table and sig.periodic):
+            continue
+        span = float(sig.table_t[-1] - sig.table_t[0])
+        k = period / span
+        if round(k) < 1 or abs(k - round(k)) > 1e-9 * max(k, 1.0):
+            raise NetlistError(Issue(
+                f"its table repeats every {span:g} s, which does not divide the netlist's "
+                f"period {period:g} s ({k:.6g} repetitions a beat): no state repeats from "
+                "beat to beat, so there is no periodic steady state; make the table span a "
+                "period (or a whole fraction of one)", net.file, sig.line, f"signal '{name}'",
+                name, code="period-mismatch"))
+
+
+class _Progress:
+    """The changes of every beat, to tell a search that converges slowly from one that will
+    not: the best change so far must shrink by more than STALL_RHO a beat over the last
+    STALL_WINDOW beats, and at that rate reach tol within max_beats. Changes are measured
+    against the scale of the first start (a state that drifts by the same amount every
+    beat changes less and less relative to itself, but no less against a fixed scale)."""
+
+    def __init__(self, model, tol: float, max_beats: int):
+        self.model, self.tol, self.max_beats = model, tol, max_beats
+        self.best: list[float] = []
+        self.scale = None
+
+    def add(self, beats: int, y: np.ndarray, y_next: np.ndarray) -> None:
+        if self.scale is None:
+            self.scale = _scale(y)
+        change = float(np.max(np.abs(y_next - y) / self.scale))
+        self.best.append(min(change, self.best[-1]) if self.best else change)
+        if len(self.best) <= STALL_WINDOW or self.best[-1] < self.tol:
+            return
+        now, then = self.best[-1], self.best[-1 - STALL_WINDOW]
+        rho = (now / then) ** (1.0 / STALL_WINDOW) if then > 0 else 0.0
+        if rho < STALL_RHO:
+            needed = math.log(self.tol / now) / math.log(rho)
+            if beats + needed <= self.max_beats:
+                return
+            why = (f"at the rate of the last {STALL_WINDOW} beats ({rho:.4f} a beat) it needs "
+                   f"about {needed:.0f} more beats than max_beats = {self.max_beats} allows")
+        else:
+            why = f"its change has not shrunk over the last {STALL_WINDOW} beats"
+        raise SimulationError(Issue(
+            f"{self.model.name}: the periodic steady state is not converging: after {beats} "
+            f"beats the beat-start state still changes by {now:.3g} a beat (tol {self.tol:g}); "
+            f"{why}. Likely causes: an input whose period is not the netlist's 'period', a "
+            "volume that drifts (a leak out of a closed loop), or a very slow mode (raise "
+            "max_beats)", model_file(self.model), code="not-converging"))
+
+
+def model_file(model) -> str | None:
+    return getattr(model.netlist, "file", None)
 
 
 def _too_many(model, max_beats, change, tol):
@@ -243,6 +309,7 @@ def _brute_force(model, beat_map, y, tol, max_beats, progress):
         change = relative_change(y, y_next)
         if progress is not None:
             progress(beat_map.beats, change)
+        beat_map.watch.add(beat_map.beats, y, y_next)
         if change < tol:
             return y, _sampled(beat_map, y, sol, change, progress), change
         y = y_next
@@ -294,6 +361,7 @@ def _accelerated(model, beat_map, y, tol, max_beats, progress):
             change = relative_change(y, g)
             if progress is not None:
                 progress(beat_map.beats, change)
+            beat_map.watch.add(beat_map.beats, y, g)
         if extrapolated and (g is None or change >= base[2]):
             # the secant model misled: step plainly from the last start kept
             pairs.clear(), plain.clear()

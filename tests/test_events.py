@@ -184,3 +184,57 @@ def test_a_long_run_keeps_only_what_it_returns():
     every_step = res.stats["steps"] * (n_out + len(model.states)) * 8
     assert every_step > 50e6  # what keeping the outputs at every step would have cost
     assert peak < 20e6, (peak, every_step)
+
+
+# --- the default path, and the periodic steady state that cannot be reached --------------
+
+def test_the_default_path_is_c_and_cvode(rcr):
+    model = e2h.compile(rcr_netlist())
+    assert model.backend == "c"
+    res = model.simulate(t_end=1.0)
+    assert res.stats["method"] == "CVODE"
+    # the numpy backend, asked for, runs scipy's BDF without a word
+    assert e2h.compile(rcr_netlist(), backend="numpy").simulate(t_end=0.1).stats["method"] \
+        == "BDF"
+
+
+def test_a_table_whose_period_does_not_divide_the_netlists_fails_fast():
+    text = rcr_netlist([0.0, 0.3, 0.7], [0.0, 100.0, 0.0])  # repeats every 0.7 s; period 1 s
+    model = e2h.compile(text, backend="c")
+    started = time.perf_counter()
+    with pytest.raises(e2h.NetlistError, match="does not divide the netlist's period") as info:
+        model.periodic_steady_state()
+    assert time.perf_counter() - started < 1.0
+    assert info.value.issues[0].code == "period-mismatch"
+    assert info.value.issues[0].element == "q_in"
+
+
+DRIFT = """name: drift
+period: 1.0
+signals:
+  q_in: "where(t % 1 < 0.3, 100, 0)"
+elements:
+  inflow: {type: flow_source, nodes: [ground, p], Q: q_in}
+  Cw: {type: capacitor, nodes: [p, ground], C: 1.5, p0: 80}
+  R: {type: resistor, nodes: [p, ground], R: 1e9}
+"""
+
+
+def test_a_periodic_steady_state_that_is_not_converging_says_so_early():
+    # inflow and (almost) no outflow: the pressure grows by the same amount every beat
+    model = e2h.compile(DRIFT, backend="c")
+    beats = []
+    with pytest.raises(SimulationError, match="not converging") as info:
+        model.periodic_steady_state(progress=lambda k, change: beats.append(k))
+    assert info.value.issues[0].code == "not-converging"
+    assert len(beats) <= 20  # not the 500 of max_beats
+
+
+def test_max_beats_is_an_option_of_the_cli(tmp_path, capsys):
+    from e2h_netlist.cli import simulate_main
+
+    code = simulate_main([str(circuit("windkessel3.yaml")), "--periodic", "--max-beats", "2",
+                          "-o", str(tmp_path / "beat.csv")])
+    err = capsys.readouterr().err
+    assert code != 0 and "within 2 beats" in err and "Traceback" not in err
+    assert "c backend, CVODE" in err  # the path taken, in one line

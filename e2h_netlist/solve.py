@@ -5,12 +5,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sps
-from scipy.integrate import solve_ivp
 
 from . import expressions as ex
 from . import failures, steady
 from .errors import NetlistError
-from .integrators import cvode
+from .integrators import cvode, scipy_path
 from .results import AUTO, METHODS, SPARSE_FROM, Result, notice
 
 if TYPE_CHECKING:  # annotations only: nothing is imported at run time
@@ -113,7 +112,7 @@ class Model:
         sol = self.integrate(c, t0, t_end, y_start, t_eval, rtol, atol, method, max_step,
                               dense_output, values)
         res = self.result_of(sol, c, values)
-        res.stats["method"] = "CVODE" if isinstance(sol, cvode.Solution) else method
+        res.stats["method"] = sol.message.partition(":")[0]
         return res
 
     def method_for(self, method: str | None, dense_output: bool = False) -> str:
@@ -184,26 +183,20 @@ class Model:
                 return sol
             method = "BDF"  # cvode.run warned why
         # the run is checked at the solver's own steps, so that nothing that happens
-        # between the requested times goes unseen; those are interpolated afterwards
-        steps_only = t_eval is None
+        # between the requested times goes unseen; piece by piece between the breakpoints,
+        # each switch located (integrators/scipy_path.py)
         try:
             with np.errstate(all="ignore"):
-                sol = solve_ivp(fun, (t0, t_end), y_start, method=method, rtol=rtol, atol=atol,
-                                jac=jac, max_step=max_step,
-                                dense_output=dense_output or not steps_only)
+                return scipy_path.run(self, c, t0, t_end, y_start, t_eval, rtol, atol, method,
+                                      max_step, dense_output, fun, jac, values)
         except (ValueError, ArithmeticError) as exc:  # e.g. NaN at the very first point
             raise failures.solver_error(self, c, guard, None, str(exc)) from None
-        if sol.status < 0 or not np.isfinite(sol.y).all():  # LSODA carries NaN on to the end
-            raise failures.solver_error(self, c, guard, sol, sol.message)
-        if not steps_only:
-            with np.errstate(all="ignore"):
-                self._check(sol.t, sol.y, self.functions.outputs(sol.t, sol.y, cl),
-                            self.program.output_names)
-            sol.t = np.asarray(t_eval, dtype=float)
-            sol.y = sol.sol(sol.t)
-            if not dense_output:
-                sol.sol = None
-        return sol
+        except scipy_path.StepFailed as exc:
+            raise failures.solver_error(self, c, guard, exc.sol, str(exc)) from None
+        except cvode.CheckFailed as exc:
+            raise cvode.violation(self, c, exc) from None
+        except cvode.Sliding as exc:
+            raise cvode.sliding(self, exc) from None
 
     def result_of(self, sol: Any, c: np.ndarray, values: dict[str, float]) -> Result:
         """The :class:`Result` of a solver run (:meth:`integrate`'s), checked, every quantity

@@ -171,7 +171,7 @@ def test_without_sundials_the_runs_fall_back_to_scipy_and_say_why(tmp_path):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             res = model.simulate(t_end=0.8, method="CVODE")
-        assert res.stats["message"].startswith("The solver"), res.stats  # scipy's BDF
+        assert res.stats["method"] == "BDF", res.stats  # scipy's
         print([str(w.message) for w in caught if w.category is cvode.CvodeWarning][0])
         print(model.periodic_steady_state().method)  # "auto": quietly scipy's BDF
         """)

@@ -24,6 +24,7 @@ compared too (the same circuit, written twice: they must agree).
     python bench/bench_events.py                       # every case
     python bench/bench_events.py --cases rcr,tree255   # some
     python bench/bench_events.py --quick               # rcr, tree63, closed_loop
+    python bench/bench_events.py --memory 1023         # peak memory of the big run
 
 svZeroDSolver is not a dependency of the package: ``pip install svzerod`` to run this.
 """
@@ -281,7 +282,7 @@ def run_svzerod(case: Case, points: int, repeat: int):
     return seconds, times, signals
 
 
-def run_ours(model, case: Case, times, rtol, repeat, method="CVODE"):
+def run_ours(model, case: Case, times, rtol, repeat, method=None):
     t_end = case.cycles * case.period
     t_eval = np.clip(times, 0.0, t_end)
     options = {} if method is None else {"method": method}
@@ -311,7 +312,7 @@ def bench(case: Case, repeat: int, rtols=RTOLS):
     print(f"\n== {case.name}: {case.cycles} cycles of {case.period:g} s, svZeroDSolver at "
           f"{case.points} points a cycle")
     t0 = time.perf_counter()
-    model = e2h.compile(case.netlist, backend="c")  # PRE-DEFAULTS
+    model = e2h.compile(case.netlist)  # the default path
     print(f"compile: {time.perf_counter() - t0:.2f} s ({model.backend} backend; "
           f"{len(model.states)} states)")
     sv_s, times, sv = run_svzerod(case, case.points, repeat)
@@ -345,16 +346,60 @@ def bench(case: Case, repeat: int, rtols=RTOLS):
     return case.name, sv_s, sv_err, matched
 
 
+MEMORY_SCRIPT = """
+import resource, sys, time
+import numpy as np
+sys.path.insert(0, {bench!r})
+import vessel_tree as vt
+import e2h_netlist as e2h
+
+def peak():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+tree = vt.make_tree({n})
+model = e2h.compile(vt.tree_netlist(tree))
+before = peak()
+t = np.linspace(0.0, 4 * tree.period, 1601)
+started = time.perf_counter()
+res = model.simulate(t_end=4 * tree.period, t_eval=t, rtol={rtol!r}, atol={rtol!r})
+print(f"{{before:.0f}} {{peak():.0f}} {{time.perf_counter() - started:.2f}} "
+      f"{{len(res.P) + len(res.Q) + len(res.V)}} {{res.stats['method']}}")
+"""
+
+
+def memory(n: int, rtol: float) -> None:
+    """The peak memory of a run of the n-vessel tree with 1601 output times, in a process
+    of its own (the compile is cached: it is not what is measured)."""
+    import subprocess
+
+    e2h.compile(vt.tree_netlist(vt.make_tree(n)))  # into the cache
+    script = MEMORY_SCRIPT.format(bench=os.path.dirname(os.path.abspath(__file__)), n=n,
+                                  rtol=rtol)
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    if run.returncode != 0:
+        sys.exit(run.stderr)
+    before, after, seconds, outputs, method = run.stdout.split()
+    print(f"\nmemory, tree of {n} vessels, 4 cycles, 1601 output times, rtol {rtol:g} "
+          f"({method}, {outputs} outputs, {float(seconds):.2f} s): peak {float(after):.0f} MB "
+          f"in a process of its own ({float(before):.0f} MB after loading the compiled model)")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--quick", action="store_true", help="rcr, tree63 and closed_loop only")
     ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")
+    ap.add_argument("--memory", type=int, metavar="VESSELS",
+                    help="only measure the peak memory of a run of this tree (e.g. 1023)")
+    ap.add_argument("--memory-rtol", type=float, default=3e-4)
     args = ap.parse_args(argv)
     try:
         import svzerod  # noqa: F401
     except ImportError:
         sys.exit("bench_events.py compares with svZeroDSolver: pip install svzerod")
+    if args.memory:
+        memory(args.memory, args.memory_rtol)
+        return
     names = ["rcr", "tree63", "closed_loop"] if args.quick else \
         [c.strip() for c in args.cases.split(",") if c.strip()]
     unknown = [n for n in names if n not in CASES]

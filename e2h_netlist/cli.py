@@ -110,7 +110,7 @@ def simulate_main(argv: list[str] | None = None) -> int:
             params[name] = value
         model = compile_model(net, backend=args.backend)
         method = model.method_for(args.method)
-        print(f"{model.name}: {model.backend} backend, {method}", file=sys.stderr)
+        path = f"{model.backend} backend, {method}"
         if args.periodic:
             def progress(beats, change):
                 print(f"beat {beats}: relative change {change:.2e}", file=sys.stderr)
@@ -118,7 +118,7 @@ def simulate_main(argv: list[str] | None = None) -> int:
             result = model.periodic_steady_state(params=params, tol=args.tol, rtol=args.rtol,
                                                  atol=args.atol, method=method,
                                                  progress=progress, **options)
-            print(f"periodic steady state after {result.beats} beats", file=sys.stderr)
+            print(f"periodic steady state after {result.beats} beats ({path})", file=sys.stderr)
         else:
             if args.t_end is None and net.period is None:
                 raise NetlistError(f"{args.netlist}: --t-end is required: the netlist has no "
@@ -127,9 +127,10 @@ def simulate_main(argv: list[str] | None = None) -> int:
                                     rtol=args.rtol, atol=args.atol, method=method)
         if args.output:
             write_csv(result, args.output)
-            print(f"wrote {len(result.t)} rows to {args.output}", file=sys.stderr)
+            print(f"wrote {len(result.t)} rows to {args.output} ({path})", file=sys.stderr)
         else:
             write_csv(result, sys.stdout)
+            print(f"{model.name}: {path}", file=sys.stderr)
 
     return run_guarded(main)
 

@@ -17,6 +17,8 @@ if TYPE_CHECKING:  # annotations only: nothing is imported at run time
     from .equations import Equations
     from .netlist import Netlist
 
+OUTPUT_CHUNK = 1 << 22  # output values computed and checked at once (32 MB)
+
 __all__ = ["Model", "Result", "METHODS", "SPARSE_FROM", "parse_assignment"]
 
 
@@ -93,12 +95,14 @@ class Model:
                  t_eval: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-8,
                  t0: float = 0.0, y0: dict[str, float] | np.ndarray | None = None,
                  method: str | None = None, max_step: float | None = None,
-                 dense_output: bool = False) -> Result:
+                 dense_output: bool = False, outputs: list[str] | None = None) -> Result:
         """Integrate from ``t0`` to ``t_end``; see CONTRACT.md section 2.
 
         ``method``: None / ``"auto"``, the fastest accurate path available (CVODE on the C
         backend; scipy's BDF where CVODE cannot run, said in one line on stderr), or one of
-        :data:`METHODS` (scipy's stay the reference path)."""
+        :data:`METHODS` (scipy's stay the reference path). ``outputs``: the quantities to
+        return, by their names ``"P[node]"``, ``"Q[element]"``, ``"V[element]"`` (default:
+        every one); for big circuits, where every output at every time is much memory."""
         method = self.method_for(method, dense_output)
         values, c = self.resolve(params)
         if t_end is None:
@@ -111,13 +115,15 @@ class Model:
         y_start = self.start_vector(y0, c)
         sol = self.integrate(c, t0, t_end, y_start, t_eval, rtol, atol, method, max_step,
                               dense_output, values)
-        res = self.result_of(sol, c, values)
+        res = self.result_of(sol, c, values, outputs)
         res.stats["method"] = sol.message.partition(":")[0]
         return res
 
     def method_for(self, method: str | None, dense_output: bool = False) -> str:
         """The integrator a run asked for with ``method`` uses (see :meth:`simulate`)."""
         if method is None or method == AUTO:
+            if not self.states:  # nothing to integrate: scipy's path evaluates the outputs
+                return "BDF"
             reason = cvode.unavailable(self.functions)
             if reason is None and not dense_output:
                 return "CVODE"
@@ -198,15 +204,25 @@ class Model:
         except cvode.Sliding as exc:
             raise cvode.sliding(self, exc) from None
 
-    def result_of(self, sol: Any, c: np.ndarray, values: dict[str, float]) -> Result:
+    def result_of(self, sol: Any, c: np.ndarray, values: dict[str, float],
+                  outputs: list[str] | None = None) -> Result:
         """The :class:`Result` of a solver run (:meth:`integrate`'s), checked, every quantity
-        by name."""
-        out = self.functions.outputs(sol.t, sol.y, c.tolist())
+        (or those named in ``outputs``) by name. The outputs are computed and checked a
+        chunk of times at a time, and only those asked for are kept."""
         names = self.program.output_names
-        self._check(sol.t, sol.y, out, names)
+        keep = self._selected(outputs)
+        t, y = np.asarray(sol.t), np.asarray(sol.y)
+        cl = c.tolist()
+        kept = np.empty((len(keep), len(t)))
+        step = max(1, OUTPUT_CHUNK // max(len(names), 1))
+        for a in range(0, max(len(t), 1), step):
+            b = min(a + step, len(t))
+            out = self.functions.outputs(t[a:b], y[:, a:b], cl)
+            self._check(t[a:b], y[:, a:b], out, names)
+            kept[:, a:b] = out[keep]
         P, Q, V = {}, {}, {}
-        for name, row in zip(names, out):
-            kind, _, rest = name.partition("[")
+        for i, row in zip(keep, kept):
+            kind, _, rest = names[i].partition("[")
             key = rest[:-1]
             if kind == "P":
                 P[key] = row
@@ -220,6 +236,21 @@ class Model:
         if getattr(sol, "sol", None) is not None:
             res.dense = sol.sol
         return res
+
+    def _selected(self, outputs: list[str] | None) -> list[int]:
+        """The indices of the outputs asked for (every one for None), in the program's order."""
+        names = self.program.output_names
+        if outputs is None:
+            return list(range(len(names)))
+        if isinstance(outputs, str):
+            outputs = [outputs]
+        index = {n: i for i, n in enumerate(names)}
+        unknown = [o for o in outputs if o not in index]
+        if unknown:
+            shown = ", ".join(names[:6]) + (", ..." if len(names) > 6 else "")
+            raise NetlistError(f"outputs: no quantity {unknown[0]!r} in {self.name} (names "
+                               f"like {shown})")
+        return sorted({index[o] for o in outputs})
 
     def _check(self, t, y, out, names):
         """No result is returned that has left the physical or numerical domain."""

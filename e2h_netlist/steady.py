@@ -277,11 +277,7 @@ class _Progress:
             f"beats the beat-start state still changes by {now:.3g} a beat (tol {self.tol:g}); "
             f"{why}. Likely causes: an input whose period is not the netlist's 'period', a "
             "volume that drifts (a leak out of a closed loop), or a very slow mode (raise "
-            "max_beats)", model_file(self.model), code="not-converging"))
-
-
-def model_file(model) -> str | None:
-    return getattr(model.netlist, "file", None)
+            "max_beats)", self.model.netlist.file, code="not-converging"))
 
 
 def _too_many(model, max_beats, change, tol):

@@ -163,8 +163,8 @@ def test_simulations_agree(models, name):
     mc, mn = models(name)
     t_end = mn.period or 2.0
     t_eval = np.linspace(0.0, t_end, 201)
-    rc = mc.simulate(t_end=t_end, t_eval=t_eval)
-    rn = mn.simulate(t_end=t_end, t_eval=t_eval)
+    rc = mc.simulate(t_end=t_end, t_eval=t_eval, method="BDF")  # one integrator, two backends
+    rn = mn.simulate(t_end=t_end, t_eval=t_eval, method="BDF")
     assert_close(rc.y, rn.y)
     for kind in ("P", "Q", "V"):
         for key, values in getattr(rn, kind).items():
@@ -173,9 +173,9 @@ def test_simulations_agree(models, name):
 
 def test_parameter_overrides_reach_the_library(models):
     mc, mn = models("windkessel3")
-    rc = mc.simulate(t_end=1.6, params={"HR": 90, "Rd": 1.3}, t_eval=[1.6])
-    rn = mn.simulate(t_end=1.6, params={"HR": 90, "Rd": 1.3}, t_eval=[1.6])
-    base = mc.simulate(t_end=1.6, t_eval=[1.6])
+    rc = mc.simulate(t_end=1.6, params={"HR": 90, "Rd": 1.3}, t_eval=[1.6], method="BDF")
+    rn = mn.simulate(t_end=1.6, params={"HR": 90, "Rd": 1.3}, t_eval=[1.6], method="BDF")
+    base = mc.simulate(t_end=1.6, t_eval=[1.6], method="BDF")
     assert_close(rc.y, rn.y)
     assert abs(rc.y[0, -1] - base.y[0, -1]) > 1.0  # the override changed the result
 

@@ -90,9 +90,12 @@ def test_standalone_simulate_follows_the_library():
     module = writer.import_module(os.path.join(CODEGEN, "windkessel3", "windkessel3_numpy.py"),
                                   "windkessel3")
     t_eval = np.linspace(0, 1.6, 41)
-    mine = module.simulate(1.6, params={"HR": 90}, t_eval=t_eval)
+    # both converged (the library stops at the inflow's switches, solve_ivp steps over
+    # them): the same equations give the same trajectory
+    mine = module.simulate(1.6, params={"HR": 90}, t_eval=t_eval, rtol=1e-12, atol=1e-12)
     ref = e2h.compile(circuit("windkessel3.yaml")).simulate(t_end=1.6, params={"HR": 90},
-                                                            t_eval=t_eval)
+                                                            t_eval=t_eval, rtol=1e-12,
+                                                            atol=1e-12)
     np.testing.assert_allclose(mine.y, ref.y, rtol=1e-9)
     for node, values in ref.P.items():
         np.testing.assert_allclose(mine.P[node], values, rtol=1e-9, atol=1e-9)

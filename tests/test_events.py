@@ -237,4 +237,43 @@ def test_max_beats_is_an_option_of_the_cli(tmp_path, capsys):
                           "-o", str(tmp_path / "beat.csv")])
     err = capsys.readouterr().err
     assert code != 0 and "within 2 beats" in err and "Traceback" not in err
-    assert "c backend, CVODE" in err  # the path taken, in one line
+    code = simulate_main([str(circuit("windkessel3.yaml")), "--periodic", "--max-beats", "60",
+                          "-o", str(tmp_path / "beat.csv")])
+    err = capsys.readouterr().err
+    assert code == 0 and "(c backend, CVODE)" in err  # the path taken, said with the result
+
+
+def test_outputs_restricts_what_is_returned(rcr):
+    t = np.linspace(0.0, 2.0, 101)
+    full = rcr.simulate(t_end=2.0, t_eval=t)
+    some = rcr.simulate(t_end=2.0, t_eval=t, outputs=["P[p]", "Q[Rd]"])
+    assert set(some.P) == {"p"} and set(some.Q) == {"Rd"} and not some.V
+    assert np.array_equal(some.P["p"], full.P["p"]) and np.array_equal(some.Q["Rd"],
+                                                                         full.Q["Rd"])
+    with pytest.raises(e2h.NetlistError, match="no quantity 'P\\[nowhere\\]'"):
+        rcr.simulate(t_end=2.0, outputs=["P[nowhere]"])
+
+
+def test_no_dense_interpolant_unless_asked(rcr):
+    for method in ("CVODE", "BDF"):
+        res = rcr.simulate(t_end=1.0, t_eval=np.linspace(0, 1, 11), method=method)
+        assert not hasattr(res, "dense")
+    res = rcr.simulate(t_end=1.0, method="BDF", dense_output=True)
+    exact = rcr_exact([0.55], 1)[0]
+    assert abs(res.dense(0.55)[0] - exact) < 1e-5 * abs(exact)
+
+
+def test_scipys_path_locates_the_valve_switches_too():
+    # a switch stepped over leaves an error floor (the issue measured 3.8e-3 of the peak
+    # mitral flow with BDF at rtol 1e-8); located, the error shrinks with rtol, as scipy's
+    # BDF does on smooth parts (its global error about 100 rtol)
+    model = e2h.compile(circuit("closed_loop_heart.yaml"), backend="c")
+    t = np.linspace(0.0, 2.0, 2001)
+    ref = model.simulate(t_end=2.0, t_eval=t, rtol=1e-12, atol=1e-12, method="CVODE")
+    errors = {}
+    for rtol in (1e-6, 1e-10):
+        res = model.simulate(t_end=2.0, t_eval=t, rtol=rtol, atol=rtol, method="BDF")
+        assert res.stats["method"] == "BDF"
+        errors[rtol] = max(np.max(np.abs(res.Q[k] - q)) / np.max(np.abs(q))
+                           for k, q in ref.Q.items())
+    assert errors[1e-10] < 1e-7 and errors[1e-6] / errors[1e-10] > 1000, errors

@@ -24,6 +24,7 @@ import os
 import threading
 import warnings
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -181,6 +182,7 @@ def _declare(driver: ctypes.CDLL) -> None:
             ("e2h_cvode_start", [vp, vp, i, d, vp, d, d, d, lng, d, i, vp, vp, d], i),
             ("e2h_cvode_advance", [vp, d, i, vp, vp, vp, i, vp, vp, vp, vp, vp, vp], i),
             ("e2h_cvode_state", [vp, vp], None),
+            ("e2h_cvode_bad_point", [vp, vp, vp], i),
             ("e2h_cvode_stats", [vp, vp], None),
             ("e2h_cvode_message", [vp], ctypes.c_char_p),
             ("e2h_cvode_free", [vp], None)):
@@ -281,7 +283,8 @@ class Solver:
     restarts there.
     """
 
-    def __init__(self, functions, kind: int, threads: int = 1, switches=None):
+    def __init__(self, functions: Any, kind: int, threads: int = 1,
+                 switches: Any = None) -> None:
         rt = runtime()
         if kind == SPARSE:
             rt.load_sparse(threads)
@@ -330,13 +333,17 @@ class Solver:
         if h:
             self._driver.e2h_cvode_free(h)
 
-    def _fail(self, flag: int, t: float, y=None) -> "CvodeError":
+    def _fail(self, flag: int, t: float, y: np.ndarray | None = None) -> "CvodeError":
         detail = self._driver.e2h_cvode_message(self._h).decode(errors="replace")
         what = FLAG_NAMES.get(flag, f"CVODE flag {flag}")
-        return CvodeError(what + (f" [{detail}]" if detail else ""), t, y)
+        bad_t, bad_y = ctypes.c_double(), np.empty(self.n)
+        bad = None
+        if self._driver.e2h_cvode_bad_point(self._h, ctypes.byref(bad_t), bad_y.ctypes.data):
+            bad = (bad_t.value, bad_y)
+        return CvodeError(what + (f" [{detail}]" if detail else ""), t, y, bad)
 
-    def checks(self, outputs_pointer: int | None, n_outputs: int, positive,
-               bounded=()) -> None:
+    def checks(self, outputs_pointer: int | None, n_outputs: int, positive: Sequence[int],
+               bounded: Sequence[tuple[int, float]] = ()) -> None:
         """Check every step: the states and outputs finite, outputs[positive] > 0 and
         outputs[k] >= minimum for each (k, minimum) of ``bounded`` (outputs_pointer None:
         the states only)."""
@@ -352,8 +359,9 @@ class Solver:
             raise MemoryError("CVODE driver: out of memory")
         self._checked = key
 
-    def start(self, c, t0: float, y0, t_stop: float, rtol: float, atol: float,
-              max_step: float | None, max_steps: int = MAX_STEPS, breaks=None,
+    def start(self, c: np.ndarray, t0: float, y0: np.ndarray, t_stop: float, rtol: float,
+              atol: float, max_step: float | None, max_steps: int = MAX_STEPS,
+              breaks: tuple[np.ndarray, np.ndarray] | None = None,
               chatter_span: float | None = None) -> None:
         """``breaks``: (times, jumps) of :meth:`events.Events.breakpoints`."""
         c = np.ascontiguousarray(c, dtype=float)
@@ -428,7 +436,7 @@ class Sliding(Exception):
     """Switching function ``index`` chatters at time ``t`` (state ``y``) and the solver
     cannot get past it: a sliding state of the switched equations."""
 
-    def __init__(self, index: int, t: float, y):
+    def __init__(self, index: int, t: float, y: np.ndarray) -> None:
         super().__init__(f"switch {index} chatters at t = {t:g}")
         self.index, self.t, self.y = index, t, y
 
@@ -437,7 +445,7 @@ class CheckFailed(Exception):
     """A solver step left the physical or numerical domain: that step (and the one before
     it) as times ``t`` (2,) and states ``y`` (2, n), for :func:`failures.check_run`."""
 
-    def __init__(self, t, y):
+    def __init__(self, t: np.ndarray, y: np.ndarray) -> None:
         super().__init__("a step failed the checks")
         self.t, self.y = t, y
 
@@ -445,15 +453,17 @@ class CheckFailed(Exception):
 class CvodeError(RuntimeError):
     """CVODE stopped at time ``t`` (state ``y`` there, when known); the message says why."""
 
-    def __init__(self, reason: str, t: float, y: np.ndarray | None = None) -> None:
+    def __init__(self, reason: str, t: float, y: np.ndarray | None = None,
+                 bad: tuple[float, np.ndarray] | None = None) -> None:
         super().__init__(f"CVODE failed at t = {t:.6g}: {reason}")
         self.reason, self.t, self.y = reason, t, y
+        self.bad = bad  # (t, y) where the right-hand side was last not finite
 
 
 _local = threading.local()  # a CVODE memory serves one run at a time: one per thread
 
 
-def solver(functions, kind: int | None = None, switches=None) -> Solver:
+def solver(functions: Any, kind: int | None = None, switches: Any = None) -> Solver:
     """The solver of these compiled functions in this thread (made once, reused by every
     run); ``kind``: the linear solver, by default :func:`linear_solver`'s choice;
     ``switches``: the model's compiled switching functions (:class:`events.CSwitches`)."""
@@ -498,8 +508,10 @@ def tolerances(rtol: float, atol: float) -> tuple[float, float]:
     return rtol * TOLERANCE_FACTOR, atol * TOLERANCE_FACTOR
 
 
-def beat(model, c, t0, t1, y0, rtol, atol, max_step, times=None, steps=False, values=None,
-         checked=False):
+def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: float,
+         atol: float, max_step: float | None, times: Sequence[float] | None = None,
+         steps: bool = False, values: dict[str, float] | None = None, checked: bool = False
+         ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, dict[str, int]]:
     """One run of ``model`` from (t0, y0) to t1 with the constants ``c``, stopping at its
     breakpoints and switches: the state at ``times`` (default: t1 alone) and, with
     ``steps``, at the solver steps; and the stats. ``checked``: every step passes the
@@ -517,17 +529,20 @@ def beat(model, c, t0, t1, y0, rtol, atol, max_step, times=None, steps=False, va
     return out, step_t, step_y, s.stats()
 
 
-def failure(model, c, t0, y_start, exc: CvodeError):
+def failure(model: Any, c: np.ndarray, t0: float, y_start: np.ndarray,
+            exc: CvodeError) -> Exception:
     """The :class:`SimulationError` of a failed run, in the netlist's terms."""
     t, y = [t0], [y_start]
     if exc.y is not None and exc.t != t0:
         t, y = [t0, exc.t], [y_start, exc.y]
     failed = Solution(np.array(t), np.array(y).T, 0, 0, 0, exc.reason, -1)
     guard = failures.GuardedRhs(None, None, model.functions.n, len(model.functions.rows))
+    if exc.bad is not None:  # where the equations failed, as GuardedRhs keeps it for scipy
+        guard.failed = (exc.bad[0], exc.bad[1], None)
     return failures.solver_error(model, c, guard, failed, str(exc))
 
 
-def violation(model, c, exc: CheckFailed):
+def violation(model: Any, c: np.ndarray, exc: CheckFailed) -> Exception:
     """The :class:`SimulationError` of a step that left the domain (the driver's checks)."""
     f = model.functions
     with np.errstate(all="ignore"):
@@ -540,7 +555,7 @@ def violation(model, c, exc: CheckFailed):
     return SimulationError(issue)
 
 
-def sliding(model, exc: Sliding) -> SimulationError:
+def sliding(model: Any, exc: Sliding) -> SimulationError:
     """The :class:`SimulationError` of a switch that chatters and holds the solver."""
     ev = events.of(model).events
     owner = ev.owners[exc.index] if 0 <= exc.index < len(ev.owners) else ""
@@ -557,8 +572,9 @@ def sliding(model, exc: Sliding) -> SimulationError:
                                  code="switch-chatters"))
 
 
-def run(model, c, t0, t_end, y_start, t_eval, rtol, atol, max_step, dense_output,
-        values=None):
+def run(model: Any, c: np.ndarray, t0: float, t_end: float, y_start: np.ndarray,
+        t_eval: np.ndarray | None, rtol: float, atol: float, max_step: float | None,
+        dense_output: bool, values: dict[str, float] | None = None) -> Solution | None:
     """:meth:`Model._integrate` on CVODE: a solve_ivp-like result, checked at every solver
     step (in the driver) like scipy's runs; only the states at ``t_eval`` (or at the steps
     when it is None) are kept. None (after a warning) when CVODE cannot run this model."""

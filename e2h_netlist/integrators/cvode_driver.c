@@ -143,6 +143,8 @@ typedef struct {
     double *c;         /* the run-time constants, copied */
     int *perm;         /* CVODE's state k is the circuit's state perm[k] (NULL: the same) */
     double *ybuf, *dbuf; /* the circuit's order, for the calls through perm */
+    double *bad_y, bad_t; /* the last point where the right-hand side was not finite */
+    int bad;
     int *pos;          /* where each coordinate entry goes in the matrix data */
     long data_len;     /* doubles of the matrix data (dense and band) */
     sunindextype *csc_rows, *csc_colptr;
@@ -209,7 +211,9 @@ static void copy_out(const e2h_cvode *h, const double *z, double *y)
     else for (int k = 0; k < h->n; ++k) y[h->perm[k]] = z[k];
 }
 
-/* A non-finite derivative is a recoverable failure: CVODE retries with a smaller step. */
+/* A non-finite derivative is a recoverable failure: CVODE retries with a smaller step.
+   The point is kept (a finite state only), to tell where the equations failed if the run
+   cannot get past it. */
 static int rhs_wrapper(sunrealtype t, N_Vector z, N_Vector zdot, void *data)
 {
     e2h_cvode *h = (e2h_cvode *)data;
@@ -220,7 +224,13 @@ static int rhs_wrapper(sunrealtype t, N_Vector z, N_Vector zdot, void *data)
         h->rhs(t, to_circuit(h, N_VGetArrayPointer(z), h->ybuf), h->c, h->dbuf);
         for (int k = 0; k < h->n; ++k) out[k] = h->dbuf[h->perm[k]];
     }
-    return finite_all(out, h->n) ? 0 : 1;
+    if (finite_all(out, h->n)) return 0;
+    if (isfinite(t) && finite_all(N_VGetArrayPointer(z), h->n)) {
+        h->bad = 1;
+        h->bad_t = t;
+        copy_out(h, N_VGetArrayPointer(z), h->bad_y);
+    }
+    return 1;
 }
 
 static int jac_wrapper(sunrealtype t, N_Vector z, N_Vector fz, SUNMatrix jm, void *data,
@@ -264,7 +274,7 @@ void e2h_cvode_free(e2h_cvode *h)
     if (h->y) N_VDestroy(h->y);
     if (h->work) N_VDestroy(h->work);
     if (h->ctx) SUNContext_Free(&h->ctx);
-    free(h->c); free(h->pos); free(h->perm); free(h->ybuf); free(h->dbuf);
+    free(h->c); free(h->pos); free(h->perm); free(h->ybuf); free(h->dbuf); free(h->bad_y);
     free(h->csc_rows); free(h->csc_colptr);
     free(h->values);
     free(h->masked); free(h->burst); free(h->found); free(h->last_root);
@@ -301,7 +311,8 @@ e2h_cvode *e2h_cvode_new(int n, int nc, e2h_rhs_fn rhs, e2h_jac_fn jac, int nnz,
     h->found = calloc(h->n_roots > 0 ? (size_t)h->n_roots : one, sizeof(int));
     h->last_root = calloc(h->n_roots > 0 ? (size_t)h->n_roots : one, sizeof(double));
     h->ybuf = malloc(sizeof(double) * (size_t)(n > 0 ? n : 1));
-    if (!h->c || !h->values || !h->pos || !h->masked || !h->burst || !h->found
+    h->bad_y = malloc(sizeof(double) * (size_t)(n > 0 ? n : 1));
+    if (!h->bad_y || !h->c || !h->values || !h->pos || !h->masked || !h->burst || !h->found
         || !h->last_root || !h->ybuf) goto no_memory;
     if (perm) {
         h->perm = malloc(sizeof(int) * (size_t)n);
@@ -474,6 +485,7 @@ int e2h_cvode_start(e2h_cvode *h, const double *c, int nc, double t0, const doub
         }
     h->next_break = 0;
     h->t_stop = t_stop;
+    h->bad = 0;
     h->chatter_span = chatter_span;
     h->chattering = -1;
     h->crawl_steps = h->steps_since_progress = 0;
@@ -593,6 +605,16 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
         }
     }
     return E2H_FULL;
+}
+
+/* The last point of the run where the right-hand side was not finite: 1 and (t, y) there,
+   or 0. */
+int e2h_cvode_bad_point(const e2h_cvode *h, double *t, double *y)
+{
+    if (!h->bad) return 0;
+    *t = h->bad_t;
+    memcpy(y, h->bad_y, sizeof(double) * (size_t)h->n);
+    return 1;
 }
 
 /* The state the solver holds (the last step reached, also after a failure). */

@@ -10,7 +10,8 @@ from .errors import Issue, NetlistError, SimulationError
 from .netlist import Netlist, load
 from .results import Result
 from .solve import Model
+from .importers import import_svzerod
 from .version import __version__
 
 __all__ = ["load", "compile", "Netlist", "Model", "Result", "NetlistError", "SimulationError",
-           "Issue", "__version__"]
+           "Issue", "__version__", "import_svzerod"]

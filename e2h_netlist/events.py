@@ -36,6 +36,7 @@ from __future__ import annotations
 import ctypes
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -309,7 +310,7 @@ def collect(prog: Program) -> Events:
 
 
 # --- the switching functions, compiled ---------------------------------------------------
-def c_switch_source(prog: Program, switches) -> str:
+def c_switch_source(prog: Program, switches: list[sp.Expr]) -> str:
     """A C source of ``void e2h_<name>_switches(t, y, c, out)``: out[i] = switches[i], with
     the tables and helpers it may need, printed as the circuit's own source is. A library
     of its own beside the circuit's, so that the generated solver (``e2h-compile``) stays
@@ -328,7 +329,7 @@ def c_switch_source(prog: Program, switches) -> str:
 class CSwitches:
     """The compiled switching functions: ``pointer`` for the CVODE driver, ``n`` of them."""
 
-    def __init__(self, prog: Program, switches, key: str | None = None):
+    def __init__(self, prog: Program, switches: list[sp.Expr]) -> None:
         source = c_switch_source(prog, switches)
         path = cache.shared_library(source)
         self.library = ctypes.CDLL(str(path))
@@ -340,7 +341,7 @@ class CSwitches:
         self.n = len(switches)
 
 
-def numpy_switches(prog: Program, switches):
+def numpy_switches(prog: Program, switches: list[sp.Expr]) -> Any:
     """The switching functions as one Python callable g(t, y, c) -> list (scipy's events)."""
     eq = prog.eq
     tables = {f"table_{i}": table_function(*tab, vectorised=False)
@@ -359,12 +360,13 @@ class ModelEvents:
     c: CSwitches | None
     python: object
 
-    def breakpoints(self, model, c, t0: float, t1: float, values=None) -> np.ndarray:
+    def breakpoints(self, model: Any, c: np.ndarray, t0: float, t1: float,
+                    values: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
         period = model.netlist.period_value(values if values is not None else model.parameters)
         return self.events.breakpoints(dict(zip(model.program.c, c)), t0, t1, period)
 
 
-def of(model) -> ModelEvents:
+def of(model: Any) -> ModelEvents:
     """The events of a model, collected (and compiled) on first use."""
     found = getattr(model, "_events", None)
     if found is None:

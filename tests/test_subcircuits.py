@@ -168,8 +168,11 @@ def test_generated_code_builds_and_runs_with_dotted_names(tmp_path):
 
 
 def test_c_and_numpy_agree_on_dotted_names():
-    a = e2h.compile(PAIR, backend="numpy").simulate(t_end=1.0, params={"right.C": 2.0})
-    b = e2h.compile(PAIR, backend="c").simulate(t_end=1.0, params={"right.C": 2.0})
+    # one integrator for both (the default path runs CVODE on C, BDF on numpy)
+    a = e2h.compile(PAIR, backend="numpy").simulate(t_end=1.0, params={"right.C": 2.0},
+                                                    method="BDF")
+    b = e2h.compile(PAIR, backend="c").simulate(t_end=1.0, params={"right.C": 2.0},
+                                                method="BDF")
     for name in a.P:
         assert np.array_equal(a.P[name], b.P[name]), name
 

@@ -442,8 +442,8 @@ class Sliding(Exception):
 
 
 class CheckFailed(Exception):
-    """A solver step left the physical or numerical domain: that step (and the one before
-    it) as times ``t`` (2,) and states ``y`` (2, n), for :func:`failures.check_run`."""
+    """A solver step left the physical or numerical domain: steps up to it (the one before
+    it at least) as times ``t`` (k,) and states ``y`` (k, n), for :func:`violation`."""
 
     def __init__(self, t: np.ndarray, y: np.ndarray) -> None:
         super().__init__("a step failed the checks")

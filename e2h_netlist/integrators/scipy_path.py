@@ -17,6 +17,7 @@ solvers (``scipy.integrate.BDF`` ...) rather than ``solve_ivp``:
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -35,7 +36,7 @@ CHECK_CHUNK = 1 << 20  # doubles of states and outputs checked at once
 class StepFailed(Exception):
     """The solver could not take a step; ``sol`` holds the steps not yet checked."""
 
-    def __init__(self, message: str, sol: Solution):
+    def __init__(self, message: str, sol: Solution) -> None:
         super().__init__(message)
         self.sol = sol
 
@@ -43,7 +44,7 @@ class StepFailed(Exception):
 class _Checker:
     """The failure checks of the steps, a chunk at a time."""
 
-    def __init__(self, model, c):
+    def __init__(self, model: Any, c: np.ndarray) -> None:
         self.model, self.c = model, list(c)
         n = model.functions.n
         width = n + len(model.program.output_names)
@@ -67,27 +68,15 @@ class _Checker:
         t, y = np.array(self.t), np.array(self.y).T
         with np.errstate(all="ignore"):
             out = self.model.functions.outputs(t, y, self.c)
-        issue = failures.first_violation(self.model, t, y, out)
-        if issue is not None:
-            k = int(np.searchsorted(t, _issue_time(issue, t), side="left"))
-            k = min(max(k, 1), len(t) - 1) if len(t) > 1 else 0
-            raise CheckFailed(t[max(k - 1, 0):k + 1], y[:, max(k - 1, 0):k + 1].T)
+        if failures.first_violation(self.model, t, y, out) is not None:
+            raise CheckFailed(t, y.T)  # the chunk: its earliest violation is told
         self.t, self.y = self.t[-1:], self.y[-1:]  # the step before the next chunk
-
-
-def _issue_time(issue, t):
-    text = issue.message
-    if "t = " in text:
-        try:
-            return float(text.split("t = ")[1].split()[0].rstrip(":,()"))
-        except ValueError:
-            pass
-    return t[-1]
 
 
 def run(model: Any, c: np.ndarray, t0: float, t_end: float, y0: np.ndarray,
         t_eval: np.ndarray | None, rtol: float, atol: float, method: str,
-        max_step: float, dense_output: bool, fun, jac, values=None) -> Solution:
+        max_step: float, dense_output: bool, fun: Callable, jac: Callable,
+        values: dict[str, float] | None = None) -> Solution:
     """One run of ``model`` with scipy's ``method``; the result like ``solve_ivp``'s.
 
     Raises :class:`CheckFailed` (a step left the domain), :class:`Sliding` (a switch that

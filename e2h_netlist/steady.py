@@ -58,7 +58,8 @@ GATE_SPREAD = 0.1  # ... to within this, before extrapolating
 REACH = 10.0  # an extrapolation goes at most this many times the beat's change beyond it
 RCOND = 1e-10  # singular values of the (column-normalised) secant matrix below this are cut
 SCALE_FLOOR = 1e-3  # a state's scale is at least this times the largest state
-NOISE_MARGIN = 30  # the beats are integrated at an rtol of at most tol / this
+NOISE_MARGIN = 30  # the beats are integrated at an rtol of at most tol / this ...
+CVODE_FACTOR = 0.1  # ... CVODE's tightened by this (cvode.tolerances), as calibrated
 STALL_WINDOW = 15  # beats over which the best change so far must shrink ...
 STALL_RHO = 0.999  # ... by more than this a beat (geometric mean), or the search stops
 
@@ -133,17 +134,21 @@ class _BeatMap:
         t_eval = np.linspace(t0, t1, SAMPLES_PER_BEAT + 1) if sampled else np.array([t1])
         self.beats += 1
         if self.method == "CVODE":
-            return self._cvode(y, t0, t1, t_eval, rtol, atol, sampled)
+            return self._cvode(y, t0, t1, t_eval, rtol, atol, sampled, not sampled)
         sol = self.model.integrate(self.c, t0, t1, y, t_eval, rtol, atol, self.method,
                                     self.period / 100.0, False, self.values)
         return sol.y[:, -1].copy(), sol
 
-    def _cvode(self, y, t0, t1, t_eval, rtol, atol, sampled):
-        # straight to the compiled solver: only the returned (sampled) beat is checked
-        model, f, c = self.model, self.model.functions, self.c
-        try:  # the returned (sampled) beat is checked at every step, in the driver
+    def _cvode(self, y, t0, t1, t_eval, rtol, atol, sampled, coarse):
+        # straight to the compiled solver: only the returned (sampled) beat is checked, in
+        # the driver at every step. A coarse beat steers, its error far below the distance
+        # still to go: it steps over the switches (the breakpoints still stop it), which
+        # costs it less than a restart at each one.
+        model, c = self.model, self.c
+        try:
             out, _, _, st = cvode.beat(model, c, t0, t1, y, rtol, atol, self.period / 100.0,
-                                       t_eval, values=self.values, checked=sampled)
+                                       t_eval, values=self.values, checked=sampled,
+                                       factor=CVODE_FACTOR, switches=not coarse)
         except cvode.CvodeError as exc:
             raise cvode.failure(model, c, t0, y, exc) from None
         except cvode.CheckFailed as exc:

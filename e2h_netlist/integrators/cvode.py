@@ -46,7 +46,7 @@ STEP_BUFFER = 1 << 21  # ... at most this many doubles of states a call (16 MB)
 CHATTER_SPAN = 1e-7  # of the run's length: switches this close in a row are chattering
 DONE, VIOLATION, SLIDING = 1, 3, 4  # e2h_cvode_advance's returns beside 0 (call again)
 STAT_KEYS = ("steps", "nfev", "njev", "nlu", "error_test_failures", "convergence_failures",
-             "switch_calls", "switches", "chattering", "breakpoints", "sliding")
+             "switch_calls", "switches", "chattering", "breakpoints", "sliding", "restarts")
 TOLERANCE_FACTOR = 0.03  # see tolerances()
 BAND_GAIN = 0.8  # band LU where its solves cost less than this fraction of dense ones
 FLAG_NAMES = {
@@ -497,33 +497,40 @@ class Solution:
     stats: dict | None = None  # the driver's counts
 
 
-def tolerances(rtol: float, atol: float) -> tuple[float, float]:
+def tolerances(rtol: float, atol: float, factor: float | None = None) -> tuple[float, float]:
     """CVODE's tolerances for a run asked for at (rtol, atol).
 
     CVODE's local error test is looser than scipy's BDF at the same tolerances (Eye2Heart,
     one beat at rtol 1e-8: global error 7.8e-7 against BDF's 6.1e-8; at rtol 1e-9 2e-7), so
-    they are tightened by TOLERANCE_FACTOR: a given rtol means about the same accuracy on
-    every method, and results agree with scipy's to about rtol * 100.
+    they are tightened by TOLERANCE_FACTOR (0.03): a flow through an open valve is the small
+    difference of two large pressures over a small resistance, and its error relative to its
+    peak is some 20 times the pressures' (closed_loop_heart's aortic valve); so tightened,
+    every flow of a closed loop with valves lands within 10 rtol of a converged run, as the
+    issue of events asked (tests/test_events.py). ``factor`` replaces it for a caller that
+    has calibrated its own margin (the periodic steady state).
     """
-    return rtol * TOLERANCE_FACTOR, atol * TOLERANCE_FACTOR
+    f = TOLERANCE_FACTOR if factor is None else factor
+    return rtol * f, atol * f
 
 
 def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: float,
          atol: float, max_step: float | None, times: Sequence[float] | None = None,
-         steps: bool = False, values: dict[str, float] | None = None, checked: bool = False
+         steps: bool = False, values: dict[str, float] | None = None, checked: bool = False,
+         factor: float | None = None, switches: bool = True
          ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, dict[str, int]]:
     """One run of ``model`` from (t0, y0) to t1 with the constants ``c``, stopping at its
     breakpoints and switches: the state at ``times`` (default: t1 alone) and, with
     ``steps``, at the solver steps; and the stats. ``checked``: every step passes the
-    failure checks, else :class:`CheckFailed`."""
+    failure checks, else :class:`CheckFailed`. ``factor``: see :func:`tolerances`;
+    ``switches=False``: the switches are stepped over (breakpoints still stop the run)."""
     ev = events.of(model)
     f = model.functions
-    s = solver(f, switches=ev.c)
+    s = solver(f, switches=ev.c if switches else None)
     if checked:
         s.checks(f.outputs_pointer, f.n_outputs, *failures.checked_outputs(model))
     else:
         s.checks(None, 0, ())
-    s.start(c, t0, y0, t1, *tolerances(rtol, atol), max_step,
+    s.start(c, t0, y0, t1, *tolerances(rtol, atol, factor), max_step,
             breaks=ev.breakpoints(model, c, t0, t1, values))
     out, step_t, step_y = s.advance(t1, [t1] if times is None else times, steps)
     return out, step_t, step_y, s.stats()

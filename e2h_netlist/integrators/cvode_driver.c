@@ -114,6 +114,8 @@ int CVodeRootInit(void *mem, int nrtfn, CVRootFn g);
 int CVodeGetRootInfo(void *mem, int *rootsfound);
 int CVodeSetNoInactiveRootWarn(void *mem);
 int CVodeGetNumGEvals(void *mem, long *n);
+int CVodeGetLastStep(void *mem, sunrealtype *hlast);
+int CVodeGetErrWeights(void *mem, N_Vector eweight);
 int CVodeSetLinearSolver(void *mem, SUNLinearSolver ls, SUNMatrix a);
 int CVodeSetJacFn(void *mem, CVLsJacFn jac);
 int CVode(void *mem, sunrealtype tout, N_Vector yout, sunrealtype *tret, int itask);
@@ -162,7 +164,8 @@ typedef struct {
     double crawl_from; /* ... the time it was masked at, and the steps since then */
     long crawl_steps, max_steps, steps_since_progress;
     long n_root_stops, n_chatter, n_breaks_hit;
-    long earlier[7];   /* the counts of the run's pieces before the current one */
+    long earlier[7];
+    long n_restarts;   /* the stops where the right-hand side jumped: restarts */   /* the counts of the run's pieces before the current one */
     /* breakpoints of the current run, increasing; next: the first not yet reached */
     double *breaks;
     int *jumps;        /* restart at breaks[k] (1) or only stop there (0) */
@@ -176,7 +179,7 @@ typedef struct {
     double *obuf;
     SUNContext ctx;
     void *mem;
-    N_Vector y, work;
+    N_Vector y, work, f_before, f_after, weights;
     SUNMatrix a;
     SUNLinearSolver ls;
     char message[512];
@@ -273,6 +276,9 @@ void e2h_cvode_free(e2h_cvode *h)
     if (h->a) SUNMatDestroy(h->a);
     if (h->y) N_VDestroy(h->y);
     if (h->work) N_VDestroy(h->work);
+    if (h->f_before) N_VDestroy(h->f_before);
+    if (h->f_after) N_VDestroy(h->f_after);
+    if (h->weights) N_VDestroy(h->weights);
     if (h->ctx) SUNContext_Free(&h->ctx);
     free(h->c); free(h->pos); free(h->perm); free(h->ybuf); free(h->dbuf); free(h->bad_y);
     free(h->csc_rows); free(h->csc_colptr);
@@ -332,7 +338,10 @@ e2h_cvode *e2h_cvode_new(int n, int nc, e2h_rhs_fn rhs, e2h_jac_fn jac, int nnz,
     }
     h->y = N_VNew_Serial(n, h->ctx);
     h->work = N_VNew_Serial(n, h->ctx);
-    if (!h->y || !h->work) { snprintf(why, (size_t)why_len, "N_VNew_Serial failed"); goto fail; }
+    h->f_before = N_VNew_Serial(n, h->ctx);
+    h->f_after = N_VNew_Serial(n, h->ctx);
+    h->weights = N_VNew_Serial(n, h->ctx);
+    if (!h->y || !h->work || !h->f_before || !h->f_after || !h->weights) { snprintf(why, (size_t)why_len, "N_VNew_Serial failed"); goto fail; }
     if (kind == E2H_DENSE) {
         h->a = SUNDenseMatrix(n, n, h->ctx);
         if (h->a) {
@@ -490,7 +499,7 @@ int e2h_cvode_start(e2h_cvode *h, const double *c, int nc, double t0, const doub
     h->chattering = -1;
     h->crawl_steps = h->steps_since_progress = 0;
     h->max_steps = max_steps;
-    h->n_root_stops = h->n_chatter = h->n_breaks_hit = 0;
+    h->n_root_stops = h->n_chatter = h->n_breaks_hit = h->n_restarts = 0;
     for (int k = 0; k < 7; ++k) h->earlier[k] = 0;
     for (int i = 0; i < h->n_roots; ++i) {
         h->masked[i] = h->burst[i] = 0;
@@ -516,9 +525,33 @@ int e2h_cvode_start(e2h_cvode *h, const double *c, int nc, double t0, const doub
     return CVodeSetStopTime(h->mem, piece_end(h));
 }
 
-/* After a root return at t: count the switches found, mask the chattering ones. */
-static void on_roots(e2h_cvode *h, double t)
+/* Whether the right-hand side jumps at the stop t just reached (a located switch, or a
+   breakpoint where it may): its values just before t (the state interpolated there) and
+   just after differ by more than a step of the last size can carry within the tolerances
+   (|f+ - f-| h w > 1, w CVODE's error weights). A jump needs a restart, as the history
+   then describes another law; a continuous switch (an ideal valve opening: the flow starts
+   from zero) does not, and the solver goes on with its history, as at a table's knot. */
+static int jumps_at(e2h_cvode *h, double t)
 {
+    double hlast = 0.0;
+    CVodeGetLastStep(h->mem, &hlast);
+    double d = 1e-10 * (fabs(t) + fabs(hlast));
+    if (!(d > 0) || CVodeGetDky(h->mem, t - d, 0, h->work) < 0) return 1;
+    if (rhs_wrapper(t - d, h->work, h->f_before, h) != 0) return 1;
+    if (rhs_wrapper(t + d, h->y, h->f_after, h) != 0) return 1;
+    if (CVodeGetErrWeights(h->mem, h->weights) < 0) return 1;
+    const double *a = N_VGetArrayPointer(h->f_before), *b = N_VGetArrayPointer(h->f_after),
+                 *w = N_VGetArrayPointer(h->weights);
+    for (int i = 0; i < h->n; ++i)
+        if (!(fabs(a[i] - b[i]) * fabs(hlast) * w[i] <= 1.0)) return 1;
+    return 0;
+}
+
+/* After a root return at t: count the switches found, mask the chattering ones (1 when a
+   switch was masked now: the switching functions changed, so CVODE must restart). */
+static int on_roots(e2h_cvode *h, double t)
+{
+    int newly = 0;
     ++h->n_root_stops;
     CVodeGetRootInfo(h->mem, h->found);
     for (int i = 0; i < h->n_roots; ++i) {
@@ -531,8 +564,10 @@ static void on_roots(e2h_cvode *h, double t)
             h->chattering = i;
             h->crawl_from = t;
             h->crawl_steps = 0;
+            newly = 1;
         }
     }
+    return newly;
 }
 
 /* Advance the run to t_end (its stop time), step by step, stopping and restarting at
@@ -584,18 +619,19 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
         if (flag == CV_ROOT_RETURN || flag == CV_TSTOP_RETURN || t >= piece_end(h)) {
             int jump = 1;
             if (flag == CV_ROOT_RETURN) {
-                on_roots(h, t);
+                jump = on_roots(h, t) || jumps_at(h, t);
             } else {
                 ++h->n_breaks_hit;
                 h->steps_since_progress = 0;
                 jump = h->next_break < h->n_breaks && h->breaks[h->next_break] <= t
-                       ? h->jumps[h->next_break] : 1;
+                       ? h->jumps[h->next_break] && jumps_at(h, t) : 1;
             }
             int rflag;
             if (jump) {  /* (and a chattering switch is located again) */
                 if (flag != CV_ROOT_RETURN)
                     for (int i = 0; i < h->n_roots; ++i) h->masked[i] = h->burst[i] = 0;
                 rflag = restart(h, t);
+                ++h->n_restarts;
             } else {  /* a kink: on to the next stop, with the history */
                 while (h->next_break < h->n_breaks && h->breaks[h->next_break] <= t)
                     ++h->next_break;
@@ -625,7 +661,7 @@ void e2h_cvode_state(e2h_cvode *h, double *y)
 
 /* steps, rhs calls, Jacobians, LU factorisations, error test and convergence failures,
    switching-function calls, stops at located switches, switches masked as chattering,
-   stops at breakpoints, the chattering switch that holds the solver (-1: none) */
+   stops at breakpoints, the chattering switch that holds the solver (-1: none), restarts */
 void e2h_cvode_stats(e2h_cvode *h, long *out)
 {
     counts(h, out);
@@ -634,4 +670,5 @@ void e2h_cvode_stats(e2h_cvode *h, long *out)
     out[8] = h->n_chatter;
     out[9] = h->n_breaks_hit;
     out[10] = h->chattering;
+    out[11] = h->n_restarts;
 }

@@ -42,6 +42,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import vessel_tree as vt  # noqa: E402
+from bench_tree import best_time  # noqa: E402
 
 import e2h_netlist as e2h  # noqa: E402
 
@@ -244,15 +245,6 @@ CASES = {"rcr": rcr_case, "tree63": lambda: tree_case(63), "tree255": lambda: tr
 
 
 # --- the runs ----------------------------------------------------------------------------
-def best_time(run, repeat):
-    best, value = math.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        value = run()
-        best = min(best, time.perf_counter() - t0)
-    return best, value
-
-
 def run_svzerod(case: Case, points: int, repeat: int):
     import svzerod
 

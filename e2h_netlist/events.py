@@ -4,8 +4,8 @@ Real 0D models are non-smooth everywhere: measured inflows are tables (a kink at
 sample), valves open and close, ``where``, ``min``, ``max``, ``abs`` and ``starling_tube``
 switch between laws, ``t % T`` wraps around. An integrator that steps across such a point
 pays for it with many rejected steps, or worse, with an error it does not see (a valve's
-switch stepped over, not found). So every such point is found and the integration restarts
-there, on the other side, at order one:
+switch stepped over, not found). So every such point is found, the integration stops there,
+and goes on from the other side (restarted at order one where the right-hand side jumps):
 
 - **Breakpoints**, known before the run from the parameters alone: the knots of every
   table (periodic ones repeated, phase-locked to their first time), the wraps of every
@@ -83,6 +83,7 @@ class Events:
     switches: list[sp.Expr] = field(default_factory=list)  # g(t, y, c): a sign change each
     owners: list[str] = field(default_factory=list)  # the element (or signal) of each
     _numeric: object = None
+    _last: tuple | None = None  # (constants, values) of the last parameter set
 
     @property
     def smooth(self) -> bool:
@@ -104,7 +105,10 @@ class Events:
         symbols, f = self._numeric
         if f is None:
             return []
-        return [float(v) for v in f([c[s] for s in symbols])]
+        key = tuple(c[s] for s in symbols)
+        if self._last is None or self._last[0] != key:  # one parameter set, many runs
+            self._last = (key, [float(v) for v in f(list(key))])
+        return self._last[1]
 
     def breakpoints(self, c_by_symbol: dict, t0: float, t1: float,
                     period: float | None = None) -> tuple[np.ndarray, np.ndarray]:

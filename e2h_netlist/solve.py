@@ -213,13 +213,17 @@ class Model:
         keep = self._selected(outputs)
         t, y = np.asarray(sol.t), np.asarray(sol.y)
         cl = c.tolist()
-        kept = np.empty((len(keep), len(t)))
         step = max(1, OUTPUT_CHUNK // max(len(names), 1))
-        for a in range(0, max(len(t), 1), step):
-            b = min(a + step, len(t))
-            out = self.functions.outputs(t[a:b], y[:, a:b], cl)
-            self._check(t[a:b], y[:, a:b], out, names)
-            kept[:, a:b] = out[keep]
+        if len(t) <= step and len(keep) == len(names):  # one chunk, all of it: no copy
+            kept = self.functions.outputs(t, y, cl)
+            self._check(t, y, kept, names)
+        else:
+            kept = np.empty((len(keep), len(t)))
+            for a in range(0, max(len(t), 1), step):
+                b = min(a + step, len(t))
+                out = self.functions.outputs(t[a:b], y[:, a:b], cl)
+                self._check(t[a:b], y[:, a:b], out, names)
+                kept[:, a:b] = out[keep]
         P, Q, V = {}, {}, {}
         for i, row in zip(keep, kept):
             kind, _, rest = names[i].partition("[")

@@ -134,7 +134,8 @@ class _BeatMap:
         t_eval = np.linspace(t0, t1, SAMPLES_PER_BEAT + 1) if sampled else np.array([t1])
         self.beats += 1
         if self.method == "CVODE":
-            return self._cvode(y, t0, t1, t_eval, rtol, atol, sampled, not sampled)
+            return self._cvode(y, t0, t1, t_eval, rtol, atol, sampled,
+                               False)
         sol = self.model.integrate(self.c, t0, t1, y, t_eval, rtol, atol, self.method,
                                     self.period / 100.0, False, self.values)
         return sol.y[:, -1].copy(), sol

@@ -17,13 +17,14 @@
    Non-smooth inputs (see docs/events.md):
      void g(double t, const double *y, const double *c, double *out);
    gives the circuit's switching functions (a valve's pressure across, a `where` condition's
-   two sides' difference ...): CVODE's rootfinding locates each sign change and the run is
-   restarted there (CVodeReInit), so no step straddles a switch of the right-hand side.
+   two sides' difference ...): CVODE's rootfinding locates each sign change and the run
+   stops there, so no step straddles a switch of the right-hand side.
    Breakpoints known in advance (table knots, `t % T` wraps, switches on time alone) are
-   CVODE stop times: no step straddles one. Where the right-hand side jumps there, the run
-   is restarted likewise; at a mere kink (a knot of a piecewise-linear table: the
+   CVODE stop times: no step straddles one. Where the right-hand side may jump there, the
+   run is restarted likewise; at a mere kink (a knot of a piecewise-linear table: the
    right-hand side is continuous, its slope is not) CVODE goes on from the stop with its
-   history, whose error test sees the kink, rather than climbing from order one again. A switching function that
+   history, whose error test sees the kink, rather than climbing from order one again. At a
+   located switch it restarts only where the right-hand side is seen to jump (jumps_at). A switching function that
    changes sign CHATTER_ROOTS times in a row within a time span of chatter_span (a valve
    chattering about a sliding state) is masked (held at +1) until the next restart at a breakpoint:
    the solver then steps over that switch with its error control, as without events, and
@@ -624,7 +625,7 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
                 ++h->n_breaks_hit;
                 h->steps_since_progress = 0;
                 jump = h->next_break < h->n_breaks && h->breaks[h->next_break] <= t
-                       ? h->jumps[h->next_break] && jumps_at(h, t) : 1;
+                       ? h->jumps[h->next_break] : 1;
             }
             int rflag;
             if (jump) {  /* (and a chattering switch is located again) */

@@ -15,9 +15,9 @@ is measured as each program's own error: svZeroDSolver (fixed-step generalised a
 against itself at ten times the time points, ours against itself at rtol 1e-11; the
 largest difference over the probes in the last cycle, relative to each probe's largest
 magnitude there. Ours runs through the default path (``simulate`` without a method:
-the compiled C backend with CVODE) at a ladder of tolerances; the loosest whose error is
-no larger than svZeroDSolver's is the matched one, and the ratio printed is our time there
-over svZeroDSolver's (below 1: we are faster). svZeroDSolver's time is ``Solver(config)``
+the compiled C backend with CVODE) at a ladder of tolerances; the fastest of those whose
+error is no larger than svZeroDSolver's is the matched one, and the ratio printed is our
+time there over svZeroDSolver's (below 1: we are faster). svZeroDSolver's time is ``Solver(config)``
 and ``run()``; ours a whole ``simulate`` call, outputs included. The two fine runs are
 compared too (the same circuit, written twice: they must agree).
 
@@ -320,15 +320,16 @@ def bench(case: Case, repeat: int, rtols=RTOLS):
     print(f"{'solver':22s} {'seconds':>9s} {'ratio':>7s} {'own error':>10s}  steps")
     print(f"{'svZeroDSolver':22s} {sv_s:9.4f} {1.0:7.2f} {sv_err:10.1e}  "
           f"{case.cycles * (case.points - 1)} fixed")
-    matched = None
+    runs = []
     for rtol in rtols:
         seconds, signals, stats = run_ours(model, case, times, rtol, repeat)
         err = error(signals, fine)
-        mark = ""
-        if matched is None and err <= sv_err:
-            matched, mark = (rtol, seconds, err), "  <- matched"
+        runs.append((rtol, seconds, err))
         print(f"{'ours, rtol ' + format(rtol, 'g'):22s} {seconds:9.4f} {seconds / sv_s:7.2f} "
-              f"{err:10.1e}  {stats['message']}{mark}")
+              f"{err:10.1e}  {stats['message']}")
+    # matched: the fastest of our runs at svZeroDSolver's accuracy or better
+    good = [r for r in runs if r[2] <= sv_err]
+    matched = min(good, key=lambda r: r[1]) if good else None
     if matched is None:
         print("no tolerance reached svZeroDSolver's accuracy")
         return case.name, sv_s, sv_err, None

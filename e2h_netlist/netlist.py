@@ -1,8 +1,10 @@
 """Parse and validate a netlist: YAML in, a checked :class:`Netlist` out.
 
-Every problem of CONTRACT.md section 1 that can be seen without building the circuit is
-reported here, by file, line and name, all at once; the structural ones (loops, cut sets,
-floating parts) are the analyser's (``analysis.py``).
+Every problem of ``docs/netlist-format.md`` that can be seen without building the circuit
+is reported here, by file, line and name, all at once, in line order; the structural ones
+(loops, cut sets, floating parts) are the analyser's (``analysis.py``). :func:`parse` returns
+what loaded together with the problems, so that the pipeline (``compiler.load``) can run the
+analyser on it too and report every problem of a file in one message.
 """
 from __future__ import annotations
 
@@ -11,21 +13,25 @@ import os
 from collections.abc import Collection
 from dataclasses import dataclass, field
 
+from . import draw as drawing
 from . import expressions as ex
+from . import units
 from .elements import DEPENDS_WORDS, ELEMENT_KINDS, PARAMETERS, STATE, TIME, ElementKind
 from .errors import Issue, IssueCollector, NetlistError
 from .subcircuits import flatten
 from .yamlsource import Located, read
 
-TOP_LEVEL = ("name", "description", "ground", "period", "parameters", "signals", "elements",
-             "variants")
+TOP_LEVEL = ("name", "description", "ground", "period", "units", "parameters", "signals",
+             "elements", "variants")
 
 
 @dataclass
 class Parameter:
     name: str
-    expr: ex.Expression
+    expr: ex.Expression  # in the netlist's units (a value with a unit is converted on load)
     line: int
+    unit: str | None = None  # the unit the netlist declared for it
+    unit_line: int | None = None
 
 
 @dataclass
@@ -80,6 +86,7 @@ class Netlist:
     variants: dict[str, Variant] = field(default_factory=dict)
     file: str | None = None
     period_line: int | None = None
+    units: dict[str, str] | None = None  # the unit system, where the netlist uses units
 
     @property
     def nodes(self) -> list[str]:
@@ -121,12 +128,25 @@ class Netlist:
                                          code="cannot-evaluate")) from None
         return values
 
-    def check_values(self, values: dict[str, float]) -> None:
-        """Raise if these parameter values (defaults or overrides) give an element an
-        impossible value: what each kind checks of the fields the parameters fix."""
-        issues = element_value_issues(self.file, self.ground, self.elements, values)
+    def check_values(self, values: dict[str, float], overrides: Collection[str] = ()) -> None:
+        """Raise if these parameter values (defaults or ``overrides``) give an element an
+        impossible value: what each kind checks of the fields the parameters fix. The
+        message names the overrides (or else the parameters) the bad value comes from."""
+        issues = element_value_issues(self.file, self.ground, self.elements, values,
+                                      overrides, self.parameters)
         if issues:
             raise NetlistError(issues)
+
+    def parameters_behind(self, names: Collection[str], overrides: Collection[str] = ()
+                          ) -> list[str]:
+        """Every parameter that the given names depend on, themselves included, through the
+        parameters' expressions (an override stops the walk: its value is its own)."""
+        return parameters_behind(self.parameters, names, overrides)
+
+    def draw(self, path: str | os.PathLike, style: str = "auto") -> str:
+        """A picture of the circuit in ``path`` (.svg or .png): a schematic for a small
+        circuit, a laid-out graph for a big one (:func:`e2h_netlist.draw.draw`)."""
+        return drawing.draw(self, path, style)
 
     def period_value(self, values: dict[str, float]) -> float | None:
         if self.period is None:
@@ -204,8 +224,42 @@ def _find_cycle(graph: dict[str, set]) -> list[str] | None:
     return None
 
 
+def parameters_behind(parameters: dict[str, Parameter], names: Collection[str],
+                      overrides: Collection[str] = ()) -> list[str]:
+    """The parameters ``names`` depend on, themselves included, in the order found."""
+    found: list[str] = []
+    todo = [n for n in sorted(names) if n in parameters]
+    while todo:
+        name = todo.pop(0)
+        if name in found:
+            continue
+        found.append(name)
+        if name not in overrides:
+            todo += [n for n in sorted(parameters[name].expr.names) if n in parameters]
+    return found
+
+
+def value_cause(expr: ex.Expression, values: dict[str, float], overrides: Collection[str] = (),
+                parameters: dict[str, Parameter] | None = None) -> str:
+    """Where a field's value comes from, for a message: the overrides it depends on
+    (``" (from the override R = -2)"``), or else the parameters it names
+    (``" (from the parameter R_d = -3)"``); empty for a plain number."""
+    behind = parameters_behind(parameters, expr.names, overrides) if parameters else \
+        sorted(expr.names & values.keys())
+    chosen = [n for n in behind if n in overrides]
+    if chosen:
+        word = "override" if len(chosen) == 1 else "overrides"
+    else:
+        chosen = [n for n in sorted(expr.names) if n in values]
+        word = "parameter" if len(chosen) == 1 else "parameters"
+    if not chosen:
+        return ""
+    return f" (from the {word} {', '.join(f'{n} = {values[n]:g}' for n in chosen)})"
+
+
 def element_value_issues(file: str | None, ground: str, elements: dict[str, Element],
-                         values: dict[str, float]) -> list[Issue]:
+                         values: dict[str, float], overrides: Collection[str] = (),
+                         parameters: dict[str, Parameter] | None = None) -> list[Issue]:
     """What the parameters alone decide about the elements, for these parameter values.
 
     Every field its kind declares positive must be, and then each kind checks what it needs
@@ -232,14 +286,36 @@ def element_value_issues(file: str | None, ground: str, elements: dict[str, Elem
                 continue
             got[fname] = v
             if el.kind.fields[fname].positive and not v > 0:
-                issue("not-positive", f"{fname} must be positive, got {v:g}", el, fname)
+                cause = value_cause(expr, values, overrides, parameters)
+                issue("not-positive", f"{fname} must be positive, got {v:g}{cause}", el, fname)
         for problem in el.kind.value_problems(got):
-            issue(problem.code, problem.message, el, problem.field)
+            expr = el.fields.get(problem.field)
+            cause = value_cause(expr, values, overrides, parameters) if expr is not None else ""
+            issue(problem.code, problem.message + cause, el, problem.field)
     return issues
 
 
 def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
-    """Load a netlist from a path or from YAML text; raises :class:`NetlistError`."""
+    """Load a netlist from a path or from YAML text; raises :class:`NetlistError` with every
+    problem found, in line order. (``e2h.load`` adds the analyser's structural problems to
+    these when there are any: ``compiler.load``.)"""
+    net, issues, _ = parse(source, file=file)
+    if issues:
+        raise NetlistError(in_line_order(issues))
+    return net
+
+
+def in_line_order(issues: list[Issue]) -> list[Issue]:
+    """The issues sorted by line (those of the file as a whole first), stably."""
+    return sorted(issues, key=lambda i: -1 if i.line is None else i.line)
+
+
+def parse(source: str | os.PathLike, *, file: str | None = None
+          ) -> tuple[Netlist | None, list[Issue], bool]:
+    """What of a netlist loaded, the problems found, and whether its elements all loaded
+    whole (every element built, every field parsed, every node known), so that its
+    structure can be analysed even though it has other problems. Raises
+    :class:`NetlistError` only for a source that is no netlist at all."""
     if isinstance(source, os.PathLike) or (isinstance(source, str) and "\n" not in source
                                              and os.path.isfile(source)):
         path = os.fspath(source)
@@ -261,7 +337,9 @@ def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
                                  code="cannot-read"))
     issues = IssueCollector(file)
     root = flatten(read(text, file, issues.issues), file, issues.issues)
-    return _Builder(root, file, issues).build()
+    builder = _Builder(root, file, issues)
+    net = builder.build()
+    return net, issues.issues, builder.sound and net is not None
 
 
 class _Builder:
@@ -270,6 +348,7 @@ class _Builder:
         self.file = file
         self.issues = issues
         self.broken: set[str] = set()  # parameters and signals given, but invalid
+        self.sound = True  # every element loaded whole: its structure can be analysed
 
     def add(self, *args, **kwargs):
         self.issues.add(*args, **kwargs)
@@ -361,6 +440,7 @@ class _Builder:
                                 "period")
         elements = self.elements(parameters, signals)
         variants = self.variants(parameters)
+        system = self.apply_units(top, parameters, signals, elements, period, period_line)
         self.check_default_values(parameters, elements, period, period_line)
         nodes = {n for el in elements.values() for n in el.nodes}
         if elements and ground not in nodes:
@@ -370,15 +450,20 @@ class _Builder:
             self.add("no-ground",
                      f"no element touches the ground node {ground!r}: no path to ground from "
                      f"{shown}", first.line, "element", first.name)
-        self.issues.raise_if_any()
+            self.sound = False  # the analyser would tell the same floating part again
         return Netlist(name, description, ground, period, parameters, signals, elements, variants,
-                       self.file, period_line)
+                       self.file, period_line, system.as_dict() if system else None)
 
     def parameters(self) -> dict[str, Parameter]:
         result = {}
         for pname, value in self.mapping("parameters").items():
             line = value.key_line or value.line
             if not self.check_name(pname, line, "parameter name", "parameter", pname):
+                continue
+            value, unit, problem = units.parameter_entry(value)
+            if problem:
+                self.add("bad-parameter", problem, line, "parameter", pname)
+                self.broken.add(pname)
                 continue
             expr = self.expression(value, "parameter", pname)
             if expr is None:
@@ -390,7 +475,9 @@ class _Builder:
                          value.line, "parameter", pname)
                 self.broken.add(pname)
                 continue
-            result[pname] = Parameter(pname, expr, value.line)
+            result[pname] = Parameter(pname, expr, value.line,
+                                      None if unit is None else unit.value,
+                                      None if unit is None else unit.line)
         for p in result.values():
             for used in sorted(p.expr.names - set(result) - self.broken):
                 self.add("unknown-name",
@@ -539,6 +626,131 @@ class _Builder:
                 ok = False
         return ok
 
+    # --- units ------------------------------------------------------------------------
+    def unit_system(self, entry: Located | None) -> units.UnitSystem | None:
+        if entry is None:
+            return units.UnitSystem.of({})
+        if not isinstance(entry.value, dict):
+            self.add("bad-unit", "'units' must be a mapping {pressure: ..., volume: ..., time: "
+                     "...}", entry.line)
+            return None
+        spec = {}
+        for key, value in entry.value.items():
+            if key not in units.BASES:
+                self.add("unknown-key", f"unknown key {key!r} in 'units' (known: "
+                         f"{', '.join(units.BASES)})", value.key_line or value.line)
+                return None
+            spec[key] = value.value
+        try:
+            return units.UnitSystem.of(spec)
+        except units.UnitError as exc:
+            self.add("bad-unit", f"units: {exc}", entry.line)
+            return None
+
+    def apply_units(self, top, parameters, signals, elements, period, period_line):
+        """Convert every parameter that declares a unit to the netlist's system and check
+        the dimension of every parameter, signal, field and the period.
+
+        Only for a netlist that uses units (``units:``, or a parameter's ``unit:``, taken in
+        the convention's mmHg, ml and s); without, nothing here runs and pint is not
+        imported. A number (or a constant expression) with a unit is converted; an
+        expression of other parameters with a unit is checked against it (its operands are
+        in the netlist's system already). A parameter without a unit, and a table, have no
+        known dimension: they are taken as they are, and a field whose dimension cannot be
+        decided is not checked.
+        """
+        entry = top.get("units")
+        if entry is None and all(p.unit is None for p in parameters.values()):
+            return None
+        system = self.unit_system(entry)
+        if system is None:
+            return None
+        dims: dict[str, units.Dim] = {}
+
+        def dimension(expr, kind, owner, line, field_name=None):
+            try:
+                return units.dimension_of(expr, lambda n: dims.get(n))
+            except units.DimensionError as exc:
+                label = f"{field_name}: " if field_name else ""
+                self.add("inconsistent-dimensions", f"{label}{shown(expr.text)}: {exc}", line,
+                         kind, owner, field_name)
+                return None
+
+        for name in parameter_order(parameters):
+            p = parameters[name]
+            if not p.expr.names <= parameters.keys():
+                continue  # uses a broken parameter: reported
+            if p.unit is None:  # a number: taken as it is, of no known dimension
+                got = dimension(p.expr, "parameter", name, p.line)
+                dims[name] = None if got is units.NUMBER else got
+                continue
+            try:
+                declared = units.unit_dimension(p.unit)
+            except units.UnitError as exc:
+                self.add("bad-unit", str(exc), p.unit_line, "parameter", name)
+                self.broken.add(name)
+                continue
+            dims[name] = declared
+            if p.expr.names:  # an expression of parameters already in the netlist's system
+                got = dimension(p.expr, "parameter", name, p.line)
+                if isinstance(got, units.Dimension) and got != declared:
+                    self.add("wrong-dimension",
+                             f"its unit {p.unit!r} is a {declared}, but {shown(p.expr.text)} "
+                             f"is a {got}{self.unit_names(p.expr, parameters)}", p.line,
+                             "parameter", name)
+                    dims[name] = None  # reported once, not again wherever it is used
+                continue
+            try:
+                value = ex.evaluate(p.expr, {})
+            except ex.ExpressionError:
+                continue  # reported with the default values
+            converted, _ = system.convert(value, p.unit)
+            try:
+                p.expr = ex.parse(converted)
+            except ex.ExpressionError:
+                self.add("bad-unit", f"{value!r} {p.unit} is {converted!r} in the netlist's "
+                         "units: not a finite number", p.unit_line, "parameter", name)
+
+        for name in signals:  # in dependency order: a signal's dimension is that of its value
+            self.signal_dimension(name, signals, dims, dimension)
+        if period is not None:
+            got = dimension(period, None, None, period_line, "period")
+            if isinstance(got, units.Dimension) and got != units.TIME:
+                self.add("wrong-dimension", f"period: must be a time, but {shown(period.text)} is "
+                         f"a {got}{self.unit_names(period, parameters)}", period_line)
+        for el in elements.values():
+            for fname, expr in el.fields.items():
+                want = el.kind.fields[fname].dimension
+                line = el.field_lines[fname]
+                got = dimension(expr, "element", el.name, line, fname)
+                if want is None or not isinstance(got, units.Dimension):
+                    continue
+                need = units.parse_dimension(want)
+                if got != need:
+                    self.add("wrong-dimension",
+                             f"{fname} of a {el.type} needs a {need}, but {shown(expr.text)} is a "
+                             f"{got}{self.unit_names(expr, parameters)}", line, "element",
+                             el.name, fname)
+        return system
+
+    def signal_dimension(self, name, signals, dims, dimension):
+        if name in dims or name not in signals:
+            return
+        dims[name] = None  # a table, or a cycle (reported): unknown
+        sig = signals[name]
+        if sig.is_table:
+            return
+        for dep in sorted(sig.names & signals.keys()):
+            self.signal_dimension(dep, signals, dims, dimension)
+        dims[name] = dimension(sig.expr, "signal", name, sig.line)
+
+    @staticmethod
+    def unit_names(expr, parameters) -> str:
+        """Which parameters of an expression gave it its dimension, for a message."""
+        named = [f"parameter {n!r} is in {parameters[n].unit}" for n in sorted(expr.names)
+                 if n in parameters and parameters[n].unit is not None]
+        return f" ({'; '.join(named)})" if named else ""
+
     def check_default_values(self, parameters, elements, period, period_line):
         """What the parameters alone decide must hold for their default values: R, C, L and
         R_closed positive, a valve's R below its R_closed, a chamber's v0 not negative, a
@@ -566,6 +778,7 @@ class _Builder:
     def elements(self, parameters, signals) -> dict[str, Element]:
         entries = self.mapping("elements", required=True)
         result, pending = {}, []
+        whole_ones = 0  # elements built with every field parsed
         for ename, value in entries.items():
             line = value.key_line or value.line
             if not self.check_name(ename, line, "element name", "element", ename):
@@ -591,6 +804,7 @@ class _Builder:
             kind = ELEMENT_KINDS[etype]
             nodes = self.element_nodes(ename, spec, line)
             fields, field_lines = {}, {}
+            whole = True
             for fname, fvalue in spec.items():
                 if fname in ("type", "nodes"):
                     continue
@@ -604,6 +818,8 @@ class _Builder:
                 if expr is not None:
                     fields[fname] = expr
                     field_lines[fname] = fvalue.line
+                else:
+                    whole = False
             for fname, fspec in kind.fields.items():
                 if fspec.required and fname not in spec:
                     self.add("missing-field",
@@ -614,7 +830,11 @@ class _Builder:
             element = Element(ename, etype, nodes, fields, line, field_lines)
             result[ename] = element
             pending.append(element)
+            whole_ones += whole
         all_nodes = {n for el in result.values() for n in el.nodes}
+        # the structure can be analysed only if it is all there and every P(node) names a node
+        self.sound = bool(entries) and whole_ones == len(entries) and all(
+            expr.nodes <= all_nodes for el in pending for expr in el.fields.values())
         for el in pending:
             for fname, expr in el.fields.items():
                 self.check_uses(expr, el.field_lines[fname], parameters, signals,

@@ -32,6 +32,9 @@ class Model:
         self.program = program
         self.functions = functions
         self.backend = functions.backend
+        # the capacitors, inductors and chambers that hold a state; an element driven by
+        # sources (a capacitor across pressure sources, an inductor in series with flow
+        # sources) holds none
         self.states = list(equations.states)
         self.parameters = netlist.resolve_parameters()
         self.resolve()  # the defaults must make a usable circuit: refused here, not at a run
@@ -50,7 +53,7 @@ class Model:
         """Parameter values for a run, derived ones following the overrides, checked."""
         values = self.netlist.resolve_parameters(params)
         if params:
-            self.netlist.check_values(values)
+            self.netlist.check_values(values, params)
         p = np.array([values[n] for n in self.equations.parameters], dtype=float)
         try:
             with np.errstate(all="ignore"):
@@ -96,7 +99,7 @@ class Model:
                  t0: float = 0.0, y0: dict[str, float] | np.ndarray | None = None,
                  method: str | None = None, max_step: float | None = None,
                  dense_output: bool = False, outputs: list[str] | None = None) -> Result:
-        """Integrate from ``t0`` to ``t_end``; see CONTRACT.md section 2.
+        """Integrate from ``t0`` to ``t_end``; see the README's Python API.
 
         ``method``: None / ``"auto"``, the fastest accurate path available (CVODE on the C
         backend; scipy's BDF where CVODE cannot run, said in one line on stderr), or one of
@@ -140,7 +143,9 @@ class Model:
     def periodic_steady_state(self, params: dict[str, float] | None = None,
                               tol: float = 1e-6, **options) -> steady.Beat:
         """One whole cycle at the periodic steady state; see :mod:`e2h_netlist.steady`."""
-        return steady.periodic_steady_state(self, params=params, tol=tol, **options)
+        beat = steady.periodic_steady_state(self, params=params, tol=tol, **options)
+        beat.model = self  # the summaries find the chambers and valves through it
+        return beat
 
     def _default_max_step(self, values, t0, t_end):
         period = self.netlist.period_value(values)
@@ -236,7 +241,7 @@ class Model:
                 V[key] = row
         stats = {"nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu, "message": sol.message}
         stats.update(getattr(sol, "stats", None) or {})  # CVODE's steps, switches, ...
-        res = Result(sol.t, sol.y, self.states, P, Q, V, values, stats)
+        res = Result(sol.t, sol.y, self.states, P, Q, V, values, stats, model=self)
         if getattr(sol, "sol", None) is not None:
             res.dense = sol.sol
         return res

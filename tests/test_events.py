@@ -240,7 +240,7 @@ def test_max_beats_is_an_option_of_the_cli(tmp_path, capsys):
     code = simulate_main([str(circuit("windkessel3.yaml")), "--periodic", "--max-beats", "60",
                           "-o", str(tmp_path / "beat.csv")])
     err = capsys.readouterr().err
-    assert code == 0 and "(c backend, CVODE)" in err  # the path taken, said with the result
+    assert code == 0 and "c backend, CVODE)" in err  # the path taken, said with the result
 
 
 def test_outputs_restricts_what_is_returned(rcr):

@@ -3,7 +3,8 @@
 An element kind is one subclass of :class:`ElementKind` in one module of this package. It
 owns everything about the kind:
 
-- its fields (:class:`Field`: required or defaulted, what they may depend on, positive);
+- its fields (:class:`Field`: required or defaulted, what they may depend on, positive, the
+  dimension its law needs);
 - the checks of their values that need more than one field (:meth:`ElementKind.value_problems`,
   run at load time and again for every set of overrides);
 - its :class:`Role` for the analyser: how it enters Kirchhoff's laws;
@@ -37,6 +38,7 @@ DEPENDS_WORDS: dict[str, str] = {
 StateKind = Literal["pressure", "flow", "volume"]
 
 INFINITY = sp.oo
+RESISTANCE = "pressure*time/volume"  # the dimension of every resistance field
 
 
 class Role(Enum):
@@ -63,6 +65,9 @@ class Field:
     default: float | None = None  # None with required=False: absent (e.g. an ideal valve)
     depends: Depends = PARAMETERS
     positive: bool = False  # checked on parameter values at load, per override, and in a run
+    # the dimension its law needs, a product of powers of pressure, volume and time
+    # ("pressure*time/volume"); checked when a netlist uses units (units.py); None: any
+    dimension: str | None = None
 
 
 @dataclass(frozen=True)
@@ -110,6 +115,9 @@ class ElementKind(ABC):
     state: ClassVar[StateKind | None] = None
     fields: ClassVar[dict[str, Field]] = {}
     initial_field: ClassVar[str | None] = None  # the field holding the initial state
+    # whether sources alone may fix its state (a capacitor across pressure sources, an
+    # inductor in series with flow sources): it then holds none (:meth:`driven`)
+    can_be_driven: ClassVar[bool] = False
     bounds: ClassVar[tuple[Bound, ...]] = ()
     example: ClassVar[str] = ""  # one netlist line, for documentation
 
@@ -150,6 +158,12 @@ class ElementKind(ABC):
     def derivative(self, f: Values, x: sp.Expr, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
         """d(state)/dt from the element's flow and the pressure across it."""
         raise NotImplementedError(f"a {self.type} has no state")
+
+    def driven(self, f: Values, rate: sp.Expr) -> sp.Expr:
+        """Where sources fix what its state would be (``can_be_driven``): the other quantity
+        of its law from that one's time derivative ``rate`` (a capacitor's flow from the
+        rate of its pressure across, an inductor's pressure across from its flow's)."""
+        raise NotImplementedError(f"a {self.type} cannot be driven by sources")
 
     def volume(self, f: Values, x: sp.Expr | None) -> sp.Expr | None:
         """The volume the element holds, for those that hold one."""

@@ -42,7 +42,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import vessel_tree as vt  # noqa: E402
-from bench_tree import best_time  # noqa: E402
+from bench_tree import best_time, solved_svzerod  # noqa: E402
 
 import e2h_netlist as e2h  # noqa: E402
 
@@ -252,12 +252,7 @@ def run_svzerod(case: Case, points: int, repeat: int):
     config["simulation_parameters"] = dict(config["simulation_parameters"],
                                            number_of_time_pts_per_cardiac_cycle=points)
 
-    def solve():
-        solver = svzerod.Solver(config)
-        solver.run()
-        return solver
-
-    seconds, solver = best_time(solve, repeat)
+    seconds, solver = solved_svzerod(svzerod, config, repeat)
     frame = solver.get_full_result()
     signals = {}
     if "variable_based" in str(config["simulation_parameters"]) and \

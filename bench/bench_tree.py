@@ -56,6 +56,16 @@ def best_time(run, repeat):
     return best, value
 
 
+def solved_svzerod(svzerod, config, repeat):
+    """svZeroDSolver's solver built and run on ``config``: the best time and the solver."""
+    def solve():
+        solver = svzerod.Solver(config)
+        solver.run()
+        return solver
+
+    return best_time(solve, repeat)
+
+
 def run_svzerod(tree, cycles, points, repeat):
     try:
         import svzerod
@@ -63,13 +73,7 @@ def run_svzerod(tree, cycles, points, repeat):
         sys.exit("bench_tree.py compares with svZeroDSolver: pip install svzerod")
 
     config = vt.tree_svzerod(tree, cycles, points)
-
-    def solve():
-        solver = svzerod.Solver(config)
-        solver.run()
-        return solver
-
-    seconds, solver = best_time(solve, repeat)
+    seconds, solver = solved_svzerod(svzerod, config, repeat)
     t0 = time.perf_counter()
     frame = solver.get_full_result()
     fetch = time.perf_counter() - t0

@@ -89,7 +89,8 @@ def test_an_inductor_in_series_with_a_flow_source_holds_no_state():
     results = []
     for model in both(L_FED):
         assert model.states == ["Cw"]
-        res = model.simulate(t_end=3.0, t_eval=t, rtol=1e-10, atol=1e-10)
+        # one integrator for both backends (the default runs CVODE on C, BDF on numpy)
+        res = model.simulate(t_end=3.0, t_eval=t, rtol=1e-10, atol=1e-10, method="BDF")
         assert np.allclose(res.Q["Lx"], A * np.sin(w * t), rtol=0, atol=1e-12)
         assert np.allclose(res.P["m"] - res.P["p"], L * A * w * np.cos(w * t), rtol=0, atol=1e-12)
         assert np.allclose(res.P["p"], p, rtol=1e-7, atol=1e-8)
@@ -124,7 +125,7 @@ def test_table_fed_elements_follow_the_piecewise_slope():
     results = []
     for model in both(TABLES):
         assert model.states == ["C2"]
-        res = model.simulate(t_end=1.7, t_eval=t, rtol=1e-10, atol=1e-10)
+        res = model.simulate(t_end=1.7, t_eval=t, rtol=1e-10, atol=1e-10, method="BDF")
         p_rate = 2 * slope_reference(p_ts, p_vs, True, t)
         assert np.array_equal(res.Q["Cx"], C * p_rate)
         assert np.allclose(res.Q["Lx"], np.interp(t, q_ts, q_vs), rtol=0, atol=1e-12)

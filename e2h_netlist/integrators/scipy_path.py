@@ -4,8 +4,10 @@ The reference path (``method="BDF"``, ``"Radau"``, ``"LSODA"``), and the fallbac
 CVODE cannot run. It does what the CVODE driver does, in Python, with scipy's step-by-step
 solvers (``scipy.integrate.BDF`` ...) rather than ``solve_ivp``:
 
-- each piece between two breakpoints (:mod:`e2h_netlist.events`) is integrated by a solver
-  of its own, started at the piece's start: no step straddles a breakpoint;
+- each piece between two breakpoints where the right-hand side may jump
+  (:mod:`e2h_netlist.events`) is integrated by a solver of its own, started at the piece's
+  start: no step straddles a jump (a table's knots, mere kinks, are stepped over: a new
+  scipy solver starts without history, so a restart there costs more than it gains);
 - the switching functions are evaluated after every step; where one changes sign, the
   switch is located on the step's interpolant (``scipy.optimize.brentq``) and a new solver
   starts there, on the other side. A switch that changes sign ``CHATTER_ROOTS`` times in a
@@ -73,6 +75,18 @@ class _Checker:
         self.t, self.y = self.t[-1:], self.y[-1:]  # the step before the next chunk
 
 
+def _jumps(fun: Callable, dense: Any, t: float, h: float, rtol: float, atol: float) -> bool:
+    """Whether the right-hand side jumps at the switch t: its values just before and after
+    differ by more than a step of size h can carry within the tolerances (as the CVODE
+    driver's jumps_at)."""
+    d = 1e-10 * (abs(t) + abs(h))
+    y = dense(t)
+    with np.errstate(all="ignore"):
+        before, after = np.asarray(fun(t - d, dense(t - d))), np.asarray(fun(t + d, y))
+    weight = 1.0 / (atol + rtol * np.abs(y))
+    return not bool(np.all(np.abs(after - before) * abs(h) * weight <= 1.0))
+
+
 def run(model: Any, c: np.ndarray, t0: float, t_end: float, y0: np.ndarray,
         t_eval: np.ndarray | None, rtol: float, atol: float, method: str,
         max_step: float, dense_output: bool, fun: Callable, jac: Callable,
@@ -82,8 +96,10 @@ def run(model: Any, c: np.ndarray, t0: float, t_end: float, y0: np.ndarray,
     Raises :class:`CheckFailed` (a step left the domain), :class:`Sliding` (a switch that
     chatters holds the solver) or :class:`StepFailed` (the solver stopped)."""
     ev = events.of(model)
-    breaks, _ = ev.breakpoints(model, c, t0, t_end, values)
-    bounds = [t0, *breaks.tolist(), t_end]
+    breaks, jumps = ev.breakpoints(model, c, t0, t_end, values)
+    # a new solver where the right-hand side may jump; a kink (a table's knot, a period's
+    # end) is stepped over, as a new scipy solver, unlike CVODE, starts without history
+    bounds = [t0, *breaks[jumps].tolist(), t_end]
     g = ev.python
     cl = list(c)
     n_sw = len(ev.events.switches)
@@ -138,18 +154,26 @@ def run(model: Any, c: np.ndarray, t0: float, t_end: float, y0: np.ndarray,
                         crawl_steps += 1
                         if crawl_steps > CRAWL_STEPS:
                             raise Sliding(crawl_index, t_new, y_new)
+                roots = []
                 if len(crossed):
                     dense = solver.dense_output()
-                    roots = []
                     for i in crossed:
                         def gi(s, i=i):
                             return switches(s, dense(s))[i]
                         try:
-                            roots.append((brentq(gi, t_old, t_new, xtol=1e-14 * max(1.0, abs(
-                                t_new)), rtol=4 * np.finfo(float).eps), i))
+                            eps = 4 * np.finfo(float).eps  # to the last bits: runs of
+                            # circuits equal but for rounding switch at the same time
+                            roots.append((brentq(gi, t_old, t_new, rtol=eps,
+                                                 xtol=eps * max(1.0, abs(t_new))), i))
                         except ValueError:  # no bracket on the interpolant: at its end
                             roots.append((t_new, i))
                     t_root, first = min(roots)
+                    if not _jumps(fun, dense, t_root, t_new - t_old, rtol, atol):
+                        # continuous there (an ideal valve opening): the solver's error
+                        # control handles the kink, as the CVODE driver goes on with its
+                        # history; no restart
+                        roots = []
+                if roots:
                     # the far side of the switch, where the new law holds
                     t_new = min(t_new, t_root + 4 * np.finfo(float).eps * max(1.0, abs(t_root)))
                     y_new = dense(t_new)

@@ -24,7 +24,8 @@
    run is restarted likewise; at a mere kink (a knot of a piecewise-linear table: the
    right-hand side is continuous, its slope is not) CVODE goes on from the stop with its
    history, whose error test sees the kink, rather than climbing from order one again. At a
-   located switch it restarts only where the right-hand side is seen to jump (jumps_at). A switching function that
+   located switch it restarts (continuing there, CVODE may find the same root at and very
+   near the stop again and refuse to go on). A switching function that
    changes sign CHATTER_ROOTS times in a row within a time span of chatter_span (a valve
    chattering about a sliding state) is masked (held at +1) until the next restart at a breakpoint:
    the solver then steps over that switch with its error control, as without events, and
@@ -115,8 +116,6 @@ int CVodeRootInit(void *mem, int nrtfn, CVRootFn g);
 int CVodeGetRootInfo(void *mem, int *rootsfound);
 int CVodeSetNoInactiveRootWarn(void *mem);
 int CVodeGetNumGEvals(void *mem, long *n);
-int CVodeGetLastStep(void *mem, sunrealtype *hlast);
-int CVodeGetErrWeights(void *mem, N_Vector eweight);
 int CVodeSetLinearSolver(void *mem, SUNLinearSolver ls, SUNMatrix a);
 int CVodeSetJacFn(void *mem, CVLsJacFn jac);
 int CVode(void *mem, sunrealtype tout, N_Vector yout, sunrealtype *tret, int itask);
@@ -180,7 +179,7 @@ typedef struct {
     double *obuf;
     SUNContext ctx;
     void *mem;
-    N_Vector y, work, f_before, f_after, weights;
+    N_Vector y, work;
     SUNMatrix a;
     SUNLinearSolver ls;
     char message[512];
@@ -277,9 +276,6 @@ void e2h_cvode_free(e2h_cvode *h)
     if (h->a) SUNMatDestroy(h->a);
     if (h->y) N_VDestroy(h->y);
     if (h->work) N_VDestroy(h->work);
-    if (h->f_before) N_VDestroy(h->f_before);
-    if (h->f_after) N_VDestroy(h->f_after);
-    if (h->weights) N_VDestroy(h->weights);
     if (h->ctx) SUNContext_Free(&h->ctx);
     free(h->c); free(h->pos); free(h->perm); free(h->ybuf); free(h->dbuf); free(h->bad_y);
     free(h->csc_rows); free(h->csc_colptr);
@@ -339,10 +335,7 @@ e2h_cvode *e2h_cvode_new(int n, int nc, e2h_rhs_fn rhs, e2h_jac_fn jac, int nnz,
     }
     h->y = N_VNew_Serial(n, h->ctx);
     h->work = N_VNew_Serial(n, h->ctx);
-    h->f_before = N_VNew_Serial(n, h->ctx);
-    h->f_after = N_VNew_Serial(n, h->ctx);
-    h->weights = N_VNew_Serial(n, h->ctx);
-    if (!h->y || !h->work || !h->f_before || !h->f_after || !h->weights) { snprintf(why, (size_t)why_len, "N_VNew_Serial failed"); goto fail; }
+    if (!h->y || !h->work) { snprintf(why, (size_t)why_len, "N_VNew_Serial failed"); goto fail; }
     if (kind == E2H_DENSE) {
         h->a = SUNDenseMatrix(n, n, h->ctx);
         if (h->a) {
@@ -526,33 +519,9 @@ int e2h_cvode_start(e2h_cvode *h, const double *c, int nc, double t0, const doub
     return CVodeSetStopTime(h->mem, piece_end(h));
 }
 
-/* Whether the right-hand side jumps at the stop t just reached (a located switch, or a
-   breakpoint where it may): its values just before t (the state interpolated there) and
-   just after differ by more than a step of the last size can carry within the tolerances
-   (|f+ - f-| h w > 1, w CVODE's error weights). A jump needs a restart, as the history
-   then describes another law; a continuous switch (an ideal valve opening: the flow starts
-   from zero) does not, and the solver goes on with its history, as at a table's knot. */
-static int jumps_at(e2h_cvode *h, double t)
+/* After a root return at t: count the switches found, mask the chattering ones. */
+static void on_roots(e2h_cvode *h, double t)
 {
-    double hlast = 0.0;
-    CVodeGetLastStep(h->mem, &hlast);
-    double d = 1e-10 * (fabs(t) + fabs(hlast));
-    if (!(d > 0) || CVodeGetDky(h->mem, t - d, 0, h->work) < 0) return 1;
-    if (rhs_wrapper(t - d, h->work, h->f_before, h) != 0) return 1;
-    if (rhs_wrapper(t + d, h->y, h->f_after, h) != 0) return 1;
-    if (CVodeGetErrWeights(h->mem, h->weights) < 0) return 1;
-    const double *a = N_VGetArrayPointer(h->f_before), *b = N_VGetArrayPointer(h->f_after),
-                 *w = N_VGetArrayPointer(h->weights);
-    for (int i = 0; i < h->n; ++i)
-        if (!(fabs(a[i] - b[i]) * fabs(hlast) * w[i] <= 1.0)) return 1;
-    return 0;
-}
-
-/* After a root return at t: count the switches found, mask the chattering ones (1 when a
-   switch was masked now: the switching functions changed, so CVODE must restart). */
-static int on_roots(e2h_cvode *h, double t)
-{
-    int newly = 0;
     ++h->n_root_stops;
     CVodeGetRootInfo(h->mem, h->found);
     for (int i = 0; i < h->n_roots; ++i) {
@@ -565,10 +534,8 @@ static int on_roots(e2h_cvode *h, double t)
             h->chattering = i;
             h->crawl_from = t;
             h->crawl_steps = 0;
-            newly = 1;
         }
     }
-    return newly;
 }
 
 /* Advance the run to t_end (its stop time), step by step, stopping and restarting at
@@ -620,7 +587,7 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
         if (flag == CV_ROOT_RETURN || flag == CV_TSTOP_RETURN || t >= piece_end(h)) {
             int jump = 1;
             if (flag == CV_ROOT_RETURN) {
-                jump = on_roots(h, t) || jumps_at(h, t);
+                on_roots(h, t);  /* and a restart: CVODE's root history starts afresh */
             } else {
                 ++h->n_breaks_hit;
                 h->steps_since_progress = 0;

@@ -160,8 +160,8 @@ def test_the_implicit_jacobian_against_central_differences(text, backend, tmp_pa
 
 
 def test_c_and_numpy_agree_along_a_run(tmp_path, monkeypatch):
-    runs = [compiled(JUNCTION, b, tmp_path, monkeypatch).simulate(
-        t_end=2.0, t_eval=np.linspace(0, 2, 41)) for b in BACKENDS]
+    runs = [compiled(JUNCTION, b, tmp_path, monkeypatch).simulate(  # one integrator for both
+        t_end=2.0, t_eval=np.linspace(0, 2, 41), method="BDF") for b in BACKENDS]
     for name in ("J", "c1", "c2", "c3"):
         np.testing.assert_allclose(runs[0].P[name], runs[1].P[name], rtol=1e-10, atol=1e-10)
     for name in ("S1", "S2", "S3", "Lin"):

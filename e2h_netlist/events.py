@@ -272,6 +272,7 @@ def collect(prog: Program) -> Events:
             inlined[sym] = inline(defined[sym])
         return inlined[sym]
 
+    known = {t} | states | set(prog.c)
     events = Events()
     exprs = [(sym.name, sp.sympify(e)) for sym, e in eq.assignments]
     exprs += [(name, sp.sympify(e)) for name, e in zip(eq.states, eq.rhs)]
@@ -304,6 +305,8 @@ def collect(prog: Program) -> Events:
             d = _canonical(inline(rel.lhs - rel.rhs))
             if d in switches_seen or d.is_number:
                 continue
+            if not d.free_symbols <= known:  # of an implicit unknown solved inside the
+                continue  # right-hand side (a Newton cluster): stepped over, as before
             switches_seen.add(d)
             if not (d.free_symbols & states) and _time_switch(d, t, states, events):
                 continue

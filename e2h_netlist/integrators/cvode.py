@@ -544,9 +544,12 @@ def failure(model: Any, c: np.ndarray, t0: float, y_start: np.ndarray,
         t, y = [t0, exc.t], [y_start, exc.y]
     failed = Solution(np.array(t), np.array(y).T, 0, 0, 0, exc.reason, -1)
     guard = failures.GuardedRhs(None, None, model.functions.n, len(model.functions.rows))
-    if exc.bad is not None:  # where the equations failed, as GuardedRhs keeps it for scipy
+    error = failures.solver_error(model, c, guard, failed, str(exc))
+    if exc.bad is not None and error.issues[0].code == "solver-failed":
+        # nothing more specific found: where the equations failed, as GuardedRhs keeps it
         guard.failed = (exc.bad[0], exc.bad[1], None)
-    return failures.solver_error(model, c, guard, failed, str(exc))
+        error = failures.solver_error(model, c, guard, failed, str(exc))
+    return error
 
 
 def violation(model: Any, c: np.ndarray, exc: CheckFailed) -> Exception:

@@ -23,6 +23,7 @@ from .codegen.c_backend import c_source
 from .codegen.newton import ImplicitSolveError
 from .codegen.numpy_backend import NumpyFunctions
 from .codegen.program import Program
+from .results import notice
 
 
 class CBackendWarning(RuntimeWarning):
@@ -78,6 +79,8 @@ class CFunctions:
         # the raw entry points, for a compiled integrator that calls them without Python
         self.rhs_pointer = ctypes.cast(self._rhs, ctypes.c_void_p).value
         self.jac_pointer = ctypes.cast(self._jac, ctypes.c_void_p).value
+        self.outputs_pointer = ctypes.cast(function("outputs", dbl, vp, vp, vp),
+                                           ctypes.c_void_p).value
         self._local = threading.local()
         self._c_seen = (None, None, 0)  # (the list, its array, the array's address)
         self.blocks = prog.blocks
@@ -188,11 +191,13 @@ def load(prog: Program, source: str) -> CFunctions:
     raise AssertionError("unreachable")
 
 
-def functions_or_fallback(prog: Program, key: str | None = None
+def functions_or_fallback(prog: Program, key: str | None = None, quiet: bool = False
                           ) -> CFunctions | NumpyFunctions:
     """The C functions of ``prog``, or the numpy ones with a warning saying why not.
 
     ``key`` (:func:`cache.netlist_key`) lets the generated source come from the cache too.
+    ``quiet``: the fallback is said as one line (:func:`results.notice`), not a warning:
+    the default path, where no backend was asked for.
     """
     try:
         if key is None:
@@ -201,6 +206,10 @@ def functions_or_fallback(prog: Program, key: str | None = None
             source = cache.text(key, "c-source", lambda: c_source(prog))
         return load(prog, source)
     except (cache.CompilerError, OSError) as exc:
-        warnings.warn(f"{prog.eq.name}: the C backend is not available ({exc}); using the "
-                      "numpy backend instead", CBackendWarning, stacklevel=3)
+        if quiet:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            notice(f"{prog.eq.name}: no C backend ({first}); numpy backend and scipy's BDF")
+        else:
+            warnings.warn(f"{prog.eq.name}: the C backend is not available ({exc}); using "
+                          "the numpy backend instead", CBackendWarning, stacklevel=3)
         return NumpyFunctions(prog)

@@ -166,8 +166,10 @@ def _run(model: Model, args: argparse.Namespace, params: dict[str, float], t_eva
          ) -> Result:
     """One run as the options say: a periodic beat (sampled as asked) or a simulation."""
     if args.periodic:
+        options = {} if getattr(args, "max_beats", None) is None else \
+            {"max_beats": args.max_beats}
         beat = periodic_beat(model, params=params, tol=args.tol, rtol=args.rtol,
-                             atol=args.atol, method=args.pss_method)
+                             atol=args.atol, method=args.method, **options)
         times = sample_times(float(beat.t[0]), float(beat.t[-1]), args.dt, args.points) \
             if t_eval else None
         if times is None:
@@ -175,7 +177,7 @@ def _run(model: Model, args: argparse.Namespace, params: dict[str, float], t_eva
         # the beat again from its own start state, sampled as asked: exact, not interpolated
         sampled = model.simulate(t0=float(beat.t[0]), t_end=float(beat.t[-1]),
                                  y0=beat.state_at(0), params=params, t_eval=times,
-                                 rtol=args.rtol, atol=args.atol)
+                                 rtol=args.rtol, atol=args.atol, method=args.method)
         beat.t, beat.y, beat.P, beat.Q, beat.V = (sampled.t, sampled.y, sampled.P, sampled.Q,
                                                   sampled.V)
         return beat
@@ -237,10 +239,13 @@ def simulate_main(argv: list[str] | None = None) -> int:
                         help="override a parameter (repeatable); NAME=START:STOP:N sweeps it "
                              "over N values and prints a table of summaries")
     parser.add_argument("--variant", help="a named parameter variant of the netlist")
-    parser.add_argument("--backend", choices=("numpy", "c"), default="numpy")
-    parser.add_argument("--method", choices=METHOD_CHOICES, default="BDF",
-                        help="scipy's BDF, LSODA or Radau, or SUNDIALS CVODE (compiled, with "
-                             "--backend c; default %(default)s)")
+    parser.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
+                        help="generated C or numpy; auto (the default): C where a compiler "
+                             "is found")
+    parser.add_argument("--method", choices=("auto",) + METHOD_CHOICES, default="auto",
+                        help="SUNDIALS CVODE (compiled, on the C backend), or scipy's BDF, "
+                             "LSODA or Radau; auto (the default): CVODE where it can run, "
+                             "else BDF")
     parser.add_argument("--rtol", type=float, default=1e-8)
     parser.add_argument("--atol", type=float, default=1e-8)
     parser.add_argument("--periodic", action="store_true",
@@ -248,6 +253,9 @@ def simulate_main(argv: list[str] | None = None) -> int:
                              "from 0 (the absolute start in FILE.meta.json)")
     parser.add_argument("--tol", type=float, default=1e-6,
                         help="periodic steady state tolerance (with --periodic)")
+    parser.add_argument("--max-beats", type=int, default=None,
+                        help="give up the periodic steady state after this many beats "
+                             "(with --periodic; default: the library's)")
     sampling = parser.add_mutually_exclusive_group()
     sampling.add_argument("--dt", type=float, help="write a row every DT seconds (default: "
                                                    "the solver's own steps)")
@@ -262,10 +270,6 @@ def simulate_main(argv: list[str] | None = None) -> int:
                              "chamber's metrics (and write the CSV only with -o)")
     parser.add_argument("-o", "--output", help="CSV file to write (default: standard output)")
     args = parser.parse_args(argv)
-    # the periodic state picks the fastest available integrator unless one is asked for
-    given = sys.argv[1:] if argv is None else argv
-    explicit = any(a == "--method" or a.startswith("--method=") for a in given)
-    args.pss_method = args.method if explicit else "auto"
 
     def main():
         from .compiler import compile as compile_model
@@ -282,6 +286,8 @@ def simulate_main(argv: list[str] | None = None) -> int:
                 sweeps[name] = values
         net.resolve_parameters({**params, **{n: v[0] for n, v in sweeps.items()}})
         model = compile_model(net, backend=args.backend)
+        args.method = model.method_for(args.method)  # said with the result: the path taken
+        args.path = f"{model.backend} backend, {args.method}"
         outputs = _outputs(args.outputs)
         if sweeps:
             table = _sweep_table(model, args, params, sweeps, outputs)
@@ -301,8 +307,8 @@ def simulate_main(argv: list[str] | None = None) -> int:
         if args.output:
             side = result.to_csv(args.output, columns=outputs, ground=args.ground,
                                  from_start=args.periodic)
-            print(f"wrote {len(result.t)} rows to {args.output} (units in {side})",
-                  file=sys.stderr)
+            print(f"wrote {len(result.t)} rows to {args.output} (units in {side}; "
+                  f"{args.path})", file=sys.stderr)
         elif not args.summary:
             result.to_csv(sys.stdout, columns=outputs, ground=args.ground,
                           from_start=args.periodic)

@@ -81,6 +81,14 @@ def _bounded(model) -> list[tuple[str, object, int]]:
             if f"{bound.output}[{name}]" in index_of]
 
 
+def checked_outputs(model) -> tuple[list[int], list[tuple[int, float]]]:
+    """The outputs that must stay positive (the checked fields) and the bounded ones with
+    their minimum: what :func:`first_violation` looks at besides finiteness, for a checker
+    that runs elsewhere (the CVODE driver, at every step)."""
+    checked = [idx for _, _, idx in model.program.checks]
+    return checked, [(idx, float(bound.minimum)) for _, bound, idx in _bounded(model)]
+
+
 def _pressures_used(net, ename, fname, out_at, index_of):
     """' (P(a) = 59.8)': the pressures a field depends on, at the failing time."""
     nodes = sorted(net.elements[ename].fields[fname].nodes)[:3]

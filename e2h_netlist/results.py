@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import csv
 import json
+import logging
 import os
 import re
 import warnings
@@ -37,6 +38,18 @@ if TYPE_CHECKING:  # annotations only
     import pandas as pd
 
 METHODS = ("BDF", "LSODA", "Radau", "CVODE")  # CVODE: integrators/cvode.py, backend "c"
+AUTO = "auto"  # the fastest accurate path available: C + CVODE, else numpy + scipy's BDF
+LOG = logging.getLogger("e2h_netlist")
+_told: set[str] = set()
+
+
+def notice(message: str) -> None:
+    """Say once per process, as one line on stderr, which path a run takes instead of the
+    fastest one and why (through :mod:`logging`: no source line, and a program that
+    configures logging decides where it goes)."""
+    if message not in _told:
+        _told.add(message)
+        LOG.warning("e2h-netlist: %s", message)
 SPARSE_FROM = 60  # states; from here on the Jacobian is handed over as a sparse matrix
 UNITS = metrics.UNITS  # t: s, P: mmHg, Q: ml/s, V: ml
 _COLUMN = re.compile(r"([PQV])\[([^\[\]]+)\]\Z")

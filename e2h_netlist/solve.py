@@ -5,18 +5,19 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sps
-from scipy.integrate import solve_ivp
 
 from . import expressions as ex
 from . import failures, steady
 from .errors import NetlistError
-from .integrators import cvode
-from .results import METHODS, SPARSE_FROM, Result
+from .integrators import cvode, scipy_path
+from .results import AUTO, METHODS, SPARSE_FROM, Result, notice
 
 if TYPE_CHECKING:  # annotations only: nothing is imported at run time
     from .codegen.program import Program
     from .equations import Equations
     from .netlist import Netlist
+
+OUTPUT_CHUNK = 1 << 22  # output values computed and checked at once (32 MB)
 
 __all__ = ["Model", "Result", "METHODS", "SPARSE_FROM", "parse_assignment"]
 
@@ -96,11 +97,16 @@ class Model:
     def simulate(self, t_end: float | None = None, params: dict[str, float] | None = None,
                  t_eval: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-8,
                  t0: float = 0.0, y0: dict[str, float] | np.ndarray | None = None,
-                 method: str = "BDF", max_step: float | None = None,
-                 dense_output: bool = False) -> Result:
-        """Integrate from ``t0`` to ``t_end``; see the README's Python API."""
-        if method not in METHODS:
-            raise NetlistError(f"unknown method {method!r} (one of: {', '.join(METHODS)})")
+                 method: str | None = None, max_step: float | None = None,
+                 dense_output: bool = False, outputs: list[str] | None = None) -> Result:
+        """Integrate from ``t0`` to ``t_end``; see the README's Python API.
+
+        ``method``: None / ``"auto"``, the fastest accurate path available (CVODE on the C
+        backend; scipy's BDF where CVODE cannot run, said in one line on stderr), or one of
+        :data:`METHODS` (scipy's stay the reference path). ``outputs``: the quantities to
+        return, by their names ``"P[node]"``, ``"Q[element]"``, ``"V[element]"`` (default:
+        every one); for big circuits, where every output at every time is much memory."""
+        method = self.method_for(method, dense_output)
         values, c = self.resolve(params)
         if t_end is None:
             period = self.netlist.period_value(values)
@@ -112,7 +118,27 @@ class Model:
         y_start = self.start_vector(y0, c)
         sol = self.integrate(c, t0, t_end, y_start, t_eval, rtol, atol, method, max_step,
                               dense_output, values)
-        return self.result_of(sol, c, values)
+        res = self.result_of(sol, c, values, outputs)
+        res.stats["method"] = sol.message.partition(":")[0]
+        return res
+
+    def method_for(self, method: str | None, dense_output: bool = False) -> str:
+        """The integrator a run asked for with ``method`` uses (see :meth:`simulate`)."""
+        if method is None or method == AUTO:
+            if not self.states:  # nothing to integrate: scipy's path evaluates the outputs
+                return "BDF"
+            reason = cvode.unavailable(self.functions)
+            if reason is None and not dense_output:
+                return "CVODE"
+            if reason is None:
+                reason = "CVODE gives no dense output"
+            if self.backend == "c" or "numpy backend" not in reason:
+                notice(f"{self.name}: scipy's BDF instead of CVODE ({reason})")
+            return "BDF"
+        if method not in METHODS:
+            raise NetlistError(f"unknown method {method!r} (one of: {', '.join(METHODS)}, "
+                               f"{AUTO})")
+        return method
 
     def periodic_steady_state(self, params: dict[str, float] | None = None,
                               tol: float = 1e-6, **options) -> steady.Beat:
@@ -168,36 +194,44 @@ class Model:
                 return sol
             method = "BDF"  # cvode.run warned why
         # the run is checked at the solver's own steps, so that nothing that happens
-        # between the requested times goes unseen; those are interpolated afterwards
-        steps_only = t_eval is None
+        # between the requested times goes unseen; piece by piece between the breakpoints,
+        # each switch located (integrators/scipy_path.py)
         try:
             with np.errstate(all="ignore"):
-                sol = solve_ivp(fun, (t0, t_end), y_start, method=method, rtol=rtol, atol=atol,
-                                jac=jac, max_step=max_step,
-                                dense_output=dense_output or not steps_only)
+                return scipy_path.run(self, c, t0, t_end, y_start, t_eval, rtol, atol, method,
+                                      max_step, dense_output, fun, jac, values)
         except (ValueError, ArithmeticError) as exc:  # e.g. NaN at the very first point
             raise failures.solver_error(self, c, guard, None, str(exc)) from None
-        if sol.status < 0 or not np.isfinite(sol.y).all():  # LSODA carries NaN on to the end
-            raise failures.solver_error(self, c, guard, sol, sol.message)
-        if not steps_only:
-            with np.errstate(all="ignore"):
-                self._check(sol.t, sol.y, self.functions.outputs(sol.t, sol.y, cl),
-                            self.program.output_names)
-            sol.t = np.asarray(t_eval, dtype=float)
-            sol.y = sol.sol(sol.t)
-            if not dense_output:
-                sol.sol = None
-        return sol
+        except scipy_path.StepFailed as exc:
+            raise failures.solver_error(self, c, guard, exc.sol, str(exc)) from None
+        except cvode.CheckFailed as exc:
+            raise cvode.violation(self, c, exc) from None
+        except cvode.Sliding as exc:
+            raise cvode.sliding(self, exc) from None
 
-    def result_of(self, sol: Any, c: np.ndarray, values: dict[str, float]) -> Result:
+    def result_of(self, sol: Any, c: np.ndarray, values: dict[str, float],
+                  outputs: list[str] | None = None) -> Result:
         """The :class:`Result` of a solver run (:meth:`integrate`'s), checked, every quantity
-        by name."""
-        out = self.functions.outputs(sol.t, sol.y, c.tolist())
+        (or those named in ``outputs``) by name. The outputs are computed and checked a
+        chunk of times at a time, and only those asked for are kept."""
         names = self.program.output_names
-        self._check(sol.t, sol.y, out, names)
+        keep = self._selected(outputs)
+        t, y = np.asarray(sol.t), np.asarray(sol.y)
+        cl = c.tolist()
+        step = max(1, OUTPUT_CHUNK // max(len(names), 1))
+        if len(t) <= step and len(keep) == len(names):  # one chunk, all of it: no copy
+            kept = self.functions.outputs(t, y, cl)
+            self._check(t, y, kept, names)
+        else:
+            kept = np.empty((len(keep), len(t)))
+            for a in range(0, max(len(t), 1), step):
+                b = min(a + step, len(t))
+                out = self.functions.outputs(t[a:b], y[:, a:b], cl)
+                self._check(t[a:b], y[:, a:b], out, names)
+                kept[:, a:b] = out[keep]
         P, Q, V = {}, {}, {}
-        for name, row in zip(names, out):
-            kind, _, rest = name.partition("[")
+        for i, row in zip(keep, kept):
+            kind, _, rest = names[i].partition("[")
             key = rest[:-1]
             if kind == "P":
                 P[key] = row
@@ -206,10 +240,26 @@ class Model:
             elif kind == "V":
                 V[key] = row
         stats = {"nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu, "message": sol.message}
+        stats.update(getattr(sol, "stats", None) or {})  # CVODE's steps, switches, ...
         res = Result(sol.t, sol.y, self.states, P, Q, V, values, stats, model=self)
         if getattr(sol, "sol", None) is not None:
             res.dense = sol.sol
         return res
+
+    def _selected(self, outputs: list[str] | None) -> list[int]:
+        """The indices of the outputs asked for (every one for None), in the program's order."""
+        names = self.program.output_names
+        if outputs is None:
+            return list(range(len(names)))
+        if isinstance(outputs, str):
+            outputs = [outputs]
+        index = {n: i for i, n in enumerate(names)}
+        unknown = [o for o in outputs if o not in index]
+        if unknown:
+            shown = ", ".join(names[:6]) + (", ..." if len(names) > 6 else "")
+            raise NetlistError(f"outputs: no quantity {unknown[0]!r} in {self.name} (names "
+                               f"like {shown})")
+        return sorted({index[o] for o in outputs})
 
     def _check(self, t, y, out, names):
         """No result is returned that has left the physical or numerical domain."""

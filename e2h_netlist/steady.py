@@ -32,6 +32,7 @@ returned one included. ``accelerate=False`` iterates F plainly (the brute-force 
 """
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
@@ -39,7 +40,7 @@ import numpy as np
 from typing import Any, Callable, Protocol
 
 from . import failures
-from .errors import NetlistError, SimulationError
+from .errors import Issue, NetlistError, SimulationError
 from .integrators import cvode
 from .results import Result
 
@@ -57,7 +58,10 @@ GATE_SPREAD = 0.1  # ... to within this, before extrapolating
 REACH = 10.0  # an extrapolation goes at most this many times the beat's change beyond it
 RCOND = 1e-10  # singular values of the (column-normalised) secant matrix below this are cut
 SCALE_FLOOR = 1e-3  # a state's scale is at least this times the largest state
-NOISE_MARGIN = 30  # the beats are integrated at an rtol of at most tol / this
+NOISE_MARGIN = 30  # the beats are integrated at an rtol of at most tol / this ...
+CVODE_FACTOR = 0.1  # ... CVODE's tightened by this (cvode.tolerances), as calibrated
+STALL_WINDOW = 15  # beats over which the best change so far must shrink ...
+STALL_RHO = 0.999  # ... by more than this a beat (geometric mean), or the search stops
 
 
 class PeriodicModel(Protocol):
@@ -130,23 +134,28 @@ class _BeatMap:
         t_eval = np.linspace(t0, t1, SAMPLES_PER_BEAT + 1) if sampled else np.array([t1])
         self.beats += 1
         if self.method == "CVODE":
-            return self._cvode(y, t0, t1, t_eval, rtol, atol, sampled)
+            return self._cvode(y, t0, t1, t_eval, rtol, atol, sampled,
+                               False)
         sol = self.model.integrate(self.c, t0, t1, y, t_eval, rtol, atol, self.method,
                                     self.period / 100.0, False, self.values)
         return sol.y[:, -1].copy(), sol
 
-    def _cvode(self, y, t0, t1, t_eval, rtol, atol, sampled):
-        # straight to the compiled solver: only the returned (sampled) beat is checked
-        model, f, c = self.model, self.model.functions, self.c
+    def _cvode(self, y, t0, t1, t_eval, rtol, atol, sampled, coarse):
+        # straight to the compiled solver: only the returned (sampled) beat is checked, in
+        # the driver at every step. A coarse beat steers, its error far below the distance
+        # still to go: it steps over the switches (the breakpoints still stop it), which
+        # costs it less than a restart at each one.
+        model, c = self.model, self.c
         try:
-            out, step_t, step_y, st = cvode.beat(f, c, t0, t1, y, rtol, atol,
-                                                 self.period / 100.0, t_eval, sampled)
+            out, _, _, st = cvode.beat(model, c, t0, t1, y, rtol, atol, self.period / 100.0,
+                                       t_eval, values=self.values, checked=sampled,
+                                       factor=CVODE_FACTOR, switches=not coarse)
         except cvode.CvodeError as exc:
             raise cvode.failure(model, c, t0, y, exc) from None
-        # the steps are checked if this beat is the one returned
+        except cvode.CheckFailed as exc:
+            raise cvode.violation(model, c, exc) from None
         sol = cvode.Solution(t_eval, out.T, st["nfev"], st["njev"], st["nlu"],
-                             f"CVODE: {st['steps']} steps",
-                             steps=(step_t, step_y) if sampled else None)
+                             f"CVODE: {st['steps']} steps", stats=st)
         return out[-1].copy(), sol
 
     def check(self, sol):
@@ -203,10 +212,14 @@ def periodic_steady_state(model: PeriodicModel, params: dict[str, float] | None 
         raise NetlistError(f"{model.name}: periodic_steady_state needs a 'period' in the netlist")
     if not tol > 0:
         raise NetlistError(f"tol must be positive, got {tol}")
+    if not (isinstance(max_beats, int) and max_beats >= 1):
+        raise NetlistError(f"max_beats must be a positive whole number, got {max_beats!r}")
+    _check_periods(model, period)
     method = integrator(model, method)
     # beats integrated well below tol, so that the change measured is not integration noise
     tighten = min(1.0, tol / NOISE_MARGIN / rtol)
     beat_map = _BeatMap(model, c, values, period, method, rtol * tighten, atol * tighten)
+    beat_map.watch = _Progress(model, tol, max_beats)
     y = model.start_vector(y0, c)
     find = _accelerated if accelerate else _brute_force
     y, sol, change = find(model, beat_map, y, tol, max_beats, progress)
@@ -216,6 +229,61 @@ def periodic_steady_state(model: PeriodicModel, params: dict[str, float] | None 
     beat.beats, beat.period, beat.change = beat_map.beats, period, change
     beat.method, beat.accelerated = method, accelerate
     return beat
+
+
+def _check_periods(model, period: float) -> None:
+    """A periodic table must repeat a whole number of times in the netlist's period, or no
+    state repeats from beat to beat: refused before the first beat, with the signal."""
+    net = model.netlist
+    for name, sig in net.signals.items():
+        if not (sig.is_table and sig.periodic):
+            continue
+        span = float(sig.table_t[-1] - sig.table_t[0])
+        k = period / span
+        if round(k) < 1 or abs(k - round(k)) > 1e-9 * max(k, 1.0):
+            raise NetlistError(Issue(
+                f"its table repeats every {span:g} s, which does not divide the netlist's "
+                f"period {period:g} s ({k:.6g} repetitions a beat): no state repeats from "
+                "beat to beat, so there is no periodic steady state; make the table span a "
+                "period (or a whole fraction of one)", net.file, sig.line, f"signal '{name}'",
+                name, code="period-mismatch"))
+
+
+class _Progress:
+    """The changes of every beat, to tell a search that converges slowly from one that will
+    not: the best change so far must shrink by more than STALL_RHO a beat over the last
+    STALL_WINDOW beats, and at that rate reach tol within max_beats. Changes are measured
+    against the scale of the first start (a state that drifts by the same amount every
+    beat changes less and less relative to itself, but no less against a fixed scale)."""
+
+    def __init__(self, model, tol: float, max_beats: int):
+        self.model, self.tol, self.max_beats = model, tol, max_beats
+        self.best: list[float] = []
+        self.scale = None
+
+    def add(self, beats: int, y: np.ndarray, y_next: np.ndarray) -> None:
+        if self.scale is None:
+            self.scale = _scale(y)
+        change = float(np.max(np.abs(y_next - y) / self.scale))
+        self.best.append(min(change, self.best[-1]) if self.best else change)
+        if len(self.best) <= STALL_WINDOW or self.best[-1] < self.tol:
+            return
+        now, then = self.best[-1], self.best[-1 - STALL_WINDOW]
+        rho = (now / then) ** (1.0 / STALL_WINDOW) if then > 0 else 0.0
+        if rho < STALL_RHO:
+            needed = math.log(self.tol / now) / math.log(rho)
+            if beats + needed <= self.max_beats:
+                return
+            why = (f"at the rate of the last {STALL_WINDOW} beats ({rho:.4f} a beat) it needs "
+                   f"about {needed:.0f} more beats than max_beats = {self.max_beats} allows")
+        else:
+            why = f"its change has not shrunk over the last {STALL_WINDOW} beats"
+        raise SimulationError(Issue(
+            f"{self.model.name}: the periodic steady state is not converging: after {beats} "
+            f"beats the beat-start state still changes by {now:.3g} a beat (tol {self.tol:g}); "
+            f"{why}. Likely causes: an input whose period is not the netlist's 'period', a "
+            "volume that drifts (a leak out of a closed loop), or a very slow mode (raise "
+            "max_beats)", self.model.netlist.file, code="not-converging"))
 
 
 def _too_many(model, max_beats, change, tol):
@@ -243,6 +311,7 @@ def _brute_force(model, beat_map, y, tol, max_beats, progress):
         change = relative_change(y, y_next)
         if progress is not None:
             progress(beat_map.beats, change)
+        beat_map.watch.add(beat_map.beats, y, y_next)
         if change < tol:
             return y, _sampled(beat_map, y, sol, change, progress), change
         y = y_next
@@ -294,6 +363,7 @@ def _accelerated(model, beat_map, y, tol, max_beats, progress):
             change = relative_change(y, g)
             if progress is not None:
                 progress(beat_map.beats, change)
+            beat_map.watch.add(beat_map.beats, y, g)
         if extrapolated and (g is None or change >= base[2]):
             # the secant model misled: step plainly from the last start kept
             pairs.clear(), plain.clear()

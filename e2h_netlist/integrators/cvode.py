@@ -24,13 +24,15 @@ import os
 import threading
 import warnings
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .. import cache, failures
+from .. import cache, events, failures
+from ..errors import Issue, SimulationError
 from ..results import SPARSE_FROM
 
 DRIVER_SOURCE = Path(__file__).with_name("cvode_driver.c")
@@ -39,8 +41,13 @@ LIBRARIES = ("core", "nvecserial", "sunmatrixdense", "sunlinsoldense", "sunmatri
 SPARSE_LIBRARIES = ("sunmatrixsparse", "sunlinsolsuperlumt")
 SUNDIALS_MAJOR = 7  # the ABI the driver's prototypes are written for
 MAX_STEPS = 500_000  # per output time; a run that needs more has gone wrong
-STEP_CHUNK = 4096  # solver steps returned per call when the caller wants every step
-TOLERANCE_FACTOR = 0.1  # see tolerances()
+STEP_CHUNK = 4096  # solver steps returned per call when the caller wants every step ...
+STEP_BUFFER = 1 << 21  # ... at most this many doubles of states a call (16 MB)
+CHATTER_SPAN = 1e-7  # of the run's length: switches this close in a row are chattering
+DONE, VIOLATION, SLIDING = 1, 3, 4  # e2h_cvode_advance's returns beside 0 (call again)
+STAT_KEYS = ("steps", "nfev", "njev", "nlu", "error_test_failures", "convergence_failures",
+             "switch_calls", "switches", "chattering", "breakpoints", "sliding", "restarts")
+TOLERANCE_FACTOR = 0.03  # see tolerances()
 BAND_GAIN = 0.8  # band LU where its solves cost less than this fraction of dense ones
 FLAG_NAMES = {
     -1: "too much work (the step limit was reached)", -2: "too much accuracy requested",
@@ -169,11 +176,13 @@ _failure: CvodeUnavailable | None = None
 def _declare(driver: ctypes.CDLL) -> None:
     vp, i, d, lng = ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_long
     for name, args, res in (
-            ("e2h_cvode_new", [i, i, vp, vp, i, vp, vp, vp, i, i, i, i, vp, vp, vp, i, vp, i],
-             vp),
-            ("e2h_cvode_start", [vp, vp, i, d, vp, d, d, d, lng, d], i),
-            ("e2h_cvode_advance", [vp, d, i, vp, vp, vp, i, vp, vp, vp, vp], i),
+            ("e2h_cvode_new", [i, i, vp, vp, i, vp, vp, vp, i, i, i, i, vp, vp, vp, i, i, vp,
+                               vp, i], vp),
+            ("e2h_cvode_checks", [vp, vp, i, i, vp, i, vp, vp], i),
+            ("e2h_cvode_start", [vp, vp, i, d, vp, d, d, d, lng, d, i, vp, vp, d], i),
+            ("e2h_cvode_advance", [vp, d, i, vp, vp, vp, i, vp, vp, vp, vp, vp, vp], i),
             ("e2h_cvode_state", [vp, vp], None),
+            ("e2h_cvode_bad_point", [vp, vp, vp], i),
             ("e2h_cvode_stats", [vp, vp], None),
             ("e2h_cvode_message", [vp], ctypes.c_char_p),
             ("e2h_cvode_free", [vp], None)):
@@ -268,11 +277,14 @@ def linear_solver(n: int, rows: np.ndarray, cols: np.ndarray) -> int:
 class Solver:
     """CVODE on one circuit's compiled functions, kept for every run of the model.
 
-    ``start`` begins a run (constants, initial time and state, tolerances); ``advance``
-    then returns the state at given times and, if asked, at the solver's own steps.
+    ``start`` begins a run (constants, initial time and state, tolerances, breakpoints);
+    ``advance`` then returns the state at given times and, if asked, at the solver's own
+    steps. With ``switches`` (:class:`events.CSwitches`) CVODE locates every switch and
+    restarts there.
     """
 
-    def __init__(self, functions: Any, kind: int, threads: int = 1) -> None:
+    def __init__(self, functions: Any, kind: int, threads: int = 1,
+                 switches: Any = None) -> None:
         rt = runtime()
         if kind == SPARSE:
             rt.load_sparse(threads)
@@ -295,18 +307,25 @@ class Solver:
 
         # the library behind the function pointers must outlive the solver
         self._library = getattr(functions, "library", None)
+        self._switches = switches  # (its library too must outlive the solver)
+        self.n_switches = switches.n if switches is not None else 0
         why = ctypes.create_string_buffer(512)
         self._h = self._driver.e2h_cvode_new(
             n, self.n_constants, functions.rhs_pointer, functions.jac_pointer, len(rows),
             rows.ctypes.data, cols.ctypes.data, address(perm), kind, mu, ml,
             0 if csc_rows is None else len(csc_rows), address(csc_rows), address(colptr),
-            address(csc_pos), threads, why, len(why))
+            address(csc_pos), threads, self.n_switches,
+            switches.pointer if self.n_switches else None,
+            why, len(why))
         if not self._h:
             raise CvodeUnavailable(f"CVODE: {why.value.decode(errors='replace')}")
         self._t_reached = ctypes.c_double()
+        self._t_before = ctypes.c_double()
         self._done = ctypes.c_int()
         self._n_steps = ctypes.c_int()
-        self._stats = (ctypes.c_long * 6)()
+        self._stats = (ctypes.c_long * len(STAT_KEYS))()
+        self._before = np.empty(n)
+        self._checked = None  # the outputs pointer the checks were set up with
         self.t0 = 0.0
 
     def __del__(self):
@@ -314,22 +333,51 @@ class Solver:
         if h:
             self._driver.e2h_cvode_free(h)
 
-    def _fail(self, flag: int, t: float, y=None) -> "CvodeError":
+    def _fail(self, flag: int, t: float, y: np.ndarray | None = None) -> "CvodeError":
         detail = self._driver.e2h_cvode_message(self._h).decode(errors="replace")
         what = FLAG_NAMES.get(flag, f"CVODE flag {flag}")
-        return CvodeError(what + (f" [{detail}]" if detail else ""), t, y)
+        bad_t, bad_y = ctypes.c_double(), np.empty(self.n)
+        bad = None
+        if self._driver.e2h_cvode_bad_point(self._h, ctypes.byref(bad_t), bad_y.ctypes.data):
+            bad = (bad_t.value, bad_y)
+        return CvodeError(what + (f" [{detail}]" if detail else ""), t, y, bad)
+
+    def checks(self, outputs_pointer: int | None, n_outputs: int, positive: Sequence[int],
+               bounded: Sequence[tuple[int, float]] = ()) -> None:
+        """Check every step: the states and outputs finite, outputs[positive] > 0 and
+        outputs[k] >= minimum for each (k, minimum) of ``bounded`` (outputs_pointer None:
+        the states only)."""
+        key = (outputs_pointer, tuple(positive), tuple(bounded))
+        if key == self._checked:
+            return
+        pos = np.ascontiguousarray(positive, dtype=np.intc)
+        idx = np.ascontiguousarray([k for k, _ in bounded], dtype=np.intc)
+        low = np.ascontiguousarray([m for _, m in bounded], dtype=float)
+        if self._driver.e2h_cvode_checks(self._h, outputs_pointer, int(n_outputs), len(pos),
+                                         pos.ctypes.data, len(idx), idx.ctypes.data,
+                                         low.ctypes.data) != 0:
+            raise MemoryError("CVODE driver: out of memory")
+        self._checked = key
 
     def start(self, c: np.ndarray, t0: float, y0: np.ndarray, t_stop: float, rtol: float,
-              atol: float,
-              max_step: float | None, max_steps: int = MAX_STEPS) -> None:
+              atol: float, max_step: float | None, max_steps: int = MAX_STEPS,
+              breaks: tuple[np.ndarray, np.ndarray] | None = None,
+              chatter_span: float | None = None) -> None:
+        """``breaks``: (times, jumps) of :meth:`events.Events.breakpoints`."""
         c = np.ascontiguousarray(c, dtype=float)
         y0 = np.ascontiguousarray(y0, dtype=float)
         if c.shape != (self.n_constants,) or y0.shape != (self.n,):
             raise ValueError("constants or initial state of the wrong size")
+        times, jumps = breaks if breaks is not None else ((), ())
+        b = np.ascontiguousarray(times, dtype=float)
+        j = np.ascontiguousarray(jumps, dtype=np.intc)
+        if chatter_span is None:
+            chatter_span = CHATTER_SPAN * (float(t_stop) - float(t0))
         flag = self._driver.e2h_cvode_start(self._h, c.ctypes.data, self.n_constants,
                                             float(t0), y0.ctypes.data, float(rtol),
                                             float(atol), float(max_step or 0.0), max_steps,
-                                            float(t_stop))
+                                            float(t_stop), len(b), b.ctypes.data,
+                                            j.ctypes.data, float(chatter_span))
         if flag != 0:
             raise self._fail(flag, t0, y0)
         self.t0, self._y0 = float(t0), y0
@@ -340,7 +388,8 @@ class Solver:
 
         Returns the state at each of ``times`` (increasing, within the run; shape
         (len, n)) and, with ``steps``, the start and every solver step (times (k,),
-        states (k, n)); else None for those.
+        states (k, n)); else None for those. A step that fails the checks raises
+        :class:`CheckFailed` with that step and the one before it.
         """
         times = np.ascontiguousarray([] if times is None else times, dtype=float)
         out = np.empty((len(times), self.n))
@@ -348,7 +397,8 @@ class Solver:
         out[:first] = self._y0
         rest = times[first:]
         self._done.value = 0
-        capacity = STEP_CHUNK if steps else 0
+        self._t_reached.value = self.t0
+        capacity = max(16, min(STEP_CHUNK, STEP_BUFFER // max(self.n, 1))) if steps else 0
         step_t = np.empty(max(capacity, 1))
         step_y = np.empty((max(capacity, 1), self.n))
         chunks_t, chunks_y = [np.array([self.t0])], [self._y0[None, :]]
@@ -356,15 +406,21 @@ class Solver:
             flag = self._driver.e2h_cvode_advance(
                 self._h, float(t_end), len(rest), rest.ctypes.data, out[first:].ctypes.data,
                 ctypes.byref(self._done), capacity, step_t.ctypes.data, step_y.ctypes.data,
-                ctypes.byref(self._n_steps), ctypes.byref(self._t_reached))
+                ctypes.byref(self._n_steps), ctypes.byref(self._t_reached),
+                ctypes.byref(self._t_before), self._before.ctypes.data)
             if steps:
                 k = self._n_steps.value
                 chunks_t.append(step_t[:k].copy()), chunks_y.append(step_y[:k].copy())
-            if flag < 0:
+            if flag < 0 or flag in (VIOLATION, SLIDING):
                 y_fail = np.empty(self.n)
                 self._driver.e2h_cvode_state(self._h, y_fail.ctypes.data)
+                if flag == SLIDING:
+                    raise Sliding(self.stats()["sliding"], self._t_reached.value, y_fail)
+                if flag == VIOLATION:
+                    raise CheckFailed(np.array([self._t_before.value, self._t_reached.value]),
+                                      np.array([self._before.copy(), y_fail]))
                 raise self._fail(flag, self._t_reached.value, y_fail)
-            if flag == 1:
+            if flag == DONE:
                 break
         if not steps:
             return out, None, None
@@ -373,24 +429,44 @@ class Solver:
     def stats(self) -> dict[str, int]:
         """Counts of the current run."""
         self._driver.e2h_cvode_stats(self._h, self._stats)
-        keys = ("steps", "nfev", "njev", "nlu", "error_test_failures", "convergence_failures")
-        return dict(zip(keys, self._stats))
+        return dict(zip(STAT_KEYS, self._stats))
+
+
+class Sliding(Exception):
+    """Switching function ``index`` chatters at time ``t`` (state ``y``) and the solver
+    cannot get past it: a sliding state of the switched equations."""
+
+    def __init__(self, index: int, t: float, y: np.ndarray) -> None:
+        super().__init__(f"switch {index} chatters at t = {t:g}")
+        self.index, self.t, self.y = index, t, y
+
+
+class CheckFailed(Exception):
+    """A solver step left the physical or numerical domain: steps up to it (the one before
+    it at least) as times ``t`` (k,) and states ``y`` (k, n), for :func:`violation`."""
+
+    def __init__(self, t: np.ndarray, y: np.ndarray) -> None:
+        super().__init__("a step failed the checks")
+        self.t, self.y = t, y
 
 
 class CvodeError(RuntimeError):
     """CVODE stopped at time ``t`` (state ``y`` there, when known); the message says why."""
 
-    def __init__(self, reason: str, t: float, y: np.ndarray | None = None) -> None:
+    def __init__(self, reason: str, t: float, y: np.ndarray | None = None,
+                 bad: tuple[float, np.ndarray] | None = None) -> None:
         super().__init__(f"CVODE failed at t = {t:.6g}: {reason}")
         self.reason, self.t, self.y = reason, t, y
+        self.bad = bad  # (t, y) where the right-hand side was last not finite
 
 
 _local = threading.local()  # a CVODE memory serves one run at a time: one per thread
 
 
-def solver(functions: Any, kind: int | None = None) -> Solver:
+def solver(functions: Any, kind: int | None = None, switches: Any = None) -> Solver:
     """The solver of these compiled functions in this thread (made once, reused by every
-    run); ``kind``: the linear solver, by default :func:`linear_solver`'s choice."""
+    run); ``kind``: the linear solver, by default :func:`linear_solver`'s choice;
+    ``switches``: the model's compiled switching functions (:class:`events.CSwitches`)."""
     solvers = getattr(_local, "solvers", None)
     if solvers is None:
         solvers = _local.solvers = weakref.WeakKeyDictionary()
@@ -399,9 +475,10 @@ def solver(functions: Any, kind: int | None = None) -> Solver:
         if "auto" not in per:
             per["auto"] = linear_solver(functions.n, functions.rows, functions.cols)
         kind = per["auto"]
-    if kind not in per:
-        per[kind] = Solver(functions, kind)
-    return per[kind]
+    key = (kind, id(switches) if switches is not None else None)
+    if key not in per:
+        per[key] = Solver(functions, kind, switches=switches)
+    return per[key]
 
 
 @dataclass
@@ -417,27 +494,44 @@ class Solution:
     status: int = 0
     sol: object = None
     steps: tuple | None = None  # (times, states) of every solver step, when kept
+    stats: dict | None = None  # the driver's counts
 
 
-def tolerances(rtol: float, atol: float) -> tuple[float, float]:
+def tolerances(rtol: float, atol: float, factor: float | None = None) -> tuple[float, float]:
     """CVODE's tolerances for a run asked for at (rtol, atol).
 
     CVODE's local error test is looser than scipy's BDF at the same tolerances (Eye2Heart,
     one beat at rtol 1e-8: global error 7.8e-7 against BDF's 6.1e-8; at rtol 1e-9 2e-7), so
-    they are tightened by TOLERANCE_FACTOR: a given rtol means about the same accuracy on
-    every method, and results agree with scipy's to about rtol * 100.
+    they are tightened by TOLERANCE_FACTOR (0.03): a flow through an open valve is the small
+    difference of two large pressures over a small resistance, and its error relative to its
+    peak is some 20 times the pressures' (closed_loop_heart's aortic valve); so tightened,
+    every flow of a closed loop with valves lands within 10 rtol of a converged run, as the
+    issue of events asked (tests/test_events.py). ``factor`` replaces it for a caller that
+    has calibrated its own margin (the periodic steady state).
     """
-    return rtol * TOLERANCE_FACTOR, atol * TOLERANCE_FACTOR
+    f = TOLERANCE_FACTOR if factor is None else factor
+    return rtol * f, atol * f
 
 
-def beat(functions: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: float,
-         atol: float, max_step: float | None, times: np.ndarray | None = None,
-         steps: bool = False
+def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: float,
+         atol: float, max_step: float | None, times: Sequence[float] | None = None,
+         steps: bool = False, values: dict[str, float] | None = None, checked: bool = False,
+         factor: float | None = None, switches: bool = True
          ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, dict[str, int]]:
-    """One run without checks (the periodic-steady-state iterations): the state at
-    ``times`` (default: t1 alone) and, with ``steps``, the solver steps; and the stats."""
-    s = solver(functions)
-    s.start(c, t0, y0, t1, *tolerances(rtol, atol), max_step)
+    """One run of ``model`` from (t0, y0) to t1 with the constants ``c``, stopping at its
+    breakpoints and switches: the state at ``times`` (default: t1 alone) and, with
+    ``steps``, at the solver steps; and the stats. ``checked``: every step passes the
+    failure checks, else :class:`CheckFailed`. ``factor``: see :func:`tolerances`;
+    ``switches=False``: the switches are stepped over (breakpoints still stop the run)."""
+    ev = events.of(model)
+    f = model.functions
+    s = solver(f, switches=ev.c if switches else None)
+    if checked:
+        s.checks(f.outputs_pointer, f.n_outputs, *failures.checked_outputs(model))
+    else:
+        s.checks(None, 0, ())
+    s.start(c, t0, y0, t1, *tolerances(rtol, atol, factor), max_step,
+            breaks=ev.breakpoints(model, c, t0, t1, values))
     out, step_t, step_y = s.advance(t1, [t1] if times is None else times, steps)
     return out, step_t, step_y, s.stats()
 
@@ -450,34 +544,75 @@ def failure(model: Any, c: np.ndarray, t0: float, y_start: np.ndarray,
         t, y = [t0, exc.t], [y_start, exc.y]
     failed = Solution(np.array(t), np.array(y).T, 0, 0, 0, exc.reason, -1)
     guard = failures.GuardedRhs(None, None, model.functions.n, len(model.functions.rows))
-    return failures.solver_error(model, c, guard, failed, str(exc))
+    error = failures.solver_error(model, c, guard, failed, str(exc))
+    if exc.bad is not None and error.issues[0].code == "solver-failed":
+        # nothing more specific found: where the equations failed, as GuardedRhs keeps it
+        guard.failed = (exc.bad[0], exc.bad[1], None)
+        error = failures.solver_error(model, c, guard, failed, str(exc))
+    return error
+
+
+def violation(model: Any, c: np.ndarray, exc: CheckFailed) -> Exception:
+    """The :class:`SimulationError` of a step that left the domain (the driver's checks)."""
+    f = model.functions
+    with np.errstate(all="ignore"):
+        out = f.outputs(exc.t, exc.y.T, list(c))
+    issue = failures.first_violation(model, exc.t, exc.y.T, out)
+    if issue is None:  # the driver and the checks here disagree: say so rather than pass
+        return failures.solver_error(model, c, failures.GuardedRhs(None, None, f.n, 0),
+                                     Solution(exc.t, exc.y.T, 0, 0, 0, "", -1),
+                                     "a step left the domain")
+    return SimulationError(issue)
+
+
+def sliding(model: Any, exc: Sliding) -> SimulationError:
+    """The :class:`SimulationError` of a switch that chatters and holds the solver."""
+    ev = events.of(model).events
+    owner = ev.owners[exc.index] if 0 <= exc.index < len(ev.owners) else ""
+    net = model.netlist
+    what = (f"a switch of its law chatters at t = {exc.t:.6g}: both sides of it drive the "
+            "circuit back towards it (a sliding state), so the switched equations cannot be "
+            "integrated across it; make the law continuous there (e.g. a finite resistance "
+            "instead of a jump)")
+    if owner in net.elements:
+        el = net.elements[owner]
+        return SimulationError(Issue(what, net.file, el.line, f"element '{owner}'", owner,
+                                     code="switch-chatters"))
+    return SimulationError(Issue(f"{owner + ': ' if owner else ''}{what}", net.file,
+                                 code="switch-chatters"))
 
 
 def run(model: Any, c: np.ndarray, t0: float, t_end: float, y_start: np.ndarray,
         t_eval: np.ndarray | None, rtol: float, atol: float, max_step: float | None,
-        dense_output: bool) -> Solution | None:
-    """:meth:`Model.integrate` on CVODE: a solve_ivp-like result, checked at every solver
-    step like scipy's runs. None (after a warning) when CVODE cannot run this model."""
+        dense_output: bool, values: dict[str, float] | None = None) -> Solution | None:
+    """:meth:`Model._integrate` on CVODE: a solve_ivp-like result, checked at every solver
+    step (in the driver) like scipy's runs; only the states at ``t_eval`` (or at the steps
+    when it is None) are kept. None (after a warning) when CVODE cannot run this model."""
     reason = unavailable(model.functions)
     if reason is None and dense_output:
         reason = "it gives no dense output"
     if reason is not None:
         warn_fallback(model.name, reason, "BDF")
         return None
-    f = model.functions
     try:
-        out, step_t, step_y, st = beat(f, c, t0, t_end, y_start, rtol, atol, max_step,
-                                       times=[] if t_eval is None else t_eval, steps=True)
+        out, step_t, step_y, st = beat(model, c, t0, t_end, y_start, rtol, atol, max_step,
+                                       times=[] if t_eval is None else t_eval,
+                                       steps=t_eval is None, values=values, checked=True)
     except CvodeError as exc:
         raise failure(model, c, t0, y_start, exc) from None
+    except CheckFailed as exc:
+        raise violation(model, c, exc) from None
+    except Sliding as exc:
+        raise sliding(model, exc) from None
     message = (f"CVODE: {st['steps']} steps, {st['error_test_failures']} error test "
-               "failures")
+               f"failures, {st['breakpoints']} breakpoints, {st['switches']} "
+               f"switches located" + (f", {st['chattering']} chattering switches stepped "
+                                      "over" if st["chattering"] else ""))
     if t_eval is None:
-        return Solution(step_t, step_y.T, st["nfev"], st["njev"], st["nlu"], message)
-    with np.errstate(all="ignore"):
-        failures.check_run(model, step_t, step_y.T, f.outputs(step_t, step_y.T, c))
+        return Solution(step_t, step_y.T, st["nfev"], st["njev"], st["nlu"], message,
+                        stats=st)
     return Solution(np.asarray(t_eval, dtype=float), out.T, st["nfev"], st["njev"], st["nlu"],
-                    message)
+                    message, stats=st)
 
 
 def warn_fallback(name: str, reason: str, method: str) -> None:

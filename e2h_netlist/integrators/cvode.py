@@ -546,8 +546,15 @@ def failure(model: Any, c: np.ndarray, t0: float, y_start: np.ndarray,
     guard = failures.GuardedRhs(None, None, model.functions.n, len(model.functions.rows))
     error = failures.solver_error(model, c, guard, failed, str(exc))
     if exc.bad is not None and error.issues[0].code == "solver-failed":
-        # nothing more specific found: where the equations failed, as GuardedRhs keeps it
-        guard.failed = (exc.bad[0], exc.bad[1], None)
+        # nothing more specific found: where the equations failed, as GuardedRhs keeps it;
+        # first, whether a compiled Newton iteration found no root there
+        bad_t, bad_y = exc.bad[0], np.asarray(exc.bad[1], dtype=float)
+        with np.errstate(all="ignore"):
+            model.functions.outputs(np.array([bad_t]), bad_y[:, None], list(c))
+        implicit = failures.implicit_failure(model, guard, None)
+        if implicit is not None:
+            return SimulationError(implicit[0])
+        guard.failed = (bad_t, bad_y, None)
         error = failures.solver_error(model, c, guard, failed, str(exc))
     return error
 
@@ -558,6 +565,12 @@ def violation(model: Any, c: np.ndarray, exc: CheckFailed) -> Exception:
     with np.errstate(all="ignore"):
         out = f.outputs(exc.t, exc.y.T, list(c))
     issue = failures.first_violation(model, exc.t, exc.y.T, out)
+    if issue is None or issue.code == "not-finite":
+        # a compiled Newton iteration that finds no root leaves NaN behind: name its cluster
+        implicit = failures.implicit_failure(model, failures.GuardedRhs(None, None, f.n, 0),
+                                             None)
+        if implicit is not None:
+            return SimulationError(implicit[0])
     if issue is None:  # the driver and the checks here disagree: say so rather than pass
         return failures.solver_error(model, c, failures.GuardedRhs(None, None, f.n, 0),
                                      Solution(exc.t, exc.y.T, 0, 0, 0, "", -1),

@@ -137,11 +137,11 @@ def test_big_tree_takes_the_straight_path_and_simulates_alike():
     """A tree above the threshold compiles to the straight line by default; numpy and C
     simulate it to the same numbers."""
     text = vt.tree_netlist(vt.make_tree(127))
-    model = e2h.compile(text)
+    model = e2h.compile(text, backend="numpy")
     assert model.program.steps is not None
     c_model = e2h.compile(text, backend="c")
     assert c_model.backend == "c"
-    a = model.simulate(t_end=0.05, rtol=1e-6, atol=1e-8)
+    a = model.simulate(t_end=0.05, rtol=1e-6, atol=1e-8, method="BDF")
     b = c_model.simulate(t_end=0.05, rtol=1e-6, atol=1e-8, method="BDF")
     assert np.array_equal(a.t, b.t) and np.array_equal(a.y, b.y)
 

@@ -91,3 +91,23 @@ def test_scenarios_through_the_engine_match_the_direct_runs():
         for key in ("SP", "DP", "EDV", "ESV", "CO", "CRA_mean", "CRV_mean"):
             assert run.metrics[key] == pytest.approx(direct[point].metrics[key], rel=2e-5), key
         np.testing.assert_allclose(run.trace.V["LV"], direct[point].trace.V["LV"], rtol=1e-4)
+
+
+def test_the_unilateral_glaucoma_study_runs_and_spares_the_other_eye():
+    """Both eyes, IOP raised in the left one only (scenario A in one eye): the left eye's CRA
+    and CRV flows fall as the one-eye model's do; the right eye's change only as much as
+    the shared systemic pressures, which barely move."""
+    path = ROOT / "e2h_netlist" / "studies" / "eye2heart" / "unilateral_glaucoma.yaml"
+    table = run_study(path, workers=1).table.set_index("IOP_left")
+    assert (table["status"] == "ok").all() and list(table.index) == [15, 20, 25, 30]
+    assert np.all(np.diff(table["CRA_left"]) < 0) and np.all(np.diff(table["CRV_left"]) < 0)
+    np.testing.assert_allclose(table["CRA_left"], table["CRV_left"], rtol=1e-4)  # mean balance
+    one = e2h.compile(e2h.load(str(ROOT / "circuits" / "eye2heart.yaml")))
+    flow = {iop: mean_flow(one.periodic_steady_state(params={"IOP": iop}, tol=1e-7),
+                           "R_cra1a", UL_PER_MIN) for iop in (15, 30)}
+    fall_one = 1 - flow[30] / flow[15]
+    fall_left = 1 - table.loc[30, "CRA_left"] / table.loc[15, "CRA_left"]
+    assert fall_left == pytest.approx(fall_one, rel=0.05)
+    right = table["CRA_right"]
+    assert (right.max() - right.min()) / right.mean() < 1e-5
+    assert (table["MAP"].max() - table["MAP"].min()) / table["MAP"].mean() < 1e-5

@@ -636,26 +636,6 @@ def test_every_code_is_documented():
     assert all(f'"{code}"' in tested for code in subcircuits.CODES)
 
 
-def test_the_unilateral_study_file_names_what_the_bilateral_model_has(bilateral):
-    """The study file (as e2h-study reads it) points at the bilateral netlist and names only
-    its parameters and results."""
-    path = os.path.join(ROOT, "e2h_netlist", "studies", "eye2heart", "unilateral_glaucoma.yaml")
-    with open(path) as fh:
-        study = yaml.safe_load(fh)
-    netlist = os.path.normpath(os.path.join(os.path.dirname(path), study["netlist"]))
-    assert netlist == os.path.normpath(circuit("eye2heart_bilateral.yaml"))
-    assert set(study["set"]) | set(study["parameters"]) <= set(bilateral.parameters)
-    assert study["parameters"]["IOP_left"]["values"] == [15, 20, 25, 30]
-    beat = bilateral.periodic_steady_state(params={"IOP_left": 20, **study["set"]})
-    for spec in study["outputs"].values():
-        (kind, target), = ((k, v) for k, v in spec.items() if k != "scale")
-        if kind in ("mean", "max", "min"):
-            table, name = re.fullmatch(r"([PQV])\[(.+)\]", target).groups()
-            assert name in getattr(beat, table), target
-        else:
-            assert target in bilateral.states, target
-
-
 def test_the_composed_report_is_written(tmp_path):
     from e2h_netlist.studies.eye2heart import composed
     out, figure = tmp_path / "composed.md", tmp_path / "w.png"

@@ -7,7 +7,7 @@
 # printed venous resistances); the right eye's flows change only as much as the shared systemic
 # pressures do (parts per million).
 study: unilateral_glaucoma
-netlist: ../../../circuits/eye2heart_bilateral.yaml   # relative to this file
+netlist: {shipped: eye2heart_bilateral.yaml}         # the installed package's circuits/
 set: {IOP_right: 15}                                    # the untreated eye
 parameters:
   IOP_left: {values: [15, 20, 25, 30]}                  # mmHg, scenario A's steps

@@ -1,6 +1,6 @@
 """Calibration: fit a netlist's parameters to measurements, with an honest account.
 
-A calibration file (CONTRACT.md section 6) names the free parameters (start, bounds,
+A calibration file (docs/calibration.md) names the free parameters (start, bounds,
 log scale) and the targets: outputs over one beat at the periodic steady state, as in a
 study, each with a value and a standard deviation and its own ``set:`` conditions, so
 that one fit can use several experiments; parameters measured directly; waveforms over

@@ -375,7 +375,7 @@ class Combination:
 
 @dataclass
 class CalibrationResult:
-    """What a fit gives (CONTRACT.md section 6 and docs/calibration.md)."""
+    """What a fit gives (docs/calibration.md)."""
 
     calibration: specs.Calibration
     values: dict[str, float]

@@ -1,4 +1,4 @@
-"""The calibration file (CONTRACT.md section 6): read, checked, and turned into plain data.
+"""The calibration file (docs/calibration.md): read, checked, and turned into plain data.
 
 A calibration file is a study file's sibling: the same netlist, ``variant:`` and ``set:``
 keys, the same outputs over one beat at the periodic steady state, the same solver options,
@@ -36,7 +36,7 @@ from typing import Any
 from ..errors import Issue, IssueCollector, NetlistError
 from ..study import spec as study_spec
 from ..study.spec import Output, Study
-from ..yamlsource import Located, read
+from ..yamlsource import Located
 
 TOP_LEVEL = ("calibration", "description", "netlist", "variant", "set", "outputs", "free",
              "targets", "solver", "fit")
@@ -139,23 +139,8 @@ def describe_conditions(conditions: tuple[tuple[str, float], ...]) -> str:
 
 def load(source: Any) -> Calibration:
     """A calibration from a path to a calibration file, or from a mapping."""
-    if isinstance(source, dict):
-        return _Parser(study_spec._located(source), None, os.getcwd()).build_calibration()
-    if isinstance(source, (str, os.PathLike)):
-        path = os.fspath(source)
-        try:
-            with open(path, encoding="utf-8") as fh:
-                text = fh.read()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise NetlistError(Issue(f"cannot read the calibration file: {exc}", path,
-                                     code="calibration-cannot-read")) from None
-        issues: list[Issue] = []
-        root = read(text, path, issues)
-        if issues:
-            raise NetlistError(issues)
-        return _Parser(root, path, os.path.dirname(os.path.abspath(path))).build_calibration()
-    raise NetlistError(Issue("a calibration is a path or a mapping, got "
-                             f"{type(source).__name__}", code="calibration-cannot-read"))
+    root, path, base = study_spec.read_source(source, "calibration", "calibration-cannot-read")
+    return _Parser(root, path, base).build_calibration()
 
 
 _shown, _number = study_spec._shown, study_spec._number

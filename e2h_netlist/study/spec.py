@@ -199,28 +199,35 @@ def _located(value, line=None) -> Located:
     return Located(value, line)
 
 
-def load(source) -> Study:
-    """A study from a path to a study file, or from a mapping (docs/studies.md); a
-    :class:`Study` is returned as it is."""
-    if isinstance(source, Study):
-        return source
+def read_source(source: Any, what: str, code: str) -> tuple[Located, str | None, str]:
+    """The located tree of a study or calibration file given as a path or a mapping, its
+    path (None for a mapping) and the folder its relative paths start from; one located
+    error (``code``) when it cannot be read."""
     if isinstance(source, dict):
-        return parse(_located(source), None, os.getcwd())
-    if isinstance(source, os.PathLike) or isinstance(source, str):
+        return _located(source), None, os.getcwd()
+    if isinstance(source, (str, os.PathLike)):
         path = os.fspath(source)
         try:
             with open(path, encoding="utf-8") as fh:
                 text = fh.read()
         except (OSError, UnicodeDecodeError) as exc:
-            raise NetlistError(Issue(f"cannot read the study file: {exc}", path,
-                                     code="study-cannot-read")) from None
+            raise NetlistError(Issue(f"cannot read the {what} file: {exc}", path,
+                                     code=code)) from None
         issues: list[Issue] = []
         root = read(text, path, issues)
         if issues:
             raise NetlistError(issues)
-        return parse(root, path, os.path.dirname(os.path.abspath(path)))
-    raise NetlistError(Issue(f"a study is a path or a mapping, got {type(source).__name__}",
-                             code="study-cannot-read"))
+        return root, path, os.path.dirname(os.path.abspath(path))
+    raise NetlistError(Issue(f"a {what} is a path or a mapping, got {type(source).__name__}",
+                             code=code))
+
+
+def load(source) -> Study:
+    """A study from a path to a study file, or from a mapping (docs/studies.md); a
+    :class:`Study` is returned as it is."""
+    if isinstance(source, Study):
+        return source
+    return parse(*read_source(source, "study", "study-cannot-read"))
 
 
 def _number(item: Located):

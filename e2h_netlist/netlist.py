@@ -12,6 +12,7 @@ import math
 import os
 from collections.abc import Collection
 from dataclasses import dataclass, field
+from typing import Any
 
 from . import draw as drawing
 from . import expressions as ex
@@ -88,6 +89,9 @@ class Netlist:
     file: str | None = None
     period_line: int | None = None
     units: dict[str, str] | None = None  # the unit system, where the netlist uses units
+    # how another tool names this netlist's results, by tool ("svzerod"), set by an importer
+    # (e2h_netlist/importers/): each value has ``values(result, name)`` (Result.foreign)
+    result_names: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def nodes(self) -> list[str]:

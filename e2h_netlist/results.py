@@ -165,6 +165,28 @@ class Result:
         """The state at sample ``index``, by state name."""
         return {name: float(v) for name, v in zip(self.states, self.y[:, index])}
 
+    # --- another tool's names -----------------------------------------------------------
+    def foreign(self, tool: str, name: str) -> np.ndarray:
+        """The result another tool names ``name``, in that tool's units, for a model
+        imported from it: the importer records the tool's names on the netlist
+        (``Netlist.result_names``), each the signed sum of our quantities equal to it."""
+        net = self.model.netlist if self.model is not None else None
+        names = net.result_names.get(tool) if net is not None else None
+        if names is None:
+            raise NetlistError(f"{tool}: this result's netlist was not imported from {tool} "
+                               "(only a model compiled from the import's netlist knows "
+                               "its names)")
+        try:
+            return names.values(self, name)
+        except KeyError as exc:
+            raise NetlistError(f"{tool}: {exc.args[0]}") from None
+
+    def svzerod(self, name: str) -> np.ndarray:
+        """svZeroDSolver's result ``name`` (``flow:INFLOW:branch0_seg0``,
+        ``pressure:A:B``, ``pressure_c:OUT``, ``Vc:chamber``, ...) of a model imported with
+        ``e2h.import_svzerod``, in svZeroDSolver's units (docs/svzerod-import.md)."""
+        return self.foreign("svzerod", name)
+
     # --- tables -----------------------------------------------------------------------
     @property
     def system(self) -> dict[str, str] | None:

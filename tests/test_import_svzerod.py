@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 
 import e2h_netlist as e2h
-from e2h_netlist.errors import NetlistError
+from e2h_netlist.errors import NetlistError, SimulationError
 from e2h_netlist.importers import import_svzerod
-from e2h_netlist.importers.compare import (norm, peak, refined_error_estimate, run_ours,
-                                           run_svzerod)
+from e2h_netlist.importers.compare import (norm, peak, refined_error_estimate, restart_config,
+                                           run_ours, run_svzerod)
 
 svzerod = pytest.importorskip("svzerod")
 
@@ -49,23 +49,27 @@ def table_knots(imp):
     return np.concatenate(out)
 
 
-def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max", fast=True, knots=False):
+def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max", fast=True, knots=False,
+                 cycles=None, method="CVODE"):
     """Our run against svZeroDSolver's finest of ``levels`` (step divisors).
 
     ``knots``: leave out the samples at a table's knots. A driven element (a capacitor across
     a pressure source, an inductor in series with a flow source) takes its flow (pressure
     across) from the derivative of the source's table, which jumps there: ours is the slope
     of the segment being entered, a fixed-step sample the slope of the step that ends there.
-    Every other sample is compared as in every case."""
+    Every other sample is compared as in every case. ``cycles``: run this many of the
+    configuration's cycles (both tools); ``method``: our integrator (on the C backend)."""
     path = case(name)
     with open(path) as fh:
         cfg = json.load(fh)
-    imp = import_svzerod(path)
+    if cycles is not None:
+        cfg["simulation_parameters"]["number_of_cardiac_cycles"] = cycles
+    imp = import_svzerod(path if cycles is None else cfg)
     runs = [run_svzerod(cfg, imp, k) for k in levels]
     ref = runs[-1]
     # the compiled CVODE path: the same equations as the default path, fast enough to run
     # the whole of svZeroDSolver's run at rtol 1e-10 in a test
-    options = {"backend": "c", "method": "CVODE"} if fast else {}
+    options = {"backend": "c", "method": method} if fast else {}
     ours, _, _, _ = run_ours(imp, ref.t, rtol=RTOL, atol=atol, **options)
     last = ref.t >= imp.t_end - imp.period - 1e-9
     if knots:
@@ -123,22 +127,73 @@ def test_matches_svzerodsolver(name, levels):
         compare_live(name, levels, knots=name in DRIVEN)
 
 
-# The contract's elements that the core does not run yet (docs/netlist-format.md): the
-# import writes them; these flip to failures-to-fix once the core supports them.
+# Full runs that do not agree, and why: these flip to failures to look at once they do.
 PENDING = [pytest.param(name, marks=pytest.mark.xfail(strict=True, raises=raises,
                                                     reason=reason), id=name)
            for name, raises, reason in [
                ("stenosis_vessel", AssertionError,
-                "runs (the stenosis's algebra agrees), but the last of its 4 cycles still "
-                "differs by a start-up transient decaying with the RCR's Rd C = 0.75 s: "
-                "svZeroDSolver's output at t = 0 has a flow of 3.36 where its table has 1 "
-                "(its initial state is not the import's)"),
+                "svZeroDSolver's start-up: its inflow starts at the steady mean of its table "
+                "(3.36) and relaxes to the table's 1 over its first steps (generalised-alpha "
+                "on an algebraic variable, the error times -0.5 per step); its vessel's "
+                "capacitor integrates C d/dt[P_in - (R + S|Q|)Q] by the chain rule at the "
+                "step's alpha point, exact for the linear part, not for S|Q|Q across that "
+                "jump, so the capacitor's pressure jumps by about 115 whatever the step, a "
+                "transient that decays with Rd C = 0.75 s: compared from after it below"),
            ]]
 
 
 @pytest.mark.parametrize("name", PENDING)
-def test_pending_core_support(name):
+def test_pending_full_run(name):
     compare_live(name)
+
+
+def test_patient_model_from_the_vascular_model_repository():
+    """0104_0001, svZeroDSolver's copy of a Vascular Model Repository patient model: 18
+    vessels, every one with a stenosis coefficient, 13 junctions (implicit clusters), a
+    measured inflow of 250 samples, five RCR outlets. Its first 2 of 9 cycles (the test's
+    time; every cycle runs the same equations), compared as every case; scipy's BDF on the
+    compiled functions (the default path, CVODE, fails on it: below)."""
+    imp, ours, ref = compare_live("vmr_0104_0001", cycles=2, method="BDF", atol=1e-10)
+    assert len(imp.mapping["elements"]) == 70
+    assert sum(el["type"] == "stenosis" for el in imp.mapping["elements"].values()) == 18
+    assert len(ref.values) > 60
+
+
+@pytest.mark.xfail(strict=True, raises=SimulationError, reason=(
+    "CVODE on the compiled functions stops at t ~ 0.5 s with 'a step left the domain' (the "
+    "driver's checks of a step fail where the same state passes them when evaluated again): "
+    "tens of thousands of steps of ~3e-5 s before it, the vessels' capacitances of 1e-8 "
+    "behind stenosed junctions making the right-hand side stiff and its implicit solve "
+    "noisy; scipy's BDF on the same functions runs"))
+def test_patient_model_on_the_default_path():
+    imp = import_svzerod(case("vmr_0104_0001"))
+    e2h.compile(imp.netlist).simulate(t_end=imp.t_end)
+
+
+def test_stenosis_vessel_from_after_svzerodsolvers_startup():
+    """stenosis_vessel compared from t = 1 period on: our run starts from svZeroDSolver's
+    state there (its finest run's), past its start-up (test_pending_full_run), and is
+    compared over its last cycle with the same tolerance as every case."""
+    path = case("stenosis_vessel")
+    with open(path) as fh:
+        cfg = json.load(fh)
+    imp = import_svzerod(path)
+    runs = [run_svzerod(cfg, imp, k) for k in (1, 2, 4)]
+    start = imp.simulation["points_per_cycle"] - 1  # t = one period
+    later = import_svzerod(restart_config(cfg, runs[-1], start))
+    assert later.mapping["elements"]["v0_L"]["q0"] == runs[-1].values["flow:v0:OUT"][start]
+    t = runs[-1].t[start:] - runs[-1].t[start]
+    ours, _, _, _ = run_ours(later, t, rtol=RTOL, atol=1e-12, backend="c", method="CVODE")
+    last = t >= later.t_end - later.period - 1e-9
+    checked = 0
+    for n in runs[-1].values:
+        a, b, c = (r.values[n][start:][last] for r in runs)
+        est = refined_error_estimate(a, b, c)
+        err = norm(ours[n][last] - c)
+        tol = 2.0 * est + 100 * RTOL * peak(c)
+        assert err <= tol, f"{n}: {err:.3e} > {tol:.3e} (its estimated error {est:.3e})"
+        checked += 1
+    assert checked == 5
 
 
 def test_stenosis_written_as_the_contract_has_it():
@@ -247,6 +302,43 @@ def test_frame_has_svzerodsolver_column_names():
     assert np.allclose(frame["pressure:branch0_seg0:J0"], 600.0, rtol=1e-10)
 
 
+def test_result_answers_to_svzerodsolvers_names():
+    """res.svzerod(name): the result of a model compiled from the import's netlist knows
+    svZeroDSolver's names (the import records them on the netlist); here the analytic
+    split of steadyFlow_bifurcationR_R1 (5 in, two equal branches, 100 at the outlets)."""
+    imp = import_svzerod(case("steadyFlow_bifurcationR_R1"))
+    res = e2h.compile(imp.netlist).simulate(t_end=1.0, t_eval=[0.0, 1.0])
+    assert np.allclose(res.svzerod("flow:J0:branch1_seg0"), 2.5, rtol=1e-10)
+    assert np.allclose(res.svzerod("flow:INFLOW:branch0_seg0"), 5.0, rtol=1e-10)
+    assert np.allclose(res.svzerod("pressure:branch0_seg0:J0"), 600.0, rtol=1e-10)
+    assert np.array_equal(res.svzerod("pressure:branch0_seg0:J0"),
+                          imp.names.values(res, "pressure:branch0_seg0:J0"))
+    with pytest.raises(NetlistError, match="'flow:NOPE:X' is not a result name"):
+        res.svzerod("flow:NOPE:X")
+    # converted units: the names convert back
+    mm = import_svzerod(case("steadyFlow_bifurcationR_R1"), units="mmHg")
+    res = e2h.compile(mm.netlist).simulate(t_end=1.0, t_eval=[0.0, 1.0])
+    assert np.allclose(res.svzerod("pressure:branch0_seg0:J0"), 600.0, rtol=1e-9)
+    assert np.allclose(res.P["J0"], 600.0 / 1333.22387415, rtol=1e-9)
+
+
+def test_result_of_a_netlist_not_imported_has_no_svzerodsolver_names():
+    imp = import_svzerod(case("steadyFlow_bifurcationR_R1"))
+    res = e2h.compile(e2h.load(imp.yaml())).simulate(t_end=1.0, t_eval=[0.0, 1.0])
+    with pytest.raises(NetlistError, match="not imported from svzerod"):
+        res.svzerod("flow:J0:branch1_seg0")
+
+
+def test_coronary_volume_im_is_the_change_of_its_capacitors_volume():
+    """svZeroDSolver's volume_im of a CORONARY: Cim's volume less its volume at t = 0
+    (compared live in pulsatileFlow_R_coronary and junction_coronary); at t = 0 it is 0."""
+    imp = import_svzerod(case("pulsatileFlow_R_coronary"))
+    res = e2h.compile(imp.netlist).simulate(t_end=0.5, t_eval=[0.0, 0.5])
+    v = res.svzerod("volume_im:OUT")
+    assert v[0] == pytest.approx(0.0, abs=1e-15)
+    assert v[1] == pytest.approx(res.V["OUT_Cc"][1] - res.V["OUT_Cc"][0], rel=1e-12)
+
+
 def test_units_mmhg_converts_and_maps_back():
     cgs = import_svzerod(case("vessel_rcl_rcr"))
     mm = import_svzerod(case("vessel_rcl_rcr"), units="mmHg")
@@ -271,7 +363,7 @@ def test_units_mmhg_converts_and_maps_back():
      "block 'OUT' (SimplifiedRCR): block type 'SimplifiedRCR' is not supported"),
     (lambda c: c["boundary_conditions"][1].update(bc_type="ClosedLoopCoronaryLeft"),
      "block 'OUT' (ClosedLoopCoronaryLeft): block type 'ClosedLoopCoronaryLeft' is not "
-     "supported: its intramyocardial pressure is the left ventricle's"),
+     "supported: its intramyocardial pressure is iml times the left ventricle's"),
     (lambda c: c["vessels"][0]["zero_d_element_values"].update(R_poiseuille=[1.0, 2.0]),
      "block 'v0' (BloodVessel): 'R_poiseuille' varies in time"),
     (lambda c: c["vessels"][0]["zero_d_element_values"].update(foo=1.0),
@@ -280,7 +372,8 @@ def test_units_mmhg_converts_and_maps_back():
      "simulation parameter 'use_cycle_to_cycle_error' is not supported"),
     (lambda c: c.update(closed_loop_blocks=[{"name": "CLH",
                                              "closed_loop_type": "ClosedLoopHeartAndPulmonary"}]),
-     "closed-loop block 'CLH' (ClosedLoopHeartAndPulmonary) is not supported"),
+     "closed-loop block 'CLH' (ClosedLoopHeartAndPulmonary) is not supported: its "
+     "equations (svZeroDSolver's ClosedLoopHeartPulmonary) do not conserve volume"),
     (lambda c: c["vessels"][0]["boundary_conditions"].update(outlet="NOPE"),
      "connected to 'NOPE', which no block is named"),
 ])
@@ -291,6 +384,39 @@ def test_unsupported_is_one_clear_error(mutate, expected):
     with pytest.raises(NetlistError) as info:
         import_svzerod(cfg)
     assert expected in str(info.value)
+
+
+def test_heart_block_is_refused_because_svzerodsolvers_law_loses_volume():
+    """ClosedLoopHeartAndPulmonary (svZeroDSolver's closedLoopHeart_singleVessel): its
+    equations, read from ClosedLoopHeartPulmonary.cpp, fill the left atrium with the right
+    ventricle's outflow Q_RV while the pulmonary compliance drains through Rpd: the total
+    volume of its compartments changes. Checked on svZeroDSolver's own run (the atrium's
+    volume rate is Q_RV - Q_LA, not the pulmonary flow (P_pul - P_LA)/Rpd - Q_LA; the total
+    moves by tens of ml), and the import refuses the block saying so."""
+    with open(case("closedLoopHeart_singleVessel")) as fh:
+        cfg = json.load(fh)
+    sp = cfg["simulation_parameters"]
+    sp.update(number_of_cardiac_cycles=1, number_of_time_pts_per_cardiac_cycle=20001,
+              output_all_cycles=True, output_variable_based=True)
+    solver = svzerod.Solver(cfg)
+    solver.run()
+    t = np.asarray(solver.get_times())
+
+    def get(name):
+        return np.asarray(solver.get_single_result(name), dtype=float)
+
+    p = cfg["closed_loop_blocks"][0]["parameters"]
+    rcr = cfg["boundary_conditions"][0]["bc_values"]
+    total = (get("V_RA:CLH") + get("V_RV:CLH") + get("V_LA:CLH") + get("V_LV:CLH")
+             + p["Cp"] * get("P_pul:CLH") + p["Cpa"] * get("pressure:CLH:J_heart_outlet")
+             + rcr["C"] * get("P_c:RCR_aorta"))
+    assert np.ptp(total) > 20.0  # ml, in a model holding about 280
+    rate = np.gradient(get("V_LA:CLH"), t)[100:-100]
+    q_rv = (get("Q_RV:CLH") - get("Q_LA:CLH"))[100:-100]
+    q_pul = ((get("P_pul:CLH") - get("P_LA:CLH")) / p["Rpd"] - get("Q_LA:CLH"))[100:-100]
+    assert np.max(np.abs(rate - q_rv)) < 0.02 * np.max(np.abs(rate)) < np.max(np.abs(rate - q_pul))
+    with pytest.raises(NetlistError, match="do not conserve volume"):
+        import_svzerod(case("closedLoopHeart_singleVessel"))
 
 
 def test_steady_initial_with_a_chamber_is_refused():

@@ -114,3 +114,24 @@ def refined_error_estimate(coarse: np.ndarray, fine: np.ndarray, finer: np.ndarr
     order = math.log2(d1 / d2) if d1 > 0 else 2.0
     order = min(2.0, max(1.0, order))
     return d2 / (2.0 ** order - 1.0)
+
+
+def restart_config(config: dict, run: SvzRun, index: int) -> dict:
+    """``config`` restarted from svZeroDSolver's state in ``run`` at sample ``index`` (a
+    whole number of periods in): its results there as the ``initial_condition``
+    (the import takes each capacitor's pressure and each inductor's flow from them), the
+    steady initialisation off, the cycles already run taken off the count.
+
+    For comparing from a time where both agree: svZeroDSolver's first steps carry its own
+    start-up (docs/svzerod-import.md, "Initial state"), which a run of ours from its state
+    after them leaves out."""
+    cfg = copy.deepcopy(config)
+    sp = cfg["simulation_parameters"]
+    pts = int(sp["number_of_time_pts_per_cardiac_cycle"])
+    done, rest = divmod(index, pts - 1)
+    if rest or not 0 < done < int(sp["number_of_cardiac_cycles"]):
+        raise ValueError(f"sample {index} is not a whole number of periods inside the run")
+    sp["number_of_cardiac_cycles"] = int(sp["number_of_cardiac_cycles"]) - done
+    sp["steady_initial"] = False
+    cfg["initial_condition"] = {name: float(v[index]) for name, v in run.values.items()}
+    return cfg

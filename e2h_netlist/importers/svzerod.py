@@ -67,11 +67,12 @@ class NameEntry:
     kind: str
     terms: dict[str, float]
     scale: float = 1.0
+    offset: float = 0.0  # added to the sum, in our units (a volume measured from t = 0)
 
     @property
     def netlist_name(self) -> str | None:
         """``P[node]``, ``Q[element]`` or ``V[element]`` when it is one of ours alone."""
-        if len(self.terms) == 1:
+        if len(self.terms) == 1 and self.offset == 0.0:
             (name, sign), = self.terms.items()
             if sign == 1.0:
                 return f"{self.kind}[{name}]"
@@ -83,6 +84,8 @@ class NameEntry:
         for name, sign in sorted(self.terms.items(), key=lambda kv: kv[1] < 0):
             k = "" if abs(sign) == 1.0 else f"{abs(sign):.12g}*"
             parts.append(("- " if sign < 0 else "+ ") + f"{k}{self.kind}[{name}]")
+        if self.offset:
+            parts.append(("- " if self.offset < 0 else "+ ") + f"{abs(self.offset):.12g}")
         text = " ".join(parts)
         return text[2:] if text.startswith("+ ") else text
 
@@ -126,7 +129,7 @@ class NameMap:
         total = 0.0
         for name, sign in e.terms.items():
             total = total + sign * np.asarray(table[name], dtype=float)
-        return np.asarray(total, dtype=float) * e.scale
+        return (np.asarray(total, dtype=float) + e.offset) * e.scale
 
     def frame(self, result, names=None):
         """A pandas DataFrame: column ``time``, then one column per svZeroDSolver name."""
@@ -163,6 +166,7 @@ class SvZeroDImport:
         if self._netlist is None:
             from ..netlist import load
             self._netlist = load(self.yaml(), file=self.source and f"{self.source} (imported)")
+            self._netlist.result_names["svzerod"] = self.names  # res.svzerod(name)
         return self._netlist
 
     @property
@@ -426,9 +430,13 @@ class _Translator:
         if cfg.get("closed_loop_blocks"):
             b = cfg["closed_loop_blocks"][0]
             self.fail(f"closed-loop block '{b.get('name', '?')}' "
-                      f"({b.get('closed_loop_type', '?')}) is not supported: its atria have a "
-                      "volume-dependent passive pressure and its valves inertances that clamp "
-                      "to zero flow, neither of which a netlist element expresses")
+                      f"({b.get('closed_loop_type', '?')}) is not supported: its equations "
+                      "(svZeroDSolver's ClosedLoopHeartPulmonary) do not conserve volume, "
+                      "the left atrium filling with the right ventricle's outflow while the "
+                      "pulmonary compliance drains through Rpd as well, so no circuit is its "
+                      "law; its valves are inertances held at zero flow while closed and its "
+                      "atria have an exponential passive pressure, which no element kind has "
+                      "either (docs/svzerod-import.md)")
         if cfg.get("external_solver_coupling_blocks"):
             self.fail("external_solver_coupling_blocks (coupled 3D-0D runs) are not supported")
         if "initial_condition_d" in cfg:
@@ -470,6 +478,8 @@ class _Translator:
             if key.startswith("_"):
                 continue
             if key == "coupled_simulation" and not sp[key]:
+                continue
+            if key in _METADATA:  # svZeroDSolver does not read them either
                 continue
             if key in ("use_cycle_to_cycle_error", "sim_cycle_to_cycle_percent_error",
                        "coupled_simulation", "number_of_time_pts", "external_step_size"):
@@ -788,7 +798,13 @@ class _Translator:
         pim = self.pd_node(b, "Pim")
         el_cim = self.element(_ident(f"{b.name}_Cc"), "capacitor", m, pim, b,
                               C=self.parameter(b, "Cc", Cim))
-        self.initial.append((el_cim, "p0", "coronary", None))
+        # svZeroDSolver's volume_im: this capacitor's volume less its volume at t = 0
+        # (OpenLoopCoronaryBC.cpp offsets its intramyocardial pressure by the initial
+        # state's, P_Cim_0 - Pim_0, so that volume_im starts at 0)
+        # its P_Cim_0 is P_a - Ram (Q_in - Ca dP_a/dt) at the initial state: after the
+        # steady phase, Ram Ca dP_a/dt above the steady P_m (steady_initialisation)
+        self.initial.append((el_cim, "p0", "coronary", (a, Ram * Ca)))
+        self.internal_names[f"volume_im:{b.name}"] = ("dV", el_cim)
         self.coronaries.append(b)
         venous = self.pd_node(b, "P_v")
         self.series(b, "Rv1", m, venous, Rv, rname="Rv1")
@@ -1002,14 +1018,15 @@ class _Translator:
         ic = self.config.get("initial_condition") or {}
         if not isinstance(ic, dict):
             self.fail("initial_condition must be an object")
+        if not sim["steady_initial"] and self.coronaries:
+            self.fail("without steady_initial it is not supported: svZeroDSolver offsets its "
+                      "intramyocardial pressure by one taken from the initial state (its "
+                      "P_Cim_0, Pim_0), which the import does not reproduce for a given "
+                      "initial_condition", self.coronaries[0])
         if sim["steady_initial"] and self.has_chamber:
             self.fail("steady_initial (svZeroDSolver's default) with a chamber is not "
                       "supported: its steady iteration runs the chambers' activation; set "
                       "\"steady_initial\": false and give an initial_condition")
-        if not sim["steady_initial"] and self.coronaries:
-            self.fail("without steady_initial, its initial state is not reproducible: "
-                      "svZeroDSolver measures its volume_im from an offset taken at the "
-                      "initial state", self.coronaries[0])
         state = self.given_state(ic)
         if sim["steady_initial"]:
             state = self.steady_initialisation(nodes, state, sim)
@@ -1184,6 +1201,10 @@ class _Translator:
         for el, fname, kind, data in self.initial:
             if fname == "q0":
                 state[el] = float(y[xi[el]])
+            elif kind == "coronary":  # svZeroDSolver's P_Cim_0 - Pim_0 (coronary_bc)
+                a, b = self.el_nodes[el]
+                state[el] = float(y[node(a)] - (0.0 if node(b) is None else y[node(b)])
+                                  + data[1] * yd[node(data[0])])
             else:
                 a, b = self.el_nodes[el]
                 ia, ib = node(a), node(b)
@@ -1263,13 +1284,13 @@ class _Translator:
             else:
                 names.missing[f"flow:{node}"] = "no element of the netlist carries this flow " \
                                                 "alone and no balance gives it"
-        for b in self.coronaries:
-            names.missing[f"volume_im:{b.name}"] = (
-                "svZeroDSolver measures it from an offset taken at the initial state; compare "
-                "the pressures instead")
         for svz, (kind, key) in self.internal_names.items():
             if kind == "P":
                 names.entries[svz] = NameEntry("P", {nodes[key]: 1.0}, 1.0 / fp)
+            elif kind == "dV":  # the volume's change since t = 0
+                el = self.elements[key]
+                names.entries[svz] = NameEntry("V", {key: 1.0}, 1.0 / fv,
+                                               -self.values[el["C"]] * el["p0"])
             else:
                 names.entries[svz] = NameEntry("V", {key: 1.0}, 1.0 / fv)
         return names
@@ -1312,11 +1333,18 @@ class _Translator:
 
 
 _REFUSED = {  # known to svZeroDSolver, refused with the reason
-    "ClosedLoopCoronaryLeft": "its intramyocardial pressure is the left ventricle's pressure of "
-                              "a ClosedLoopHeartAndPulmonary block, which is not supported",
-    "ClosedLoopCoronaryRight": "its intramyocardial pressure is the right ventricle's pressure "
-                               "of a ClosedLoopHeartAndPulmonary block, which is not supported",
+    "ClosedLoopCoronaryLeft": "its intramyocardial pressure is iml times the left ventricle's "
+                              "pressure of a ClosedLoopHeartAndPulmonary block, which is not "
+                              "supported",
+    "ClosedLoopCoronaryRight": "its intramyocardial pressure is imr times the right ventricle's "
+                               "pressure of a ClosedLoopHeartAndPulmonary block, which is not "
+                               "supported",
 }
+
+# simulation parameters that svZeroDSolver's own exports carry (the Vascular Model
+# Repository's models: the fluid's properties its 0D values were computed from, the model's
+# name) and svZeroDSolver itself never reads: they change nothing
+_METADATA = {"density", "viscosity", "model_name"}
 
 _NAMES_INLET_NODE = {"NORMAL_JUNCTION", "BloodVesselJunction", "LinearElastanceChamber",
                      "ChamberElastanceInductor"}

@@ -112,3 +112,62 @@ def _slope(x, ts, vs, periodic):
 '''
 
 TABLE_SLOPE = "\n\ndef table_slope_{k}(x):\n    return _slope(x, *_TABLE_{k})\n"
+
+IEEE_MATH = '''
+import math as _math
+import types
+from collections.abc import Callable, Sequence  # the annotations of newton.py's text
+
+# math's names with numpy's functions: on numpy scalars they give NaN and inf where the math
+# module raises, as C does (a Newton trial point may leave a law's domain, and a common
+# subexpression of a branch not taken is computed too)
+math = types.SimpleNamespace(**{{k: getattr(_math, k) for k in dir(_math) if k[0] != "_"}})
+math.__dict__.update({functions})
+'''
+
+IMPLICIT = '''
+
+CLUSTERS = [{clusters}]  # (step, cold start, first unknown, unknowns)
+_Z = [0.0] * {nz}  # the last solution: the next solve starts there
+
+
+def _ieee(values):
+    return list(np.asarray(values, dtype=float))
+
+
+def solve(t, y, c):
+    """The unknowns z of every implicit cluster at (t, y), by Newton's method from the last
+    solution, then from the pressures around; ArithmeticError names a cluster without one."""
+    z = list(_Z)
+    scale = scale_of(z)
+    for k, (step, guess, first, n) in enumerate(CLUSTERS):
+        if newton(step, t, y, c, z, first, n, scale):
+            continue
+        z[first:first + n] = evaluate(guess, t, y, c, z) or [0.0] * n
+        if not newton(step, t, y, c, z, first, n, scale):
+            raise ArithmeticError(f"{{NAME}}: the implicit algebra of cluster {{k}} has no "
+                                  f"solution found at t = {{t:.6g}}")
+    _Z[:] = z
+    return z
+
+
+def rhs(t, y, c):
+    """dy/dt."""
+    y, c = _ieee(y), _ieee(c)
+    with np.errstate(all="ignore"):
+        return np.array(rhs_z(t, y, c, _ieee(solve(t, y, c))), dtype=float)
+
+
+def jac_values(t, y, c):
+    """The Jacobian's entries at (JAC_ROWS, JAC_COLS)."""
+    y, c = _ieee(y), _ieee(c)
+    with np.errstate(all="ignore"):
+        return np.array(jac_values_z(t, y, c, _ieee(solve(t, y, c))), dtype=float)
+
+
+def outputs(t, y, c):
+    """Every output of OUTPUTS at one time point."""
+    y, c = _ieee(y), _ieee(c)
+    with np.errstate(all="ignore"):
+        return [float(v) for v in outputs_z(t, y, c, _ieee(solve(t, y, c)))]
+'''

@@ -5,9 +5,20 @@ this package. Its right-hand side is printed exactly as the numpy backend's (sym
 Python printer after the same common-subexpression elimination, :mod:`.base`), so both
 agree to the last bit; the parameters, derived ones included, and the period are printed
 from the netlist's expressions. The fixed text of the module is in :mod:`.python_templates`.
+
+A circuit with implicit clusters (:mod:`.newton`) gets the same Newton iteration the
+library runs: the text of :mod:`.newton`'s Python functions is copied into the module as it
+is (one source, so the module cannot drift from the library), each cluster's step function
+and cold start are printed beside the right-hand side, and ``rhs``, ``jac_values`` and
+``outputs`` solve the clusters first, from the last solution, as the numpy backend does. Its
+arithmetic is IEEE's, as the numpy backend's and C's: ``math`` in such a module holds numpy's
+functions (NaN and inf where the math module raises: Newton's trial points may leave a law's
+domain, and a common subexpression of a branch not taken is computed too). An explicit
+circuit's module is unchanged by this.
 """
 from __future__ import annotations
 
+import inspect
 from collections.abc import Sequence
 
 import sympy as sp
@@ -16,11 +27,18 @@ from sympy.printing.pycode import PythonCodePrinter
 from ..version import __version__
 from .. import expressions as ex
 from ..netlist import Netlist, parameter_order
-from . import straight
+from . import newton, straight
 from .base import (CodeGenerator, NamedSymbolPrinter, inlined_constants, parameter_names,
                    table_slopes)
+from .numpy_backend import IEEE_FUNCTIONS
 from .program import Program
-from .python_templates import INTERP, MODULE_HEAD, SLOPE, TABLE, TABLE_SLOPE, TAIL
+from .python_templates import (IEEE_MATH, IMPLICIT, INTERP, MODULE_HEAD, SLOPE, TABLE,
+                               TABLE_SLOPE, TAIL)
+
+# what the module copies of newton.py: its constants and its Python functions, as they are
+NEWTON_CONSTANTS = ("RTOL", "MAX_ITERATIONS", "MAX_HALVINGS", "BALANCE", "PROBE", "NARROWEST")
+NEWTON_FUNCTIONS = (newton.evaluate, newton.balanced, newton._norm, newton.newton,
+                    newton.scale_of)
 
 
 class PythonPrinter(NamedSymbolPrinter, PythonCodePrinter):
@@ -51,7 +69,9 @@ class PythonGenerator(CodeGenerator):
                          + [f"    {b}" for b in body]) + "\n"
 
     def list_function(self, signature: str, doc: str, exprs: Sequence, comments: Sequence[str],
-                      wrap: str = "np.array([{}], dtype=float)") -> str:
+                      wrap: str = "np.array([{}], dtype=float)", floats: bool = True) -> str:
+        """``floats``: the state as plain floats first (an explicit circuit's functions);
+        an implicit circuit's inner functions take the IEEE scalars they are given."""
         if self.prog.steps is not None:  # a big program: its straight line, as the backend
             body, _ = straight.statements(self.prog, exprs, "python", "out[{}]".format)
             body.insert(0, f"out = [0.0] * {len(exprs)}")
@@ -60,7 +80,7 @@ class PythonGenerator(CodeGenerator):
             body.append("return " + wrap.format("*out"))
             return self.function(signature, doc, body)
         body, values = self.statements(exprs)
-        if "y" in signature:  # plain floats: faster than numpy scalars, and as the backend rounds
+        if "y" in signature and floats:  # plain floats: faster than numpy scalars, and as the backend rounds
             body.insert(0, "y = np.asarray(y, dtype=float).tolist()")
         items = "".join(f"\n        {v},  # {c}" for v, c in zip(values, comments))
         body.append("return " + wrap.format(items + "\n    " if items else ""))
@@ -126,12 +146,54 @@ class PythonGenerator(CodeGenerator):
         return self.function("constants(p)", "The run-time constants c: the parameters, "
                                              "then what depends on them only.", body)
 
+    def implicit_functions(self) -> list[str]:
+        """The Newton iteration (newton.py's text), each cluster's step function and cold
+        start, the right-hand side, Jacobian and outputs in the unknowns z, and the
+        wrappers that solve for z first (python_templates.IMPLICIT)."""
+        prog, eq = self.prog, self.prog.eq
+        out = ["\n\n# --- the implicit clusters: newton.py's iteration, as the library runs it\n"]
+        out += [f"{name} = {getattr(newton, name)!r}\n" for name in NEWTON_CONSTANTS]
+        out += ["\n\n" + inspect.getsource(f) for f in NEWTON_FUNCTIONS]
+        clusters = []
+        for k, ((first, exprs), block, guess) in enumerate(zip(prog.blocks, eq.blocks,
+                                                               prog.guesses)):
+            n = len(block.z)
+            comments = ([f"residual at {node}" for node in block.nodes]
+                        + [f"Newton step of P[{node}]" for node in block.nodes]
+                        + [f"scale of the residual at {node}" for node in block.nodes])
+            out.append("\n\n" + self.list_function(
+                f"cluster_{k}(t, y, c, z)", f"Cluster {k} ({', '.join(block.elements)}): its "
+                "residuals, Newton step and the residuals' scales.", exprs, comments,
+                wrap="[{}]", floats=False))
+            out.append("\n\n" + self.list_function(
+                f"guess_{k}(t, y, c, z)", f"Cluster {k}'s cold start: the pressures around.",
+                guess, [f"P[{node}]" for node in block.nodes], wrap="[{}]", floats=False))
+            clusters.append(f"(cluster_{k}, guess_{k}, {first}, {n})")
+        for name, doc, exprs, comments in [
+                ("rhs_z", "dy/dt at the clusters' solution z.", prog.rhs, eq.states),
+                ("jac_values_z", "The Jacobian's entries at z (JAC_ROWS, JAC_COLS).",
+                 prog.jac_values, self.jacobian_comments()),
+                ("outputs_z", "Every output of OUTPUTS at z.", prog.outputs,
+                 prog.output_names)]:
+            out.append("\n\n" + self.list_function(f"{name}(t, y, c, z)", doc, exprs,
+                                                    comments, wrap="[{}]", floats=False))
+        out.append(IMPLICIT.format(clusters=", ".join(clusters), nz=len(prog.z)))
+        return out
+
+    def ieee_math(self) -> str:
+        """The ``math`` of an implicit module: the math module's names, numpy's functions."""
+        names = ", ".join(f"{k}=np.{f.__name__}" for k, f in sorted(IEEE_FUNCTIONS.items()))
+        return IEEE_MATH.format(functions=names)
+
     def source(self) -> str:
         net, prog, eq = self.net, self.prog, self.prog.eq
         defaults = net.resolve_parameters()
         derived = {n: " ".join(p.expr.text.split()) for n, p in net.parameters.items()
                    if not p.expr.is_number}
-        out = [self.head(defaults, derived), INTERP]
+        out = [self.head(defaults, derived)]
+        if prog.blocks:
+            out.append(self.ieee_math())
+        out.append(INTERP)
         for k, (ts, vs, periodic) in enumerate(eq.tables):
             data = f"{[float(v) for v in ts]!r}, {[float(v) for v in vs]!r}, {bool(periodic)!r}"
             out.append(TABLE.format(k=k, data=data))
@@ -142,8 +204,10 @@ class PythonGenerator(CodeGenerator):
         out += ["\n\n" + self.parameters_function(defaults), "\n\n" + self.period_function(),
                 "\n\n" + self.constants_function(),
                 "\n\n" + self.list_function("initial(c)", "The initial state.", prog.initial,
-                                            eq.states),
-                "\n\n" + self.list_function("rhs(t, y, c)", "dy/dt.", prog.rhs, eq.states),
+                                            eq.states)]
+        if prog.blocks:
+            return "".join(out + self.implicit_functions() + [TAIL])
+        out += ["\n\n" + self.list_function("rhs(t, y, c)", "dy/dt.", prog.rhs, eq.states),
                 "\n\n" + self.list_function("jac_values(t, y, c)",
                                             "The Jacobian's entries at (JAC_ROWS, JAC_COLS).",
                                             prog.jac_values, self.jacobian_comments()),

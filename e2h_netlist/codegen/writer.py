@@ -3,8 +3,8 @@
 Into ``codegen/<name>/`` (or the directory given): ``<name>.c`` and ``<name>.h`` (the C
 backend's source, exactly as it is compiled), ``<name>_numpy.py`` (a module that runs
 without the netlist, sympy or this package) and ``equations.md`` (the derived equations by
-element name; a circuit with implicit algebra gets no standalone module, whose plain Python
-has no Newton iteration). The files depend on the netlist only, byte for byte, so committed copies
+element name; a circuit with implicit algebra gets the library's Newton iteration in its
+standalone module too, :mod:`.standalone`). The files depend on the netlist only, byte for byte, so committed copies
 are reviewable diffs. The backend chosen is then checked on what was written: the C
 source is built into a library and loaded, the numpy module imported and run once.
 """
@@ -43,8 +43,7 @@ def generated_files(net: Netlist, prog: Program) -> dict[str, str]:
         f"{name}.c": c_backend.c_source(prog),
         f"{name}.h": c_backend.c_header(prog, net.resolve_parameters(), derived),
     }
-    if not prog.blocks:  # the standalone module has no Newton iteration (yet)
-        files[f"{name}_numpy.py"] = standalone.module_source(net, prog)
+    files[f"{name}_numpy.py"] = standalone.module_source(net, prog)
     files["equations.md"] = sheet.equations_sheet(net, prog)
     return files
 
@@ -63,10 +62,6 @@ def write_codegen(net: Netlist, outdir: str | os.PathLike | None = None,
         raise NetlistError(f"unknown backend {backend!r} (one of: {', '.join(BACKENDS)})")
     prog = program(net)
     net.check_values(net.resolve_parameters())
-    if prog.blocks and backend == "numpy":
-        raise NetlistError(f"{net.name}: its implicit algebra is solved by the C source and "
-                           "the library's numpy backend; the standalone numpy module does not "
-                           "hold the Newton iteration: use --backend c")
     directory = Path(outdir) if outdir is not None else Path("codegen") / net.name
     directory.mkdir(parents=True, exist_ok=True)
     files = []

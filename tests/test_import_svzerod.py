@@ -151,7 +151,8 @@ def test_patient_model_from_the_vascular_model_repository():
     """0104_0001, svZeroDSolver's copy of a Vascular Model Repository patient model: 18
     vessels, every one with a stenosis coefficient, 13 junctions (implicit clusters), a
     measured inflow of 250 samples, five RCR outlets. Its first 2 of 9 cycles (the test's
-    time; every cycle runs the same equations), compared as every case; scipy's BDF on the
+    time; every cycle runs the same equations), compared as every case over the second (the
+    first begins with svZeroDSolver's start-up, docs/svzerod-import.md); scipy's BDF on the
     compiled functions (the default path, CVODE, fails on it: below)."""
     imp, ours, ref = compare_live("vmr_0104_0001", cycles=2, method="BDF", atol=1e-10)
     assert len(imp.mapping["elements"]) == 70

@@ -20,48 +20,42 @@ import pytest
 import e2h_netlist as e2h
 from e2h_netlist.codegen import writer
 from conftest import netlist
+from test_implicit import CHAIN, JUNCTION, ORIFICE_INTO_NODE
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
-# stenoses joined at compliance-free nodes m and J (one cluster of two unknowns), one with
-# R = 0, one with S < 0; an orifice flow law out of J; a table-driven inflow
-STENOSES = """
-name: stenoses
-parameters: {Pin: 100.0, CQ: 0.8}
-signals:
-  p_in: {table: {t: [0.0, 0.3, 0.7, 1.0], value: [90, 130, 100, 90]}, periodic: true}
-elements:
-  src: {type: pressure_source, nodes: [a, ground], P: "p_in*Pin/100"}
-  ST1: {type: stenosis, nodes: [a, m], R: 0.0, S: 0.02}
-  ST2: {type: stenosis, nodes: [m, J], R: 1.5, S: -0.004}
-  leak: {type: resistor, nodes: [m, ground], R: 20.0}
-  ST3: {type: stenosis, nodes: [J, c1], R: 0.7, S: 0.05}
-  AV: {type: resistor, nodes: [J, c2], Q: "CQ*sqrt(max(P(J) - P(c2), 0))"}
-  C1: {type: capacitor, nodes: [c1, ground], C: 0.5, p0: 10}
-  C2: {type: capacitor, nodes: [c2, ground], C: 0.8, p0: 40}
-  R1: {type: resistor, nodes: [c1, ground], R: 3.0}
-  R2: {type: resistor, nodes: [c2, ground], R: 2.0}
-"""
+# the implicit circuits of test_implicit.py, each checked there against a root solve: a
+# chain of stenoses (one cluster of two unknowns, R = 0 and S < 0 among them), a junction of
+# stenoses fed by an inductor, an orifice flow law into a compliance-free node
+CIRCUITS = {"chain": CHAIN, "junction": JUNCTION, "orifice_node": ORIFICE_INTO_NODE}
 
 
 @pytest.fixture(scope="module")
 def written(tmp_path_factory):
-    """The module as e2h-compile --backend numpy writes it (the command, as a user runs it)."""
+    """Each module as e2h-compile --backend numpy writes it: the command, as a user runs
+    it, for one; the library's writer (what the command calls) for the others."""
     tmp = tmp_path_factory.mktemp("standalone")
-    path = tmp / "stenoses.yaml"
-    path.write_text(STENOSES)
-    run = subprocess.run([sys.executable, "-c", "import sys; from e2h_netlist.cli import "
-                          "compile_main; sys.exit(compile_main())", str(path), "--backend",
-                          "numpy", "-o", str(tmp / "out")],
-                         capture_output=True, text=True, cwd=os.path.dirname(HERE))
-    assert run.returncode == 0, run.stderr
-    return tmp / "out" / "stenoses_numpy.py"
+    paths = {}
+    for name, text in CIRCUITS.items():
+        if name == "orifice_node":
+            path = tmp / f"{name}.yaml"
+            path.write_text(text)
+            run = subprocess.run([sys.executable, "-c", "import sys; from e2h_netlist.cli "
+                                  "import compile_main; sys.exit(compile_main())", str(path),
+                                  "--backend", "numpy", "-o", str(tmp / name)],
+                                 capture_output=True, text=True, cwd=os.path.dirname(HERE))
+            assert run.returncode == 0, run.stderr
+        else:
+            writer.write_codegen(netlist(text), tmp / name, backend="numpy")
+        paths[name] = tmp / name / f"{name}_numpy.py"
+    return paths
 
 
-def test_the_module_computes_what_the_library_computes(written):
-    module = writer.import_module(written, "stenoses_implicit")
-    model = e2h.compile(netlist(STENOSES), backend="numpy")
-    assert [b.nodes for b in model.equations.blocks] == [["m", "J"]]
+@pytest.mark.parametrize("name", sorted(CIRCUITS))
+def test_the_module_computes_what_the_library_computes(written, name):
+    module = writer.import_module(written[name], f"{name}_implicit")
+    model = e2h.compile(netlist(CIRCUITS[name]), backend="numpy")
+    assert model.equations.blocks  # implicit clusters
     c = model.resolve()[1].tolist()
     cm = module.constants(module.parameters())
     assert cm == c
@@ -76,40 +70,44 @@ def test_the_module_computes_what_the_library_computes(written):
         lib = model.functions.outputs(np.array([t]), y[:, None], c)[:, 0]
         for name, value in zip(model.program.output_names, lib):
             assert ours[name] == pytest.approx(value, rel=1e-13, abs=1e-12), name
-        # Kirchhoff at J holds for the module's flows: its Newton iteration converged
-        assert ours["Q[ST2]"] == pytest.approx(ours["Q[ST3]"] + ours["Q[AV]"], abs=1e-10)
 
 
 def test_the_modules_simulate_follows_the_library(written):
-    module = writer.import_module(written, "stenoses_implicit_run")
-    model = e2h.compile(netlist(STENOSES), backend="numpy")
-    t = np.linspace(0.0, 3.0, 31)
-    ours = module.simulate(3.0, t_eval=t, rtol=1e-10, atol=1e-10)
-    lib = model.simulate(t_end=3.0, t_eval=t, rtol=1e-10, atol=1e-10, method="BDF")
-    for node in ("m", "J", "c1", "c2"):
+    """The junction's run: Kirchhoff's law at J holds for the module's flows too."""
+    module = writer.import_module(written["junction"], "junction_implicit_run")
+    model = e2h.compile(netlist(JUNCTION), backend="numpy")
+    t = np.linspace(0.0, 2.0, 41)
+    ours = module.simulate(2.0, t_eval=t, rtol=1e-10, atol=1e-10)
+    lib = model.simulate(t_end=2.0, t_eval=t, rtol=1e-10, atol=1e-10, method="BDF")
+    for node in ("J", "c1", "c2", "c3"):
         np.testing.assert_allclose(ours.P[node], lib.P[node], rtol=1e-7, atol=1e-7)
-    for el in ("ST1", "ST2", "AV"):
+    for el in ("S1", "S2", "S3", "Lin"):
         np.testing.assert_allclose(ours.Q[el], lib.Q[el], rtol=1e-7, atol=1e-7)
+    np.testing.assert_allclose(ours.Q["S1"] + ours.Q["S2"] + ours.Q["S3"], ours.Q["Lin"],
+                               rtol=0, atol=1e-9)
 
 
 def test_the_module_runs_without_the_package(written, tmp_path):
     """Run in a fresh interpreter whose path holds the module alone (numpy and scipy from
     the environment, nothing of e2h_netlist)."""
-    script = ("import json, sys; sys.modules['e2h_netlist'] = None; import stenoses_numpy as m; "
-              "r = m.simulate(1.0, t_eval=[1.0]); print(json.dumps([r.P['J'][0], r.Q['AV'][0]]))")
+    script = ("import json, sys; sys.modules['e2h_netlist'] = None; "
+              "import orifice_node_numpy as m; r = m.simulate(5.0, t_eval=[5.0]); "
+              "print(json.dumps([r.P['m'][0], r.Q['AV'][0]]))")
     run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         cwd=os.path.dirname(written), env={**os.environ, "PYTHONPATH": ""})
+                         cwd=os.path.dirname(written["orifice_node"]),
+                         env={**os.environ, "PYTHONPATH": ""})
     assert run.returncode == 0, run.stderr
-    pj, qav = json.loads(run.stdout)
-    lib = e2h.compile(netlist(STENOSES), backend="numpy").simulate(t_end=1.0, t_eval=[1.0])
-    assert pj == pytest.approx(lib.P["J"][0], rel=1e-6)
+    pm, qav = json.loads(run.stdout)
+    lib = e2h.compile(netlist(ORIFICE_INTO_NODE), backend="numpy").simulate(t_end=5.0,
+                                                                             t_eval=[5.0])
+    assert pm == pytest.approx(lib.P["m"][0], rel=1e-6)
     assert qav == pytest.approx(lib.Q["AV"][0], rel=1e-6)
 
 
 def test_a_cluster_without_a_solution_is_an_arithmetic_error(written):
-    module = writer.import_module(written, "stenoses_implicit_fail")
+    module = writer.import_module(written["chain"], "chain_implicit_fail")
     cm = module.constants(module.parameters())
     y = np.asarray(module.initial(cm), dtype=float)
-    with pytest.raises(ArithmeticError, match="stenoses: the implicit algebra of cluster 0 "
+    with pytest.raises(ArithmeticError, match="chain: the implicit algebra of cluster 0 "
                                               "has no solution found at t = 0.5"):
         module.rhs(0.5, y * np.nan, cm)

@@ -20,9 +20,11 @@ The initial state is the config's ``initial_condition`` or, when ``steady_initia
 31 generalised-alpha steps of a tenth of the period with every time-varying input at the
 mean of its samples and the outlets' capacitances removed.
 
-Elements the core may not run yet are written as the netlist format has them
-(docs/netlist-format.md): a stenosis coefficient gives a ``stenosis`` element, a tanh valve
-a resistor whose R depends on the pressures at its ends.
+A stenosis coefficient gives a ``stenosis`` element, a tanh valve a resistor whose R depends
+on the pressures at its ends (docs/netlist-format.md; where they meet at compliance-free
+nodes the core solves the implicit algebra). The netlist the import loads carries the name
+map (``Netlist.result_names``), so that every result of a model compiled from it answers
+``res.svzerod("flow:A:B")``.
 """
 from __future__ import annotations
 

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import e2h_netlist as e2h
-from e2h_netlist.errors import NetlistError, SimulationError
+from e2h_netlist.errors import NetlistError
 from e2h_netlist.importers import import_svzerod
 from e2h_netlist.importers.compare import (norm, peak, refined_error_estimate, restart_config,
                                            run_ours, run_svzerod)
@@ -50,34 +50,40 @@ def table_knots(imp):
 
 
 def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max", fast=True, knots=False,
-                 cycles=None, method="CVODE"):
+                 restart=0):
     """Our run against svZeroDSolver's finest of ``levels`` (step divisors).
 
     ``knots``: leave out the samples at a table's knots. A driven element (a capacitor across
     a pressure source, an inductor in series with a flow source) takes its flow (pressure
     across) from the derivative of the source's table, which jumps there: ours is the slope
     of the segment being entered, a fixed-step sample the slope of the step that ends there.
-    Every other sample is compared as in every case. ``cycles``: run this many of the
-    configuration's cycles (both tools); ``method``: our integrator (on the C backend)."""
+    Every other sample is compared as in every case.
+
+    ``restart``: start our run this many periods in, from svZeroDSolver's finest state there
+    (``compare.restart_config``), past svZeroDSolver's start-up where a stenosis makes it
+    jump (docs/svzerod-import.md, "svZeroDSolver's start-up")."""
     path = case(name)
     with open(path) as fh:
         cfg = json.load(fh)
-    if cycles is not None:
-        cfg["simulation_parameters"]["number_of_cardiac_cycles"] = cycles
-    imp = import_svzerod(path if cycles is None else cfg)
+    imp = import_svzerod(path)
+    if restart:  # its state at the restart is needed: every cycle's output
+        cfg["simulation_parameters"]["output_all_cycles"] = True
     runs = [run_svzerod(cfg, imp, k) for k in levels]
     ref = runs[-1]
-    # the compiled CVODE path: the same equations as the default path, fast enough to run
+    start = restart * (imp.simulation["points_per_cycle"] - 1)
+    ours_imp = import_svzerod(restart_config(cfg, ref, start)) if restart else imp
+    # the compiled CVODE path: the default path's backend and method, fast enough to run
     # the whole of svZeroDSolver's run at rtol 1e-10 in a test
-    options = {"backend": "c", "method": method} if fast else {}
-    ours, _, _, _ = run_ours(imp, ref.t, rtol=RTOL, atol=atol, **options)
-    last = ref.t >= imp.t_end - imp.period - 1e-9
+    options = {"backend": "c", "method": "CVODE"} if fast else {}
+    t = ref.t[start:] - (ref.t[start] if restart else 0.0)  # ours starts at 0
+    ours, _, _, _ = run_ours(ours_imp, t, rtol=RTOL, atol=atol, **options)
+    last = ref.t[start:] >= imp.t_end - imp.period - 1e-9
     if knots:
-        last &= ~np.isclose(ref.t[:, None], table_knots(imp)[None, :], rtol=0,
+        last &= ~np.isclose(ref.t[start:, None], table_knots(imp)[None, :], rtol=0,
                             atol=1e-9).any(axis=1)
     checked = 0
     for n in ref.values:
-        a, b, c = (r.values[n][last] for r in runs)
+        a, b, c = (r.values[n][start:][last] for r in runs)
         est = refined_error_estimate(a, b, c, kind)
         err = norm(ours[n][last] - c, kind)
         tol = 2.0 * est + 100 * RTOL * peak(c)
@@ -150,51 +156,23 @@ def test_pending_full_run(name):
 def test_patient_model_from_the_vascular_model_repository():
     """0104_0001, svZeroDSolver's copy of a Vascular Model Repository patient model: 18
     vessels, every one with a stenosis coefficient, 13 junctions (implicit clusters), a
-    measured inflow of 250 samples, five RCR outlets. Its first 2 of 9 cycles (the test's
-    time; every cycle runs the same equations), compared as every case over the second (the
-    first begins with svZeroDSolver's start-up, docs/svzerod-import.md); scipy's BDF on the
-    compiled functions (the default path, CVODE, fails on it: below)."""
-    imp, ours, ref = compare_live("vmr_0104_0001", cycles=2, method="BDF", atol=1e-10)
+    measured inflow of 250 samples, five RCR outlets, 9 cycles; on CVODE (the default path),
+    compared over its last cycle as every case. Its stenoses make svZeroDSolver's start-up
+    jump (as in stenosis_vessel), a trace of which its outlets' time constants (Rd C up to
+    1.9 s) carry to the last cycle at every step size (its runs stop converging there, below
+    2e-5 of a flow's peak): our run starts from its state one period in."""
+    imp, ours, ref = compare_live("vmr_0104_0001", levels=(8, 16, 32), restart=1)
     assert len(imp.mapping["elements"]) == 70
     assert sum(el["type"] == "stenosis" for el in imp.mapping["elements"].values()) == 18
     assert len(ref.values) > 60
-
-
-@pytest.mark.xfail(strict=True, raises=SimulationError, reason=(
-    "CVODE on the compiled functions stops at t ~ 0.5 s with 'a step left the domain' (the "
-    "driver's checks of a step fail where the same state passes them when evaluated again): "
-    "tens of thousands of steps of ~3e-5 s before it, the vessels' capacitances of 1e-8 "
-    "behind stenosed junctions making the right-hand side stiff and its implicit solve "
-    "noisy; scipy's BDF on the same functions runs"))
-def test_patient_model_on_the_default_path():
-    imp = import_svzerod(case("vmr_0104_0001"))
-    e2h.compile(imp.netlist).simulate(t_end=imp.t_end)
 
 
 def test_stenosis_vessel_from_after_svzerodsolvers_startup():
     """stenosis_vessel compared from t = 1 period on: our run starts from svZeroDSolver's
     state there (its finest run's), past its start-up (test_pending_full_run), and is
     compared over its last cycle with the same tolerance as every case."""
-    path = case("stenosis_vessel")
-    with open(path) as fh:
-        cfg = json.load(fh)
-    imp = import_svzerod(path)
-    runs = [run_svzerod(cfg, imp, k) for k in (1, 2, 4)]
-    start = imp.simulation["points_per_cycle"] - 1  # t = one period
-    later = import_svzerod(restart_config(cfg, runs[-1], start))
-    assert later.mapping["elements"]["v0_L"]["q0"] == runs[-1].values["flow:v0:OUT"][start]
-    t = runs[-1].t[start:] - runs[-1].t[start]
-    ours, _, _, _ = run_ours(later, t, rtol=RTOL, atol=1e-12, backend="c", method="CVODE")
-    last = t >= later.t_end - later.period - 1e-9
-    checked = 0
-    for n in runs[-1].values:
-        a, b, c = (r.values[n][start:][last] for r in runs)
-        est = refined_error_estimate(a, b, c)
-        err = norm(ours[n][last] - c)
-        tol = 2.0 * est + 100 * RTOL * peak(c)
-        assert err <= tol, f"{n}: {err:.3e} > {tol:.3e} (its estimated error {est:.3e})"
-        checked += 1
-    assert checked == 5
+    imp, ours, ref = compare_live("stenosis_vessel", restart=1)
+    assert len(ref.values) == 5
 
 
 def test_stenosis_written_as_the_contract_has_it():

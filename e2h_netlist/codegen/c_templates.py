@@ -181,6 +181,7 @@ static int e2h_newton(e2h_step_fn step, double t, const double *y, const double 
                 z[first] = next;
                 return 1;
             }}
+            if (next == u) next = nextafter(u, copysign(INFINITY, dz));  /* below a float */
             if (lo == lo && hi == hi && (!(fmin(lo, hi) < next && next < fmax(lo, hi))
                                          || norm > 0.5 * previous))
                 next = 0.5 * (lo + hi);

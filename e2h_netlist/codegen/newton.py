@@ -13,7 +13,11 @@ Each cluster k's generated *step* function returns its residuals g (the net outf
 of its groups) and the Newton step -G^-1 g at the unknowns z. :func:`newton` iterates it
 from the last solution (a warm start: the solver's next evaluation is close by):
 
-- one unknown: the step is safeguarded by bisection once two iterates bracket the root
+- one unknown: a step that rounds away (below the spacing of the floats at the unknown, as
+  at a large pressure whose flows are tiny, where the residual cannot be balanced to a
+  fraction of those flows) goes to the next float instead, so that the sign change within
+  rounding ends the iteration rather than the iteration limit;
+  the step is safeguarded by bisection once two iterates bracket the root
   (residuals of opposite signs): a step that leaves the bracket, or one after which the
   residual did not halve, is replaced by the bisection, so a law with an unbounded or
   vanishing slope (a root at its kink, where Newton's method oscillates) cannot stall it,
@@ -121,6 +125,8 @@ def newton(step: Callable, t: float, y: Sequence[float], c: Sequence[float], z: 
             if abs(dz) <= RTOL * max(abs(u), scale) and balanced(out, n):
                 z[first] = new
                 return True
+            if new == u:  # a step below the floats' spacing: to the next float, which
+                new = math.nextafter(u, math.copysign(math.inf, dz))  # brackets or moves on
             if lo == lo and hi == hi and (not (min(lo, hi) < new < max(lo, hi))
                                           or norm > 0.5 * previous):
                 new = 0.5 * (lo + hi)  # outside the bracket, not finite, or slow: bisect

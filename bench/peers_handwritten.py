@@ -7,6 +7,8 @@ without this package: so that a netlist that says something else than the peer's
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -17,16 +19,16 @@ def shi_elastance(t: float, emin: float, emax: float, tes: float, tep: float,
                   shift: float) -> float:
     ti = (t + (1.0 - shift)) % 1.0                     # tau = 1 s
     if ti <= tes:
-        ep = (1 - np.cos(ti / tes * np.pi)) / 2
+        ep = (1 - math.cos(ti / tes * math.pi)) / 2
     elif ti <= tep:
-        ep = (1 + np.cos((ti - tes) / (tep - tes) * np.pi)) / 2
+        ep = (1 + math.cos((ti - tes) / (tep - tes) * math.pi)) / 2
     else:
         ep = 0.0
     return emin + (emax - emin) * ep
 
 
 def orifice(cq: float, dp: float) -> float:
-    return cq * np.sqrt(dp) if dp > 0 else 0.0
+    return cq * math.sqrt(dp) if dp > 0 else 0.0
 
 
 def shi_rhs(t: float, y: np.ndarray) -> list[float]:

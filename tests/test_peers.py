@@ -92,14 +92,35 @@ def stand_in_errors(rhs, y0, to_columns, compare) -> list[float]:
     return errors
 
 
-@pytest.fixture(scope="module")
-def shi():
-    return e2h.compile(circuit("peers/shi_four_chamber.yaml"))
+class Case:
+    """One peer model: the compiled netlist, the peer's reference and the exact solution
+    (CVODE at rtol 1e-10) at the reference's points, as columns of ``spec``."""
+
+    def __init__(self, netlist: str, reference: str, spec: dict[str, tuple[str, str]]):
+        self.model = e2h.compile(circuit(f"peers/{netlist}.yaml"))
+        self.ref = pd.read_csv(os.path.join(REFERENCE, reference))
+        self.exact = columns(self.model.simulate(t_end=20.0, t_eval=T_REF, rtol=1e-10,
+                                                 atol=1e-10), spec)
 
 
 @pytest.fixture(scope="module")
-def shi_ref():
-    return pd.read_csv(os.path.join(REFERENCE, "ShiSimple.csv"))
+def shi_case():
+    return Case("shi_four_chamber", "ShiSimple.csv", SHI_COLUMNS)
+
+
+@pytest.fixture(scope="module")
+def bb_case():
+    return Case("bjordalsbakke_single_ventricle", "BB.csv", BB_COLUMNS)
+
+
+@pytest.fixture(scope="module")
+def shi(shi_case):
+    return shi_case.model
+
+
+@pytest.fixture(scope="module")
+def shi_ref(shi_case):
+    return shi_case.ref
 
 
 @pytest.fixture(scope="module")
@@ -110,32 +131,12 @@ def shi_run(shi):
 
 
 @pytest.fixture(scope="module")
-def shi_exact(shi):
-    return columns(shi.simulate(t_end=20.0, t_eval=T_REF, rtol=1e-10, atol=1e-10), SHI_COLUMNS)
-
-
-@pytest.fixture(scope="module")
-def shi_tol(shi_exact):
+def shi_tol(shi_case):
     """The Shi tolerance: the largest error of the stand-in solvers (module docstring)."""
     errors = stand_in_errors(shi_rhs, SHI_Y0, lambda y: y.T / SHI_SCALE,
-                             lambda cols: deviation(cols, shi_exact).max())
+                             lambda cols: deviation(cols, shi_case.exact).max())
     assert min(errors) > 10 * RTOL_REF      # a solver at rtol 1e-6 errs by far more than 1e-6
     return max(errors)
-
-
-@pytest.fixture(scope="module")
-def bb():
-    return e2h.compile(circuit("peers/bjordalsbakke_single_ventricle.yaml"))
-
-
-@pytest.fixture(scope="module")
-def bb_ref():
-    return pd.read_csv(os.path.join(REFERENCE, "BB.csv"))
-
-
-@pytest.fixture(scope="module")
-def bb_exact(bb):
-    return columns(bb.simulate(t_end=20.0, t_eval=T_REF, rtol=1e-10, atol=1e-10), BB_COLUMNS)
 
 
 # --- the Korakianitis-Shi four-chamber heart ---------------------------------------------
@@ -169,10 +170,10 @@ def test_shi_netlist_matches_a_hand_written_ode(shi):
     assert deviation(columns(res, SHI_COLUMNS), hand.y.T / SHI_SCALE).max() < 1e-6
 
 
-def test_shi_four_chamber_matches_the_peers_reference(shi_run, shi_ref, shi_exact, shi_tol):
+def test_shi_four_chamber_matches_the_peers_reference(shi_run, shi_case, shi_tol):
     ours = columns(shi_run, SHI_COLUMNS)
-    ref = shi_ref.to_numpy()
-    assert deviation(ours, shi_exact).max() < shi_tol / 10   # our default run: near exact
+    ref = shi_case.ref.to_numpy()
+    assert deviation(ours, shi_case.exact).max() < shi_tol / 10   # our default run: near exact
     dev = deviation(ours, ref)
     assert dev.max() < shi_tol, (shi_tol, dict(zip(SHI_COLUMNS, dev)))
     # the peer's own assertions (atol 1e-3 "in V", 1.6e-3 "in P") on the four volumes
@@ -201,20 +202,21 @@ def at_volume_of(ours: np.ndarray, other: np.ndarray) -> np.ndarray:
     return ours * (bb_blood_volume(other) / bb_blood_volume(ours))[:, None]
 
 
-def test_bb_k_is_the_peers_grid_maximum(bb):
+def test_bb_k_is_the_peers_grid_maximum(bb_case):
     """kLV is what the peer's test computes: 1/max of the double Hill on LinRange(0, τ, 1000)."""
-    p = bb.parameters
+    p = bb_case.model.parameters
     t = np.linspace(0.0, p["tau"], 1000)
     rise = (t / p["tau1"]) ** p["n1"]
     h = rise / (1 + rise) / (1 + (t / p["tau2"]) ** p["n2"])
     assert p["kLV"] == pytest.approx(1 / h.max(), rel=1e-15)
 
 
-def test_bb_solution_scales_with_blood_volume(bb):
+def test_bb_solution_scales_with_blood_volume(bb_case):
     """Every law of this circuit is positively homogeneous of degree one (no unstressed
     volume or pressure offset, diodes opening at zero drop), so the solution from s times
     an initial state is s times the solution. This is what lets the reference, which gained
     blood volume, be compared at its own volume below."""
+    bb = bb_case.model
     y0 = bb.initial_state()
     t = np.linspace(0, 3, 61)
     base = bb.simulate(t_end=3.0, t_eval=t, rtol=1e-10, atol=1e-10)
@@ -224,7 +226,7 @@ def test_bb_solution_scales_with_blood_volume(bb):
         np.testing.assert_allclose(scaled.P[name], 1.001 * base.P[name], rtol=1e-7, atol=1e-7)
 
 
-def test_bb_matches_the_peers_reference_at_its_blood_volume(bb, bb_ref, bb_exact):
+def test_bb_matches_the_peers_reference_at_its_blood_volume(bb_case):
     """The reference does not keep its blood volume: 318.24 ml at t = 0 (p_lv = MCFP, so
     V_lv = MCFP/Emin), 318.63 ml at t = 19 s, and it jumps again at the beat starting at
     19.55 s (the next test says why). Ours conserves volume. Scaled to the reference's volume
@@ -232,6 +234,7 @@ def test_bb_matches_the_peers_reference_at_its_blood_volume(bb, bb_ref, bb_exact
     solvers of the reference's kind at its tolerances make of the peer's own (pressure-form)
     equations, compared the same way; unscaled they differ by the volume ratio, and the
     peer's own assertion (mean relative error < 1.5e-3) holds."""
+    bb, bb_ref, bb_exact = bb_case.model, bb_case.ref, bb_case.exact
     np.testing.assert_allclose(bb_ref["t"], T_REF, atol=1e-12)
     res = bb.simulate(t_end=20.0, t_eval=T_REF)             # the default path
     assert res.stats["method"] == "CVODE"
@@ -254,12 +257,13 @@ def test_bb_matches_the_peers_reference_at_its_blood_volume(bb, bb_ref, bb_exact
     assert np.abs(peer_mean_relative_error(ours, ref)).max() < 1.5e-3
 
 
-def test_the_pressure_form_gains_volume_at_each_period_wrap(bb):
+def test_the_pressure_form_gains_volume_at_each_period_wrap(bb_case):
     """Why the reference gained volume: the peer's ventricle state is p with
     dp/dt = q E + p E'/E, which keeps V = p/E only while E is continuous. The double Hill does
     not return to 0 at t = τ, so E jumps down at every t = k τ by 2.4e-5 of Emin; p runs on
     through the jump, and V = p/E grows by that fraction. Run tight, the pressure form gains
     just that volume, while the volume form (the netlist) keeps it."""
+    bb = bb_case.model
     p = bb.parameters
     form = PressureForm(p)
     sol = solve_ivp(form.rhs, (0, 19.0), form.y0(), method="DOP853", rtol=1e-10, atol=1e-10)

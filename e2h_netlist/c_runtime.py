@@ -6,24 +6,31 @@ before), ``ctypes`` loads it, and :class:`CFunctions` offers the interface of th
 backend's :class:`~e2h_netlist.codegen.numpy_backend.NumpyFunctions` with every function a
 call into the library. When no compiler is available the numpy backend runs instead, with
 a :class:`CBackendWarning` that says why.
+
+The library is described by a :class:`~e2h_netlist.runtime.Runtime` (names and sizes), not
+by the sympy program: a cached compile loads it without sympy, and the generator and the
+numpy backend are imported only when the source must be generated or C cannot run.
 """
 from __future__ import annotations
 
 import ctypes
 import threading
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from . import cache
-from .codegen.c_backend import c_source
 from .codegen.newton import ImplicitSolveError
-from .codegen.numpy_backend import NumpyFunctions
-from .codegen.program import Program
 from .results import notice
+from .runtime import Runtime
+
+if TYPE_CHECKING:  # annotations only
+    from .codegen.numpy_backend import NumpyFunctions
+    from .codegen.program import Program
 
 
 class CBackendWarning(RuntimeWarning):
@@ -49,15 +56,17 @@ class CFunctions:
 
     backend = "c"
 
-    def __init__(self, prog: Program, library: ctypes.CDLL, path: Path):
-        eq = prog.eq
+    def __init__(self, rt: Runtime | Program, library: ctypes.CDLL, path: Path):
+        if not isinstance(rt, Runtime):
+            rt = _layout(rt)
         self.path = path
         self.library = library
-        self.n = len(eq.x)
-        self.rows, self.cols = prog.jac_rows, prog.jac_cols
-        self.n_parameters, self.n_constants = len(eq.p), len(prog.c)
-        self.n_outputs = len(prog.outputs)
-        prefix = f"e2h_{eq.name}_"
+        self.n = rt.n_states
+        self.rows, self.cols = rt.jac_rows, rt.jac_cols
+        self.n_parameters, self.n_constants = len(rt.parameters), rt.n_constants
+        self.n_outputs = rt.n_outputs
+        self.linear_solver = rt.linear_solver  # CVODE's, when chosen at compile time
+        prefix = f"e2h_{rt.name}_"
         sizes = (ctypes.c_int * 5)()
         getattr(library, prefix + "layout")(sizes)
         expected = [self.n, self.n_parameters, self.n_constants, len(self.rows), self.n_outputs]
@@ -83,8 +92,8 @@ class CFunctions:
                                            ctypes.c_void_p).value
         self._local = threading.local()
         self._c_seen = (None, None, 0)  # (the list, its array, the array's address)
-        self.blocks = prog.blocks
-        if prog.blocks:  # Newton's method runs inside the library; a failure is told here
+        self.blocks = rt.n_blocks
+        if rt.n_blocks:  # Newton's method runs inside the library; a failure is told here
             failure = getattr(library, prefix + "implicit_failure")
             failure.argtypes, failure.restype = (vp,), ctypes.c_int
             self._failure = failure
@@ -175,12 +184,22 @@ class CFunctions:
         return out.T.reshape((self.n_outputs,) + t.shape)
 
 
-def load(prog: Program, source: str) -> CFunctions:
-    """Build (or find in the cache) and load the library of ``source``.
+def _layout(prog: Program) -> Runtime:
+    """The sizes and names of a program's functions (its :class:`Runtime`, events aside)."""
+    from .freeze import runtime_of
+
+    return runtime_of(prog, with_events=False)
+
+
+def load(prog: Program | Runtime, source: str) -> CFunctions:
+    """Build (or find in the cache) and load the library of ``source``, the C source of
+    ``prog`` (a program, or its :class:`Runtime`).
 
     A cached library that the loader refuses is rebuilt once; every other failure raises
     :class:`cache.CompilerError` or ``OSError``.
     """
+    if not isinstance(prog, Runtime):
+        prog = _layout(prog)
     for rebuild in (False, True):
         path = cache.shared_library(source, rebuild=rebuild)
         try:
@@ -191,25 +210,42 @@ def load(prog: Program, source: str) -> CFunctions:
     raise AssertionError("unreachable")
 
 
-def functions_or_fallback(prog: Program, key: str | None = None, quiet: bool = False
+def functions_or_fallback(program: Program | Callable[[], Program], key: str | None = None,
+                          quiet: bool = False, rt: Runtime | None = None
                           ) -> CFunctions | NumpyFunctions:
-    """The C functions of ``prog``, or the numpy ones with a warning saying why not.
+    """The C functions of a program, or the numpy ones with a warning saying why not.
 
-    ``key`` (:func:`cache.netlist_key`) lets the generated source come from the cache too.
+    ``program``: the program, or a function that gives it (called only when needed);
+    ``rt``: its :class:`Runtime`, when known (else made from the program).
+
+    ``key`` (:func:`cache.netlist_key`) lets the generated source come from the cache too;
+    the program is then asked for only when the source is not there, or C cannot run.
     ``quiet``: the fallback is said as one line (:func:`results.notice`), not a warning:
     the default path, where no backend was asked for.
     """
+    if not callable(program):
+        given = program
+
+        def program() -> Program:
+            return given
+    if rt is None:
+        rt = _layout(program())
+
+    def generate() -> str:
+        from .codegen.c_backend import c_source
+
+        return c_source(program())
+
     try:
-        if key is None:
-            source = c_source(prog)
-        else:
-            source = cache.text(key, "c-source", lambda: c_source(prog))
-        return load(prog, source)
+        source = generate() if key is None else cache.text(key, "c-source", generate)
+        return load(rt, source)
     except (cache.CompilerError, OSError) as exc:
         if quiet:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            notice(f"{prog.eq.name}: no C backend ({first}); numpy backend and scipy's BDF")
+            notice(f"{rt.name}: no C backend ({first}); numpy backend and scipy's BDF")
         else:
-            warnings.warn(f"{prog.eq.name}: the C backend is not available ({exc}); using "
+            warnings.warn(f"{rt.name}: the C backend is not available ({exc}); using "
                           "the numpy backend instead", CBackendWarning, stacklevel=3)
-        return NumpyFunctions(prog)
+        from .codegen.numpy_backend import NumpyFunctions
+
+        return NumpyFunctions(program())

@@ -2,7 +2,10 @@
 
 Directory: ``$E2H_CACHE_DIR``, default ``~/.cache/e2h-netlist``. Entries:
 
-- ``<netlist key>.program``: the derived :class:`Program` (pickled), and
+- ``<netlist key>.program``: the derived :class:`Program` (pickled),
+  ``<netlist key>.runtime``: what a run needs of it, without sympy
+  (:class:`~e2h_netlist.runtime.Runtime`: a cached compile and run of the C backend reads
+  this, never the program, so it imports neither sympy nor networkx), and
   ``<netlist key>.<kind>``: text generated from it (the C source). The netlist key hashes
   everything of the netlist that reaches the equations (not its comments, descriptions,
   line numbers or variants: a program holds none of these, and the errors that name them
@@ -26,6 +29,7 @@ keep the cache directory private (it is created with mode 0700).
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import io
 import json
 import os
@@ -40,7 +44,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeVar
 
-from . import symbolic
 from .version import __version__
 
 if TYPE_CHECKING:  # for annotations only: the cache needs nothing of them at run time
@@ -107,21 +110,32 @@ _package_digest: str | None = None
 
 
 def package_digest() -> str:
-    """The package's source, and the versions of what shapes its output."""
+    """The package's source, and the versions of what shapes its output (sympy's read
+    from its ``release.py``, not imported: a cached compile does without sympy)."""
     global _package_digest
     if _package_digest is None:
         import numpy
-        import sympy
 
         h = hashlib.sha256()
         root = Path(__file__).resolve().parent
         for path in sorted(root.rglob("*.py")):
             h.update(path.relative_to(root).as_posix().encode() + b"\0")
             h.update(path.read_bytes() + b"\0")
-        h.update(f"{_package_version()} {sympy.__version__} {numpy.__version__} "
-                 f"{sys.version_info[:2]}".encode())
+        h.update(_sympy_release() + b"\0")
+        h.update(f"{_package_version()} {numpy.__version__} {sys.version_info[:2]}".encode())
         _package_digest = h.hexdigest()
     return _package_digest
+
+
+def _sympy_release() -> bytes:
+    """sympy's ``release.py`` (its version), found without importing sympy."""
+    spec = importlib.util.find_spec("sympy")
+    if spec is None or not spec.origin:
+        return b"no sympy"
+    try:
+        return (Path(spec.origin).parent / "release.py").read_bytes()
+    except OSError:
+        return b"sympy without release.py"
 
 
 def _expression_text(expr: Expression | None) -> str | None:
@@ -201,22 +215,30 @@ def _cached(name: str, make: Callable[[], _T], dump: Callable[[_T], bytes],
     return value
 
 
-class _Pickler(pickle.Pickler):
-    def reducer_override(self, obj: object):  # noqa: D102 - pickle's hook
-        return symbolic.reduce_unevaluated(obj)
-
-
 def _dumps(value: object) -> bytes:
     """``pickle.dumps``, sympy trees stored unevaluated (:func:`symbolic.reduce_unevaluated`):
     the program of a big circuit loads in a fraction of the time its evaluation took."""
+    from . import symbolic  # a program is sympy: only what makes one pickles one
+
+    class Pickler(pickle.Pickler):
+        def reducer_override(self, obj: object):  # noqa: D102 - pickle's hook
+            return symbolic.reduce_unevaluated(obj)
+
     out = io.BytesIO()
-    _Pickler(out, protocol=pickle.HIGHEST_PROTOCOL).dump(value)
+    Pickler(out, protocol=pickle.HIGHEST_PROTOCOL).dump(value)
     return out.getvalue()
 
 
 def derived(key: str, derive: Callable[[], Program]) -> Program:
     """The program of the netlist with ``key`` (:func:`netlist_key`), derived once."""
     return _cached(f"{key}.program", derive, _dumps, pickle.loads)
+
+
+def runtime(key: str, make: Callable[[], _T]) -> _T:
+    """What a run needs of the program of ``key`` (:mod:`e2h_netlist.runtime`), made once;
+    a plain pickle of names, numbers and text, loaded without sympy."""
+    return _cached(f"{key}.runtime", make,
+                   lambda rt: pickle.dumps(rt, protocol=pickle.HIGHEST_PROTOCOL), pickle.loads)
 
 
 def parsed(source: str, file: str | None, parse: Callable[[], Netlist]) -> Netlist:

@@ -2,20 +2,29 @@
 
 The analyser's verdict is where a circuit that cannot be solved stops (``equations.derive``
 raises its issues); everything after it works on a valid structure.
+
+A compile found in the cache is a run-time matter only: the model is made from the
+program's :class:`~e2h_netlist.runtime.Runtime` entry and the cached library, and the
+analyser (networkx), the derivation and the program (sympy) are imported and loaded only
+when something asks for them (:attr:`Model.program`, the numpy backend). So they are
+imported here where they are used, not with the module.
 """
 from __future__ import annotations
 
 import os
 import re
+from typing import TYPE_CHECKING
 
-from . import analysis, c_runtime, cache, equations
-from .codegen import program as programs
-from .codegen.numpy_backend import NumpyFunctions
+from . import c_runtime, cache
 from .errors import NetlistError
 from .errors import Issue
 from .netlist import Netlist, in_line_order, parse, source_text
 from .results import AUTO
 from .solve import Model
+
+if TYPE_CHECKING:  # annotations only
+    from .codegen.program import Program
+    from .runtime import Runtime
 
 BACKENDS = ("numpy", "c", AUTO)
 
@@ -29,6 +38,8 @@ def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
     if issues:
         found: list[Issue] = list(issues)
         if sound and net is not None:
+            from . import analysis
+
             found += analysis.analyse(net).issues
         raise NetlistError(in_line_order(found))
     return net
@@ -50,9 +61,12 @@ def read(source: str | os.PathLike) -> Netlist:
     return cache.parsed(text, file, lambda: load(text, file=file))
 
 
-def program(net: Netlist, key: str | None = None) -> programs.Program:
+def program(net: Netlist, key: str | None = None) -> Program:
     """Verdict, equations and their split into a program; from the cache when done before."""
-    def derive() -> programs.Program:
+    def derive() -> Program:
+        from . import analysis, equations
+        from .codegen import program as programs
+
         return programs.build(equations.derive(analysis.analyse(net)))
 
     return cache.derived(key or cache.netlist_key(net), derive)
@@ -70,11 +84,25 @@ def compile(net: Netlist | str | os.PathLike, backend: str | None = None) -> Mod
     if backend not in BACKENDS:
         raise NetlistError(f"unknown backend {backend!r} (one of: {', '.join(BACKENDS)})")
     key = cache.netlist_key(net)
-    prog = program(net, key)
-    eq = prog.eq
+    made: list[Program] = []
+
+    def load_program() -> Program:  # derived (or unpickled) once, when first needed
+        if not made:
+            made.append(program(net, key))
+        return made[0]
+
+    def freeze() -> Runtime:
+        from .freeze import runtime_of
+
+        return runtime_of(load_program())
+
+    rt = cache.runtime(key, freeze)
     net.check_values(net.resolve_parameters())
     if backend in ("c", AUTO):
-        functions = c_runtime.functions_or_fallback(prog, key, quiet=backend == AUTO)
+        functions = c_runtime.functions_or_fallback(load_program, key, quiet=backend == AUTO,
+                                                    rt=rt)
     else:
-        functions = NumpyFunctions(prog)
-    return Model(net, eq, prog, functions)
+        from .codegen.numpy_backend import NumpyFunctions
+
+        functions = NumpyFunctions(load_program())
+    return Model(net, rt, functions, load_program)

@@ -31,8 +31,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import networkx as nx
-
 from .elements import Role
 from .errors import NetlistError
 
@@ -79,6 +77,8 @@ def row_order(net: Netlist) -> list[str]:
     """The nodes other than ground in the order of a walk along the circuit: depth first,
     from an end of it (a node with the fewest neighbours), neighbours in netlist order;
     each separate part after the one before."""
+    import networkx as nx  # a drawing's: a netlist that is not drawn does without it
+
     graph = nx.Graph()
     nodes = [n for n in net.nodes if n != net.ground]
     graph.add_nodes_from(nodes)
@@ -209,6 +209,7 @@ def schematic(net: Netlist, path: str | os.PathLike) -> None:
 
 def graph(net: Netlist, path: str | os.PathLike) -> None:
     """Draw ``net`` as a laid-out graph (networkx positions, matplotlib) into ``path``."""
+    import networkx as nx
     import numpy as np
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D

@@ -33,15 +33,13 @@ switch after as many such sign changes. Either way the run ends, and ``stats`` c
 """
 from __future__ import annotations
 
-import ctypes
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import sympy as sp
 
-from . import cache, symbolic
+from . import runtime, symbolic
 from .codegen import c_backend
 from .codegen.c_templates import C_PRELUDE
 from .codegen.numpy_backend import table_function
@@ -89,7 +87,9 @@ class Events:
     def smooth(self) -> bool:
         return not (self.tables or self.wraps or self.times or self.switches)
 
-    def _values(self, c):
+    def numeric(self) -> tuple[list, Any]:
+        """(symbols, f): f([values of symbols]) is the list of the breakpoints' numbers, in
+        the order :func:`runtime.breakpoints` reads them (f is None when there are none)."""
         if self._numeric is None:
             exprs = []
             for tab in self.tables:
@@ -102,7 +102,10 @@ class Events:
                              key=lambda s: s.name) if exprs else []
             f = sp.lambdify([symbols], exprs, modules="math") if exprs else None
             self._numeric = (symbols, f)
-        symbols, f = self._numeric
+        return self._numeric
+
+    def _values(self, c):
+        symbols, f = self.numeric()
         if f is None:
             return []
         key = tuple(c[s] for s in symbols)
@@ -116,62 +119,8 @@ class Events:
         {symbol: value} (:meth:`Model.resolve`'s ``c`` by ``Program.c``), with the period
         ends k * period when a period is given; and whether the right-hand side may jump
         at each (True: restart there) or merely has a kink (a table knot, a period end)."""
-        values = iter(self._values(c_by_symbol))
-        out, jumps = [], []
-
-        def add(times, jump):
-            out.append(np.asarray(times, dtype=float).ravel())
-            jumps.append(np.full(out[-1].shape, jump))
-
-        for tab in self.tables:
-            a, b = next(values), next(values)
-            if a == 0 or not (math.isfinite(a) and math.isfinite(b)):
-                continue
-            if tab.span is None:
-                add((tab.knots - b) / a, False)
-                continue
-            lo, hi = sorted(((a * t0 + b), (a * t1 + b)))  # arg(t) = knot + k span
-            first = math.floor((lo - tab.knots[0]) / tab.span) - 1
-            last = math.ceil((hi - tab.knots[0]) / tab.span) + 1
-            ks = np.arange(first, last + 1, dtype=float)
-            knots = tab.knots[None, :] + ks[:, None] * tab.span
-            jump = np.zeros(knots.shape, dtype=bool)
-            jump[:, 0] = tab.wrap_jumps
-            out.append((knots.ravel() - b) / a)
-            jumps.append(jump.ravel())
-        for w in self.wraps:
-            a, b, T, s = next(values), next(values), next(values), next(values)
-            if a == 0 or not (T > 0 and math.isfinite(a * b * s)):
-                continue
-            add(_lattice(a, b, T, s, t0, t1), True)
-        for _ in self.times:
-            a, b, s = next(values), next(values), next(values)
-            if a != 0 and math.isfinite(a * b * s):
-                add([(s - b) / a], True)
-        if period is not None and period > 0:
-            add(_lattice(1.0, 0.0, period, 0.0, t0, t1), False)
-        if not out:
-            return np.zeros(0), np.zeros(0, dtype=bool)
-        t, jump = np.concatenate(out), np.concatenate(jumps)
-        order = np.lexsort((~jump, t))  # by time, a jump first among equal times
-        t, jump = t[order], jump[order]
-        scale = max(abs(t0), abs(t1), t1 - t0)
-        inside = (t > t0 + 1e-12 * scale) & (t < t1 - 1e-12 * scale)
-        t, jump = t[inside], jump[inside]
-        if len(t) > 1:  # the same time reached by two routes (rounded apart): one stop
-            new = np.concatenate([[True], np.diff(t) > 1e-12 * scale])
-            group = np.cumsum(new) - 1
-            merged = np.zeros(int(group[-1]) + 1, dtype=bool)
-            np.logical_or.at(merged, group, jump)
-            t, jump = t[new], merged
-        return t, jump
-
-
-def _lattice(a, b, T, s, t0, t1):
-    """The times t in [t0, t1] where a t + b = k T + s for an integer k."""
-    lo, hi = sorted((a * t0 + b, a * t1 + b))
-    ks = np.arange(math.floor((lo - s) / T) - 1, math.ceil((hi - s) / T) + 2, dtype=float)
-    return (ks * T + s - b) / a
+        return runtime.breakpoints(self.tables, len(self.wraps), len(self.times),
+                                   self._values(c_by_symbol), t0, t1, period)
 
 
 def _linear(u, t, states) -> Linear | None:
@@ -333,19 +282,11 @@ def c_switch_source(prog: Program, switches: list[sp.Expr]) -> str:
     return "\n".join(parts)
 
 
-class CSwitches:
+class CSwitches(runtime.Switches):
     """The compiled switching functions: ``pointer`` for the CVODE driver, ``n`` of them."""
 
     def __init__(self, prog: Program, switches: list[sp.Expr]) -> None:
-        source = c_switch_source(prog, switches)
-        path = cache.shared_library(source)
-        self.library = ctypes.CDLL(str(path))
-        f = getattr(self.library, f"e2h_{prog.eq.name}_switches")
-        f.argtypes = [ctypes.c_double] + [ctypes.c_void_p] * 3
-        f.restype = None
-        self._f = f
-        self.pointer = ctypes.cast(f, ctypes.c_void_p).value
-        self.n = len(switches)
+        super().__init__(prog.eq.name, c_switch_source(prog, switches), len(switches))
 
 
 def numpy_switches(prog: Program, switches: list[sp.Expr]) -> Any:

@@ -75,7 +75,7 @@ def _element_issue(net, name, message, field=None, *, code):
 
 def _bounded(model) -> list[tuple[str, object, int]]:
     """(element, bound, output index) of every bound the elements' kinds declare."""
-    index_of = {name: i for i, name in enumerate(model.program.output_names)}
+    index_of = {name: i for i, name in enumerate(model.runtime.output_names)}
     return [(name, bound, index_of[f"{bound.output}[{name}]"])
             for name, el in model.netlist.elements.items() for bound in el.kind.bounds
             if f"{bound.output}[{name}]" in index_of]
@@ -85,7 +85,7 @@ def checked_outputs(model) -> tuple[list[int], list[tuple[int, float]]]:
     """The outputs that must stay positive (the checked fields) and the bounded ones with
     their minimum: what :func:`first_violation` looks at besides finiteness, for a checker
     that runs elsewhere (the CVODE driver, at every step)."""
-    checked = [idx for _, _, idx in model.program.checks]
+    checked = [idx for _, _, idx in model.runtime.checks]
     return checked, [(idx, float(bound.minimum)) for _, bound, idx in _bounded(model)]
 
 
@@ -100,7 +100,7 @@ def _pressures_used(net, ename, fname, out_at, index_of):
 def _all_well(model, y, out, bounded) -> bool:
     """True when nothing below would be found: every value finite, every checked field
     positive, every bounded output within its bound."""
-    checked = [idx for _, _, idx in model.program.checks]
+    checked = [idx for _, _, idx in model.runtime.checks]
     out = np.asarray(out)
     return bool(np.isfinite(y).all() and np.isfinite(out).all()
                 and (out[checked] > 0).all()
@@ -110,7 +110,7 @@ def _all_well(model, y, out, bounded) -> bool:
 def first_violation(model: Any, t: Any, y: np.ndarray, out: np.ndarray) -> Issue | None:
     """The earliest problem of a trajectory (times ``t``, states ``y``, outputs ``out``)."""
     net = model.netlist
-    names = model.program.output_names
+    names = model.runtime.output_names
     bounded = _bounded(model)
     if _all_well(model, y, out, bounded):  # the common case, in a few whole-array operations
         return None
@@ -121,7 +121,7 @@ def first_violation(model: Any, t: Any, y: np.ndarray, out: np.ndarray) -> Issue
     def first(bad):
         return int(np.argmax(bad)) if bad.any() else None
 
-    for ename, fname, idx in model.program.checks:
+    for ename, fname, idx in model.runtime.checks:
         k = first(~(out[idx] > 0))  # NaN counts too
         if k is not None:
             def issue(k=k, ename=ename, fname=fname, idx=idx):
@@ -219,13 +219,15 @@ def _cause(net: Netlist, ename: str, fname: str, overrides: dict[str, float] | N
 
 def check_constant_fields(model: Any, c: Any, overrides: dict[str, float] | None) -> None:
     """R, C and L that the parameters fix must be positive (``Program.constant_checks``:
-    most are one of the run-time constants ``c``, the others a small expression of them)."""
-    index = {sym: i for i, sym in enumerate(model.program.c)}
+    most are one of the run-time constants ``c``, read by index from ``Runtime``; the others
+    a small expression of them, evaluated on the program)."""
     issues = []
-    for ename, fname, expr in model.program.constant_checks:
-        if expr in index:
-            value = c[index[expr]]
+    for k, (ename, fname, at) in enumerate(model.runtime.constant_checks):
+        if at is not None:
+            value = c[at]
         else:
+            expr = model.program.constant_checks[k][2]
+            index = {sym: i for i, sym in enumerate(model.program.c)}
             try:
                 value = float(expr.xreplace({s: c[index[s]] for s in expr.free_symbols}))
             except (TypeError, ValueError, ArithmeticError):  # e.g. sympy's zoo, 1/0
@@ -280,7 +282,7 @@ def solver_error(model: Any, c: Any, guard: GuardedRhs, sol: Any,
     c = list(c)
     implicit = implicit_failure(model, guard, sol)  # before any output solves again
     with np.errstate(all="ignore"):
-        if implicit is None and sol is not None and len(sol.t) and model.equations.blocks:
+        if implicit is None and sol is not None and len(sol.t) and model.runtime.n_blocks:
             # where the run stopped: do the implicit clusters have a solution there?
             _outputs_at(model, c, sol.t[-1:], sol.y[:, -1:])
             implicit = implicit_failure(model, guard, sol)
@@ -313,7 +315,7 @@ def solver_error(model: Any, c: Any, guard: GuardedRhs, sol: Any,
                 model, sol.t, sol.y, _outputs_at(model, c, sol.t, sol.y)))
         t, y = sol.t[-1], sol.y[:, -1]
         out = _outputs_at(model, c, [t], y[:, None])[:, 0]
-    names = model.program.output_names
+    names = model.runtime.output_names
     flows = [(abs(out[i]), name[2:-1]) for i, name in enumerate(names) if name.startswith("Q[")]
     if not flows:
         return SimulationError(Issue(f"the solver failed at t = {t:.6g}: {reason}", net.file,

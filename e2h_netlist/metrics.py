@@ -31,7 +31,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.integrate import trapezoid
 
 from .elements import Role
 from .errors import NetlistError
@@ -201,6 +200,14 @@ def open_duration(t: np.ndarray, drop: np.ndarray) -> float:
     return float(np.sum(dt[both]) + np.sum((dt * frac_open)[change]))
 
 
+def trapezoid(y: Any, x: Any) -> Any:
+    """scipy's trapezoid rule, imported when a metric is first taken (scipy.integrate costs
+    a third of a second to import; a run that writes its CSV takes no metric)."""
+    from scipy.integrate import trapezoid as rule
+
+    return rule(y, x)
+
+
 # --- chambers ---------------------------------------------------------------------------------
 
 def _outputs_at(model, beat, t, y):
@@ -208,7 +215,7 @@ def _outputs_at(model, beat, t, y):
     _, c = model.resolve(beat.params)
     values = model.functions.outputs(np.asarray(t, dtype=float), np.asarray(y, dtype=float),
                                      c.tolist())
-    return dict(zip(model.program.output_names, values))
+    return dict(zip(model.runtime.output_names, values))
 
 
 def chamber_state(model: Any, beat: Any, chamber: str, t: float, i: int, w: float

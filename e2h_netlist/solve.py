@@ -1,16 +1,23 @@
-"""Simulation: a compiled model, scipy's stiff solvers, and the results by name."""
+"""Simulation: a compiled model, scipy's stiff solvers, and the results by name.
+
+A model runs on its :class:`~e2h_netlist.runtime.Runtime` (names, sizes, checks by index)
+and its compiled functions; the sympy program and equations behind them are loaded when
+first asked for (:attr:`Model.program`), and scipy's solvers when a run takes their path:
+a cached compile and a CVODE run import neither sympy nor scipy.integrate.
+"""
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.sparse as sps
 
 from . import expressions as ex
 from . import failures, steady
 from .errors import NetlistError
-from .integrators import cvode, scipy_path
+from .integrators import cvode
 from .results import AUTO, METHODS, SPARSE_FROM, Result, notice
+from .runtime import ReadyEvents, Runtime
 
 if TYPE_CHECKING:  # annotations only: nothing is imported at run time
     from .codegen.program import Program
@@ -25,19 +32,51 @@ __all__ = ["Model", "Result", "METHODS", "SPARSE_FROM", "parse_assignment"]
 class Model:
     """A compiled circuit. Parameters are run-time inputs: simulating never recompiles."""
 
-    def __init__(self, netlist: Netlist, equations: Equations, program: Program,
-                 functions: Any) -> None:
+    def __init__(self, netlist: Netlist, runtime: Runtime, functions: Any,
+                 program: Program | Callable[[], Program]) -> None:
+        """``program``: the program, or a function that gives it when first asked for."""
         self.netlist = netlist
-        self.equations = equations
-        self.program = program
+        self.runtime = runtime
+        self._program = program
         self.functions = functions
         self.backend = functions.backend
+        self._ready_events: ReadyEvents | None = None
         # the capacitors, inductors and chambers that hold a state; an element driven by
         # sources (a capacitor across pressure sources, an inductor in series with flow
         # sources) holds none
-        self.states = list(equations.states)
+        self.states = list(runtime.states)
         self.parameters = netlist.resolve_parameters()
         self.resolve()  # the defaults must make a usable circuit: refused here, not at a run
+
+    @property
+    def program(self) -> Program:
+        """The derived program (sympy), loaded from the compile cache when first asked for."""
+        if callable(self._program):
+            self._program = self._program()
+        return self._program
+
+    @property
+    def equations(self) -> Equations:
+        return self.program.eq
+
+    @property
+    def _events(self) -> Any:
+        """The model's events (:func:`events.of`): ready from the runtime entry when its
+        breakpoints are data there, else None until :mod:`events` collects them."""
+        if self._ready_events is None and self.runtime.breaks is not None:
+            self._ready_events = ReadyEvents(
+                self.runtime, getattr(self.functions, "rhs_pointer", None) is not None,
+                self._python_switches)
+        return self._ready_events
+
+    @_events.setter
+    def _events(self, value: Any) -> None:
+        self._ready_events = value
+
+    def _python_switches(self) -> Any:
+        from . import events  # scipy's path: the switching functions from the program
+
+        return events.numpy_switches(self.program, events.collect(self.program).switches)
 
     @property
     def name(self) -> str:
@@ -54,7 +93,7 @@ class Model:
         values = self.netlist.resolve_parameters(params)
         if params:
             self.netlist.check_values(values, params)
-        p = np.array([values[n] for n in self.equations.parameters], dtype=float)
+        p = np.array([values[n] for n in self.runtime.parameters], dtype=float)
         try:
             with np.errstate(all="ignore"):
                 c = self.functions.constants(p)
@@ -170,6 +209,8 @@ class Model:
         fun = guard.rhs
 
         if sparse:
+            import scipy.sparse as sps
+
             def jac(t, y):
                 return sps.csc_matrix((guard.jac_values(t, y), (rows, cols)), shape=(n, n))
         else:
@@ -196,6 +237,8 @@ class Model:
         # the run is checked at the solver's own steps, so that nothing that happens
         # between the requested times goes unseen; piece by piece between the breakpoints,
         # each switch located (integrators/scipy_path.py)
+        from .integrators import scipy_path
+
         try:
             with np.errstate(all="ignore"):
                 return scipy_path.run(self, c, t0, t_end, y_start, t_eval, rtol, atol, method,
@@ -214,7 +257,7 @@ class Model:
         """The :class:`Result` of a solver run (:meth:`integrate`'s), checked, every quantity
         (or those named in ``outputs``) by name. The outputs are computed and checked a
         chunk of times at a time, and only those asked for are kept."""
-        names = self.program.output_names
+        names = self.runtime.output_names
         keep = self._selected(outputs)
         t, y = np.asarray(sol.t), np.asarray(sol.y)
         cl = c.tolist()
@@ -248,7 +291,7 @@ class Model:
 
     def _selected(self, outputs: list[str] | None) -> list[int]:
         """The indices of the outputs asked for (every one for None), in the program's order."""
-        names = self.program.output_names
+        names = self.runtime.output_names
         if outputs is None:
             return list(range(len(names)))
         if isinstance(outputs, str):

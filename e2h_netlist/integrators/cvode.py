@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import cache, events, failures
+from .. import cache, failures
 from ..errors import Issue, SimulationError
 from ..results import SPARSE_FROM
 
@@ -472,8 +472,10 @@ def solver(functions: Any, kind: int | None = None, switches: Any = None) -> Sol
         solvers = _local.solvers = weakref.WeakKeyDictionary()
     per = solvers.setdefault(functions, {})
     if kind is None:
-        if "auto" not in per:
-            per["auto"] = linear_solver(functions.n, functions.rows, functions.cols)
+        if "auto" not in per:  # chosen at compile time for a model from the cache
+            per["auto"] = getattr(functions, "linear_solver", None)
+            if per["auto"] is None:
+                per["auto"] = linear_solver(functions.n, functions.rows, functions.cols)
         kind = per["auto"]
     key = (kind, id(switches) if switches is not None else None)
     if key not in per:
@@ -513,6 +515,17 @@ def tolerances(rtol: float, atol: float, factor: float | None = None) -> tuple[f
     return rtol * f, atol * f
 
 
+def _events_of(model: Any) -> Any:
+    """The model's events: ready on a model from the compile cache (its runtime entry),
+    else collected from its program by :mod:`e2h_netlist.events` (sympy), imported then."""
+    ready = getattr(model, "_events", None)
+    if ready is not None:
+        return ready
+    from .. import events
+
+    return events.of(model)
+
+
 def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: float,
          atol: float, max_step: float | None, times: Sequence[float] | None = None,
          steps: bool = False, values: dict[str, float] | None = None, checked: bool = False,
@@ -523,7 +536,7 @@ def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: 
     ``steps``, at the solver steps; and the stats. ``checked``: every step passes the
     failure checks, else :class:`CheckFailed`. ``factor``: see :func:`tolerances`;
     ``switches=False``: the switches are stepped over (breakpoints still stop the run)."""
-    ev = events.of(model)
+    ev = _events_of(model)
     f = model.functions
     s = solver(f, switches=ev.c if switches else None)
     if checked:
@@ -580,7 +593,7 @@ def violation(model: Any, c: np.ndarray, exc: CheckFailed) -> Exception:
 
 def sliding(model: Any, exc: Sliding) -> SimulationError:
     """The :class:`SimulationError` of a switch that chatters and holds the solver."""
-    ev = events.of(model).events
+    ev = _events_of(model).events
     owner = ev.owners[exc.index] if 0 <= exc.index < len(ev.owners) else ""
     net = model.netlist
     what = (f"a switch of its law chatters at t = {exc.t:.6g}: both sides of it drive the "

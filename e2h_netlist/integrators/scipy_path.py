@@ -49,7 +49,7 @@ class _Checker:
     def __init__(self, model: Any, c: np.ndarray) -> None:
         self.model, self.c = model, list(c)
         n = model.functions.n
-        width = n + len(model.program.output_names)
+        width = n + len(model.runtime.output_names)
         self.capacity = max(16, CHECK_CHUNK // max(width, 1))
         self.t: list[float] = []
         self.y: list[np.ndarray] = []

@@ -273,9 +273,9 @@ def simulate_main(argv: list[str] | None = None) -> int:
 
     def main():
         from .compiler import compile as compile_model
-        from .compiler import load
+        from .compiler import read
 
-        net = load(args.netlist)
+        net = read(args.netlist)
         params = variant_parameters(net, args.variant)
         sweeps: dict[str, list[float]] = {}
         for item in args.set:

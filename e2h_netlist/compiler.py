@@ -45,16 +45,19 @@ def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
     return net
 
 
-# Netlists of this many characters or more (vessel trees of a few hundred vessels) are kept
-# in the compile cache once read: reading and checking a thousand-vessel tree takes a
-# second, loading what that made a twentieth of it. A refused netlist is never kept, nor
-# one that includes other files (the key is its own text only).
-CACHED_FROM = 100_000
+# Netlists of this many characters or more are kept in the compile cache once read: every
+# one, since checking even a small one builds sympy (``expressions.undefined_part``), which a
+# cached compile and run otherwise does without, and reading and checking a thousand-vessel
+# tree takes a second, loading what that made a twentieth of it. A refused netlist is never
+# kept, nor one that includes other files (the key is its own text only): those are read
+# and checked every time, as :func:`load` does.
+CACHED_FROM = 0
 _INCLUDES = re.compile(r"^include\s*:", re.MULTILINE)
 
 
 def read(source: str | os.PathLike) -> Netlist:
-    """The netlist of a path or YAML text, as :func:`load` reads it; a big one from the cache."""
+    """The netlist of a path or YAML text, as :func:`load` reads it; from the cache when read
+    before (:data:`CACHED_FROM`)."""
     text, file = source_text(source)
     if len(text) < CACHED_FROM or _INCLUDES.search(text):
         return load(source)

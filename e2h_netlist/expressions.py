@@ -10,6 +10,10 @@ that tests tags. Functions come from one registry (:mod:`e2h_netlist.functions`)
 Nothing here can call Python code or reach an attribute, and every construct that could
 take unbounded time or memory is refused with a message (length, nesting depth, constant
 overflow, huge exponents, non-smooth functions nested too deeply).
+
+Parsing, folding and evaluating need no sympy, and a netlist read from the compile cache is
+run without it: sympy (and :mod:`e2h_netlist.symbolic`) is imported by the methods that
+build sympy, when they first do.
 """
 from __future__ import annotations
 
@@ -18,12 +22,12 @@ import operator
 import re
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
-import sympy as sp
-
-from . import symbolic
 from .functions import REGISTRY, Function
+
+if TYPE_CHECKING:  # annotations only
+    import sympy as sp
 
 MAX_LENGTH = 10_000  # characters in one expression
 MAX_DEPTH = 100  # nesting of parentheses and operators
@@ -71,14 +75,22 @@ OPERATORS: dict[str, Operator] = {
     "-": Operator(operator.sub, operator.sub),
     "*": Operator(operator.mul, operator.mul),
     "/": Operator(operator.truediv, operator.truediv),
-    "%": Operator(_floored_mod, symbolic.floored_mod),
+    "%": Operator(_floored_mod, lambda a, b: _symbolic().floored_mod(a, b)),
     "**": Operator(operator.pow, operator.pow),
 }
 
-COMPARISONS: dict[str, tuple[Callable[[float, float], bool], type]] = {
-    "<": (operator.lt, sp.Lt), "<=": (operator.le, sp.Le), ">": (operator.gt, sp.Gt),
-    ">=": (operator.ge, sp.Ge), "==": (operator.eq, sp.Eq), "!=": (operator.ne, sp.Ne),
+# each comparison's value on floats and the name of its sympy relation
+COMPARISONS: dict[str, tuple[Callable[[float, float], bool], str]] = {
+    "<": (operator.lt, "Lt"), "<=": (operator.le, "Le"), ">": (operator.gt, "Gt"),
+    ">=": (operator.ge, "Ge"), "==": (operator.eq, "Eq"), "!=": (operator.ne, "Ne"),
 }
+
+
+def _symbolic():
+    """:mod:`e2h_netlist.symbolic` (sympy), imported when sympy is first built."""
+    from . import symbolic
+
+    return symbolic
 
 
 def _arith(op: str, a: float, b: float) -> float:
@@ -203,6 +215,8 @@ class Number(Leaf):
         return rules.number()
 
     def to_sympy(self, names: SympyNames) -> sp.Basic:
+        import sympy as sp
+
         v = self.value
         if v.is_integer() and abs(v) < 2**31:
             return sp.Integer(int(v))
@@ -372,7 +386,9 @@ class Comparison(Node):
 
     def to_sympy(self, names: SympyNames) -> sp.Basic:
         a, b = self.left.to_sympy(names), self.right.to_sympy(names)
-        return COMPARISONS[self.op][1](a, b, evaluate=False)
+        import sympy as sp
+
+        return getattr(sp, COMPARISONS[self.op][1])(a, b, evaluate=False)
 
     def dimension(self, rules: DimensionRules) -> object:
         rules.same([self.left.dimension(rules), self.right.dimension(rules)], f"'{self.op}'",
@@ -757,6 +773,9 @@ def undefined_part(expr: Expression, ground: str) -> str | None:
     """
     if expr.is_number:
         return None
+    import sympy as sp
+
+    symbolic = _symbolic()
     try:
         built = to_sympy(expr, symbolic.symbol, lambda node: sp.Integer(0) if node == ground
                          else symbolic.symbol(f"P_{node}"), symbolic.T)

@@ -11,16 +11,41 @@ so deeply that sympy's canonical form explodes). Adding a function is one entry 
 ``P`` (the pressure of a node) and ``where`` are entries too, so that the parser knows their
 names and arities; the parser makes nodes of their own of them (``P`` takes a node name, not
 a value; ``where`` evaluates only the branch its condition selects).
+
+The sympy forms are imported when first called (:func:`_sympy`, :func:`_symbolic`): the
+registry is read by the parser, which a netlist from the compile cache runs without sympy.
 """
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
-import sympy as sp
+if TYPE_CHECKING:  # annotations only
+    import sympy as sp
 
-from . import symbolic
+
+def _sympy(name: str) -> Callable[..., Any]:
+    """``sympy.<name>``, imported when first called."""
+    def build(*args: Any) -> Any:
+        import sympy
+
+        return getattr(sympy, name)(*args)
+
+    build.__name__ = name
+    return build
+
+
+def _symbolic(name: str) -> Callable[..., Any]:
+    """``e2h_netlist.symbolic.<name>``, imported when first called."""
+    def build(*args: Any) -> Any:
+        from . import symbolic
+
+        return getattr(symbolic, name)(*args)
+
+    build.__name__ = name
+    return build
 
 
 def laplace_tube(dp: float, k0: float, kp: float, kl: float) -> float:
@@ -109,25 +134,25 @@ def _math(name: str, f: Callable[[float], float], g: Callable[..., sp.Basic],
 _TUBE_DIMENSIONS = ("pressure", "volume/(pressure*time)", "pressure", "1", "pressure*time/volume")
 
 REGISTRY: dict[str, Function] = {f.name: f for f in [
-    _math("sin", math.sin, sp.sin),
-    _math("cos", math.cos, sp.cos),
-    _math("tan", math.tan, sp.tan),
-    _math("exp", math.exp, sp.exp),
-    _math("log", math.log, sp.log),
+    _math("sin", math.sin, _sympy("sin")),
+    _math("cos", math.cos, _sympy("cos")),
+    _math("tan", math.tan, _sympy("tan")),
+    _math("exp", math.exp, _sympy("exp")),
+    _math("log", math.log, _sympy("log")),
     # sympy's sqrt is a power of 1/2: printed as sqrt()
-    _math("sqrt", math.sqrt, sp.sqrt, dimensions="root"),
-    _math("tanh", math.tanh, sp.tanh),
-    Function("abs", 1, 1, abs, symbolic.absolute, cases=_abs_cases, smooth=False,
+    _math("sqrt", math.sqrt, _sympy("sqrt"), dimensions="root"),
+    _math("tanh", math.tanh, _sympy("tanh")),
+    Function("abs", 1, 1, abs, _symbolic("absolute"), cases=_abs_cases, smooth=False,
              dimensions="same"),
-    Function("min", 2, None, min, symbolic.minimum, cases=_extreme_cases, smooth=False,
+    Function("min", 2, None, min, _symbolic("minimum"), cases=_extreme_cases, smooth=False,
              dimensions="same"),
-    Function("max", 2, None, max, symbolic.maximum, cases=_extreme_cases, smooth=False,
+    Function("max", 2, None, max, _symbolic("maximum"), cases=_extreme_cases, smooth=False,
              dimensions="same"),
-    Function("where", 3, 3, None, symbolic.where, cases=_where_cases, smooth=False,
+    Function("where", 3, 3, None, _symbolic("where"), cases=_where_cases, smooth=False,
              dimensions="same"),  # of its two values; the condition compares its own sides
-    Function("laplace_tube", 4, 4, laplace_tube, symbolic.laplace_tube,
+    Function("laplace_tube", 4, 4, laplace_tube, _symbolic("laplace_tube"),
              dimensions=_TUBE_DIMENSIONS),
-    Function("starling_tube", 4, 4, starling_tube, symbolic.starling_tube,
+    Function("starling_tube", 4, 4, starling_tube, _symbolic("starling_tube"),
              cases=_starling_cases, smooth=False, dimensions=_TUBE_DIMENSIONS),
     Function("P", 1, 1, None, None),
 ]}

@@ -4,6 +4,7 @@ runs and against the physics: more peripheral resistance, higher arterial pressu
 warnings as one line, e2h-plot and e2h-draw. The commands run in this process."""
 import io
 import json
+import os
 import subprocess
 import sys
 
@@ -143,6 +144,29 @@ def test_draw_command(tmp_path, capsys):
     assert "R_sys" in (tmp_path / "c.svg").read_text()
     code, _, err = run(cli.draw_main, [HEART, "-o", str(tmp_path / "c.pdf")], capsys)
     assert code == 2 and ".svg or .png" in err
+
+
+@pytest.mark.parametrize("netlist", ["windkessel3.yaml", "closed_loop_heart.yaml"])
+def test_a_cached_small_run_imports_neither_sympy_nor_networkx(netlist, tmp_path):
+    """Once a netlist has been compiled, the next process that simulates it reads the
+    checked netlist, the runtime entry and the library from the cache: it writes the same
+    CSV as the first run, having imported neither sympy, networkx nor scipy's integrators
+    (bench/bench_startup.py measures the time)."""
+    code = ("import sys\n"
+            "from e2h_netlist import cli\n"
+            f"code = cli.simulate_main([{circuit(netlist)!r}, '--t-end', '1.6', '-o', sys.argv[1]])\n"
+            "heavy = [m for m in ('sympy', 'networkx', 'scipy.integrate', 'scipy.optimize')\n"
+            "         if m in sys.modules]\n"
+            "print(f'exit {code} heavy:' + ','.join(heavy))\n")
+    env = dict(os.environ, E2H_CACHE_DIR=str(tmp_path / "cache"))
+    outs = []
+    for name in ("first.csv", "cached.csv"):
+        out = subprocess.run([sys.executable, "-c", code, str(tmp_path / name)],
+                             capture_output=True, text=True, check=True, cwd=ROOT, env=env)
+        outs.append(out.stdout.strip().splitlines()[-1])
+    assert outs[0].startswith("exit 0 heavy:sympy")  # the first one derived the equations
+    assert outs[1] == "exit 0 heavy:"
+    assert (tmp_path / "cached.csv").read_text() == (tmp_path / "first.csv").read_text()
 
 
 def test_help_imports_none_of_the_heavy_parts():

@@ -8,9 +8,10 @@ from __future__ import annotations
 import importlib
 import inspect
 import pkgutil
+from typing import Any
 
-from .base import (DEPENDS_WORDS, INFINITY, PARAMETERS, RESISTANCE, STATE, TIME, Bound,
-                   ElementKind, Field, FieldProblem, Role)
+from .base import (DEPENDS_WORDS, PARAMETERS, RESISTANCE, STATE, TIME, Bound, ElementKind, Field,
+                   FieldProblem, Role, infinity)
 
 
 def _discover() -> dict[str, ElementKind]:
@@ -33,3 +34,9 @@ ELEMENT_KINDS: dict[str, ElementKind] = _discover()  # type name -> the kind, al
 __all__ = ["DEPENDS_WORDS", "ELEMENT_KINDS", "INFINITY", "PARAMETERS", "RESISTANCE", "STATE",
            "TIME", "Bound",
            "ElementKind", "Field", "FieldProblem", "Role"]
+
+
+def __getattr__(name: str) -> Any:  # PEP 562: INFINITY is sympy's, imported when asked for
+    if name == "INFINITY":
+        return infinity()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

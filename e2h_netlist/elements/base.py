@@ -14,6 +14,11 @@ owns everything about the kind:
 The loader, the analyser, the derivation and the run-time checks ask the kind through this
 interface and never test a kind by its name; a new kind is a new module (it is found by
 ``elements/__init__.py`` on import) and its tests.
+
+Only the laws are sympy, and only the derivation calls them: the kinds' modules import
+sympy inside the laws that build it (or for annotations), so that loading and checking a
+netlist, and running one compiled before, do without it. ``INFINITY`` (sympy's ``oo``, a
+closed valve's backward resistance) is looked up when first asked for (PEP 562).
 """
 from __future__ import annotations
 
@@ -21,9 +26,10 @@ from abc import ABC
 from collections.abc import Collection, Mapping
 from dataclasses import dataclass
 from enum import Enum
-from typing import ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
-import sympy as sp
+if TYPE_CHECKING:  # annotations only
+    import sympy as sp
 
 # How much a field may depend on; each level allows everything of the levels before it.
 PARAMETERS, TIME, STATE = "parameters", "time", "state"
@@ -37,7 +43,6 @@ DEPENDS_WORDS: dict[str, str] = {
 # What an element's state variable is, if it has one (the names the generated code shows).
 StateKind = Literal["pressure", "flow", "volume"]
 
-INFINITY = sp.oo
 RESISTANCE = "pressure*time/volume"  # the dimension of every resistance field
 
 
@@ -93,7 +98,20 @@ class Bound:
     message: str
 
 
-Values = Mapping[str, sp.Expr]  # the sympy value of each field, defaults filled in
+Values = Mapping[str, "sp.Expr"]  # the sympy value of each field, defaults filled in
+
+
+def infinity() -> Any:
+    """sympy's ``oo``: the resistance where no flow passes (a singleton: test it with ``is``)."""
+    import sympy
+
+    return sympy.oo
+
+
+def __getattr__(name: str) -> Any:  # PEP 562: INFINITY without importing sympy with the module
+    if name == "INFINITY":
+        return infinity()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class ElementKind(ABC):

@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-
-import sympy as sp
+from typing import TYPE_CHECKING
 
 from .base import TIME, Bound, ElementKind, Field, FieldProblem, Role, Values
+
+if TYPE_CHECKING:  # annotations only: the laws build sympy, the module needs none
+    import sympy as sp
 
 
 class Chamber(ElementKind):

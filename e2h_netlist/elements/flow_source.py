@@ -1,9 +1,12 @@
 """The flow source: a flow a -> b given as a function of time."""
 from __future__ import annotations
 
-import sympy as sp
+from typing import TYPE_CHECKING
 
 from .base import TIME, ElementKind, Field, Role, Values
+
+if TYPE_CHECKING:  # annotations only: the laws build sympy, the module needs none
+    import sympy as sp
 
 
 class FlowSource(ElementKind):

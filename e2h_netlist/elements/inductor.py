@@ -1,9 +1,12 @@
 """The inductor: the inertia of blood, whose state is the flow through it."""
 from __future__ import annotations
 
-import sympy as sp
+from typing import TYPE_CHECKING
 
 from .base import ElementKind, Field, Role, Values
+
+if TYPE_CHECKING:  # annotations only: the laws build sympy, the module needs none
+    import sympy as sp
 
 
 class Inductor(ElementKind):

@@ -9,10 +9,12 @@ node's implicit algebra, solved by Newton's method.
 """
 from __future__ import annotations
 
-import sympy as sp
+from typing import TYPE_CHECKING
 
-from .. import symbolic
 from .base import TIME, ElementKind, Field, Role, Values
+
+if TYPE_CHECKING:  # annotations only: the law builds sympy, the module needs none
+    import sympy as sp
 
 
 class Orifice(ElementKind):
@@ -28,4 +30,8 @@ class Orifice(ElementKind):
         # the root of the drop where it is positive: its argument never leaves the root's
         # domain, and the slope's infinity at the kink is regularised where the Jacobian is
         # derived (equations._regularised), not here
+        import sympy as sp
+
+        from .. import symbolic
+
         return f["CQ"] * sp.sqrt(symbolic.maximum(across, sp.Integer(0)))

@@ -10,10 +10,12 @@ its ends are not both known its flow joins the implicit algebra solved by Newton
 from __future__ import annotations
 
 from collections.abc import Collection
-
-import sympy as sp
+from typing import TYPE_CHECKING
 
 from .base import RESISTANCE, STATE, ElementKind, Field, FieldProblem, Role, Values
+
+if TYPE_CHECKING:  # annotations only: the laws build sympy, the module needs none
+    import sympy as sp
 
 _FIELDS = {"R": Field(required=False, depends=STATE, positive=True, dimension=RESISTANCE),
            "Q": Field(required=False, depends=STATE, dimension="volume/time")}

@@ -18,53 +18,71 @@ compliance-free node its flow joins the implicit algebra, solved by Newton's met
 """
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
-
-import sympy as sp
+from typing import TYPE_CHECKING, Any
 
 from .base import RESISTANCE, Bound, ElementKind, Field, FieldProblem, Role, Values
 
+if TYPE_CHECKING:  # annotations only: the laws build sympy, the module needs none
+    import sympy as sp
 
-class StenosisFlow(sp.Function):
-    """Q(dp, R, S) = 2 dp / (R + sqrt(R^2 + 4 S |dp|)), 0 where that is 0/0 (R = 0, dp = 0).
 
-    One function rather than its formula in sympy: its slope is short, dQ/ddp =
-    1/sqrt(R^2 + 4 S |dp|) (= 1 / (R + 2 S |Q|), the law differentiated), where the formula's
-    own derivative is long, and so are the Piecewise conditions sympy builds for |dp|. It
-    prints as the formula, guarded where the denominator is 0 (NaN beyond the end of the
-    branch stays NaN). R and S are parameters: no derivative in them is ever asked for.
-    """
+def __getattr__(name: str) -> Any:  # PEP 562: the sympy function is made when first asked for
+    if name == "StenosisFlow":
+        return _stenosis_flow()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
-    nargs = 3
 
-    @classmethod
-    def eval(cls, dp, r, s):
-        if dp.is_zero:
-            return sp.Integer(0)
-        return None
+@functools.cache
+def _stenosis_flow() -> type:
+    """The class ``StenosisFlow`` (a sympy ``Function``), defined when a law first needs it;
+    pickled by its name in this module, like a class defined at its top level."""
+    import sympy as sp
 
-    def fdiff(self, argindex=1):
-        if argindex != 1:
-            raise NotImplementedError("R and S of a stenosis depend on parameters only")
-        dp, r, s = self.args
-        return 1 / sp.sqrt(r ** 2 + 4 * s * sp.Abs(dp))
+    class StenosisFlow(sp.Function):
+        """Q(dp, R, S) = 2 dp / (R + sqrt(R^2 + 4 S |dp|)), 0 where that is 0/0 (R = 0, dp = 0).
 
-    def _parts(self, printer):
-        dp, r, s = self.args
-        return printer._print(dp), printer._print(r + sp.sqrt(r ** 2 + 4 * s * sp.Abs(dp)))
+        One function rather than its formula in sympy: its slope is short, dQ/ddp =
+        1/sqrt(R^2 + 4 S |dp|) (= 1 / (R + 2 S |Q|), the law differentiated), where the formula's
+        own derivative is long, and so are the Piecewise conditions sympy builds for |dp|. It
+        prints as the formula, guarded where the denominator is 0 (NaN beyond the end of the
+        branch stays NaN). R and S are parameters: no derivative in them is ever asked for.
+        """
 
-    def _pythoncode(self, printer):
-        dp, den = self._parts(printer)
-        return f"((2*({dp})/({den})) if ({den}) != 0 else 0.0)"
+        nargs = 3
 
-    def _numpycode(self, printer):
-        dp, den = self._parts(printer)
-        where = printer._module_format("numpy.where")
-        return f"{where}(({den}) != 0, 2*({dp})/({den}), 0.0*({dp}))"
+        @classmethod
+        def eval(cls, dp, r, s):
+            if dp.is_zero:
+                return sp.Integer(0)
+            return None
 
-    def _ccode(self, printer):
-        dp, den = self._parts(printer)
-        return f"((({den}) != 0) ? (2*({dp})/({den})) : 0.0)"
+        def fdiff(self, argindex=1):
+            if argindex != 1:
+                raise NotImplementedError("R and S of a stenosis depend on parameters only")
+            dp, r, s = self.args
+            return 1 / sp.sqrt(r ** 2 + 4 * s * sp.Abs(dp))
+
+        def _parts(self, printer):
+            dp, r, s = self.args
+            return printer._print(dp), printer._print(r + sp.sqrt(r ** 2 + 4 * s * sp.Abs(dp)))
+
+        def _pythoncode(self, printer):
+            dp, den = self._parts(printer)
+            return f"((2*({dp})/({den})) if ({den}) != 0 else 0.0)"
+
+        def _numpycode(self, printer):
+            dp, den = self._parts(printer)
+            where = printer._module_format("numpy.where")
+            return f"{where}(({den}) != 0, 2*({dp})/({den}), 0.0*({dp}))"
+
+        def _ccode(self, printer):
+            dp, den = self._parts(printer)
+            return f"((({den}) != 0) ? (2*({dp})/({den})) : 0.0)"
+
+    StenosisFlow.__module__, StenosisFlow.__qualname__ = __name__, "StenosisFlow"
+    return StenosisFlow
 
 
 class Stenosis(ElementKind):
@@ -91,10 +109,12 @@ class Stenosis(ElementKind):
 
     def discriminant(self, f: Values, across: sp.Expr) -> sp.Expr:
         """R^2 + 4 S |dp|: where it is negative, no flow satisfies the law."""
+        import sympy as sp
+
         return f["R"] ** 2 + 4 * f["S"] * sp.Abs(across)
 
     def flow_of_pressures(self, f: Values, across: sp.Expr) -> sp.Expr:
-        return StenosisFlow(across, f["R"], f["S"])
+        return _stenosis_flow()(across, f["R"], f["S"])
 
     def bound_outputs(self, f: Values, flow: sp.Expr, across: sp.Expr) -> dict[str, sp.Expr]:
         return {"D": self.discriminant(f, across)}

@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
-import sympy as sp
+from .base import RESISTANCE, ElementKind, Field, FieldProblem, Role, Values, infinity
 
-from .base import INFINITY, RESISTANCE, ElementKind, Field, FieldProblem, Role, Values
+if TYPE_CHECKING:  # annotations only: the laws build sympy, the module needs none
+    import sympy as sp
 
 
 class Valve(ElementKind):
@@ -28,7 +30,7 @@ class Valve(ElementKind):
     def resistance(self, f: Values, forward: bool) -> sp.Expr:
         if forward:
             return f["R"]
-        return f.get("R_closed", INFINITY)
+        return f.get("R_closed", infinity())
 
     def is_one_way(self, given: Mapping[str, object]) -> bool:
         return "R_closed" not in given

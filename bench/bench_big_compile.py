@@ -3,9 +3,10 @@
 Each measurement is a fresh Python process with its own empty compile cache, timing the
 stages of ``e2h.compile(net, backend="c")`` one by one: load (YAML, validation, expression
 parsing), analyse (the graph), derive (sympy equations and Jacobian), build (the program
-split), c_source (code generation), cc (the C compiler, cache.shared_library) and ctypes
-(loading the library); then ``cached``, the whole ``e2h.compile`` in a second fresh process
-once the first has filled the cache. The earlier revision (default: where this branch left
+split), runtime (the runtime-only cache entry: events collected, switching functions
+printed; a revision without one shows 0), c_source (code generation), cc (the C compiler,
+cache.shared_library) and ctypes (loading the library); then ``cached``, the whole
+``e2h.compile`` in a second fresh process once the first has filled the cache. The earlier revision (default: where this branch left
 main, ``git merge-base HEAD main``) is exported with ``git archive`` into a temporary
 directory and run the same way, in the same run, so the ratios compare like with like on
 this machine's load at the time. Trees come from bench/vessel_tree.py.
@@ -32,7 +33,7 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-STAGES = ("load", "analyse", "derive", "build", "c_source", "cc", "ctypes")
+STAGES = ("load", "analyse", "derive", "build", "runtime", "c_source", "cc", "ctypes")
 
 CHILD = r"""
 import json, os, resource, sys, time
@@ -55,14 +56,23 @@ if mode == "stages":
     verdict = stage("analyse", lambda: analysis.analyse(net))
     eq = stage("derive", lambda: equations.derive(verdict))
     prog = stage("build", lambda: programs.build(eq))
+    out["runtime"] = 0.0
+    if hasattr(cache, "runtime"):  # the runtime-only entry a cached compile runs on
+        from e2h_netlist.freeze import runtime_of
+        rt = stage("runtime", lambda: runtime_of(prog))
     source = stage("c_source", lambda: c_source(prog))
     path = stage("cc", lambda: cache.shared_library(source))
     stage("ctypes", lambda: c_runtime.load(prog, source))
     out["elements"], out["states"] = len(net.elements), len(eq.x)
-    # what e2h.compile keeps beside the library: the program and its source (not timed)
+    # what e2h.compile keeps beside the library: the program, its source, the runtime entry
+    # and the checked netlist (not timed)
     key = cache.netlist_key(net)
     cache.derived(key, lambda: prog)
     cache.text(key, "c-source", lambda: source)
+    if hasattr(cache, "runtime"):
+        cache.runtime(key, lambda: rt)
+    from e2h_netlist import compiler
+    compiler.read(text)  # and the netlist as read and checked
     if run_for > 0:
         model = e2h.compile(net, backend="c")
         from e2h_netlist.integrators import cvode
@@ -82,8 +92,12 @@ print(json.dumps(out))
 
 
 def child(code: Path, size: int, mode: str, cache_dir: str, run_for: float = 0.0) -> dict:
-    env = dict(os.environ, E2H_CACHE_DIR=cache_dir)
+    # Python's bytecode cache on (as for an installed package), in the compile cache's
+    # temporary directory: the cached compile then compiles no Python source either
+    env = dict(os.environ, E2H_CACHE_DIR=cache_dir,
+               PYTHONPYCACHEPREFIX=os.path.join(cache_dir, "pycache"))
     env.pop("PYTHONPATH", None)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     proc = subprocess.run([sys.executable, "-c", CHILD, str(code), str(ROOT / "bench"),
                            str(size), mode, str(run_for)], env=env, capture_output=True,
                           text=True, cwd=tempfile.gettempdir(), check=False)

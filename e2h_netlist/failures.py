@@ -219,12 +219,14 @@ def _cause(net: Netlist, ename: str, fname: str, overrides: dict[str, float] | N
 
 def check_constant_fields(model: Any, c: Any, overrides: dict[str, float] | None) -> None:
     """R, C and L that the parameters fix must be positive (``Program.constant_checks``:
-    most are one of the run-time constants ``c``, read by index from ``Runtime``; the others
-    a small expression of them, evaluated on the program)."""
+    most are one of the run-time constants ``c`` or a number, read from ``Runtime``; the
+    others a small expression of them, evaluated on the program)."""
     issues = []
-    for k, (ename, fname, at) in enumerate(model.runtime.constant_checks):
+    for k, (ename, fname, at, number) in enumerate(model.runtime.constant_checks):
         if at is not None:
             value = c[at]
+        elif number is not None:
+            value = number
         else:
             expr = model.program.constant_checks[k][2]
             index = {sym: i for i, sym in enumerate(model.program.c)}

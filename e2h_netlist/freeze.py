@@ -26,7 +26,8 @@ def runtime_of(prog: Program, with_events: bool = True) -> Runtime:
     (without: the layout of its functions alone, and the events left to the program)."""
     eq = prog.eq
     index = {sym: i for i, sym in enumerate(prog.c)}
-    constant_checks = [(el, fname, index.get(expr)) for el, fname, expr in prog.constant_checks]
+    constant_checks = [(el, fname, index.get(expr), float(expr) if expr.is_number else None)
+                       for el, fname, expr in prog.constant_checks]
     breaks, owners, switch_source, solver = None, [], "", None
     if with_events:
         if eq.x:  # (a circuit without a state has nothing to integrate)

@@ -209,9 +209,10 @@ class Runtime:
     jac_cols: np.ndarray
     output_names: list[str]
     checks: list[tuple[str, str, int]]  # (element, field, output index) that stay > 0
-    # (element, field, index into c) of the positive fields the parameters fix; the index
-    # is None where the field is an expression of c (evaluated on the program)
-    constant_checks: list[tuple[str, str, int | None]]
+    # (element, field, index into c, number) of the positive fields the parameters fix:
+    # one of the constants c, or a number, or (both None) an expression of c, evaluated on
+    # the program
+    constant_checks: list[tuple[str, str, int | None, float | None]]
     n_blocks: int  # implicit clusters (their Newton iteration runs inside the code)
     breaks: FrozenBreaks | None  # None: the events are collected from the program
     owners: list[str] = field(default_factory=list)  # of each switching function

@@ -43,6 +43,7 @@ STEP = 3.0  # schematic units between two neighbouring nodes on the row
 FAN = 2.2  # between two elements hanging from one node
 LEVEL = 2.2  # between two bridge levels
 DROP = 3.0  # length of a hanging element
+OUTSIDE_LENGTH = 1.8  # a graph's elements outside the subcircuit instances, in their lengths
 
 
 def symbol(element: Element) -> str:
@@ -207,6 +208,52 @@ def schematic(net: Netlist, path: str | os.PathLike) -> None:
     drawing.save(os.fspath(path), dpi=150 if str(path).lower().endswith(".png") else 72)
 
 
+def positions(g: Any, nodes: Sequence[str], boxes: dict[str, list[str]] | None = None
+              ) -> dict[str, Any]:
+    """Where each node of the graph ``g`` (networkx) is drawn, the long axis across the page.
+
+    Kamada-Kawai places the nodes at distances like their distances along the graph; it
+    starts from a circle and from a spectral layout (which unfolds a chain of loops, as a
+    closed circulation with parts hanging from it is, where the circle can leave two parts
+    crossed over each other), and the layout whose two closest nodes are furthest apart
+    (:func:`room`) is kept. With subcircuit instances (``boxes``, :func:`instances`), an
+    element that is not inside one instance counts :data:`OUTSIDE_LENGTH` times as long: the
+    instances' ports gather the branches of several parts onto a few nodes of the circuit
+    around them (the two nodes a two-eyed model hangs both eyes from), which get room that
+    way, while each instance stays compact in its box."""
+    import networkx as nx
+    import numpy as np
+
+    if len(g) <= 2:
+        pos = nx.kamada_kawai_layout(g) if len(g) > 1 else {n: np.zeros(2) for n in g}
+    else:
+        owner = {n: name for name, members in (boxes or {}).items() for n in members}
+        h = nx.Graph(g)
+        for a, b in h.edges:
+            inside = a in owner and owner.get(b) == owner[a]
+            h[a][b]["length"] = 1.0 if inside or not owner else OUTSIDE_LENGTH
+        starts = [None, nx.spectral_layout(h)]
+        pos = max((nx.kamada_kawai_layout(h, pos=start, weight="length") for start in starts),
+                  key=lambda p: room(p, h))
+    points = np.array([pos[n] for n in nodes])
+    if len(points) > 2:  # turn the layout so that its long axis runs across the page
+        centred = points - points.mean(axis=0)
+        _, _, axes = np.linalg.svd(centred, full_matrices=False)
+        points = centred @ axes.T
+    return {n: points[i] for i, n in enumerate(nodes)}
+
+
+def room(pos: dict[str, Any], g: Any) -> float:
+    """The distance of the two closest nodes of a layout, in median element lengths."""
+    import numpy as np
+
+    points = np.array(list(pos.values()))
+    gaps = np.linalg.norm(points[:, None] - points[None], axis=-1)
+    np.fill_diagonal(gaps, np.inf)
+    length = float(np.median([np.linalg.norm(pos[a] - pos[b]) for a, b in g.edges]))
+    return float(gaps.min()) / (length or 1.0)
+
+
 def graph(net: Netlist, path: str | os.PathLike) -> None:
     """Draw ``net`` as a laid-out graph (networkx positions, matplotlib) into ``path``."""
     import networkx as nx
@@ -228,13 +275,8 @@ def graph(net: Netlist, path: str | os.PathLike) -> None:
     for el in net.elements.values():
         if net.ground not in el.nodes:
             g.add_edge(*el.nodes)
-    pos = nx.kamada_kawai_layout(g) if len(g) > 1 else {n: np.zeros(2) for n in g}
+    pos = positions(g, nodes, boxes)
     points = np.array([pos[n] for n in nodes])
-    if len(points) > 2:  # turn the layout so that its long axis runs across the page
-        centred = points - points.mean(axis=0)
-        _, _, axes = np.linalg.svd(centred, full_matrices=False)
-        points = centred @ axes.T
-        pos = {n: points[i] for i, n in enumerate(nodes)}
     extent = np.ptp(points, axis=0) if len(points) > 1 else np.ones(2)
     span = float(extent.max()) or 1.0
     stub = 0.045 * span  # length of an element to ground, drawn below its node

@@ -91,3 +91,33 @@ def test_subcircuit_instances_are_boxes(tmp_path):
     assert svg.count("stroke-dasharray") >= 8  # two dashed boxes, four sides each
     assert "left" in svg and "right" in svg
     assert draw.instances(e2h.load(circuit("windkessel3.yaml"))) == {}
+
+
+def _graph_of(net):
+    import networkx as nx
+
+    g = nx.Graph()
+    nodes = [n for n in net.nodes if n != net.ground]
+    g.add_nodes_from(nodes)
+    g.add_edges_from(el.nodes for el in net.elements.values() if net.ground not in el.nodes)
+    return g, nodes
+
+
+def test_the_graph_of_a_composed_circuit_leaves_room_around_its_ports():
+    """Two eyes on one heart: the ports gather four branches onto the aorta and the vena
+    cava; laid out plainly, two nodes there come within half an element's length of each
+    other (0.52), and the heart's labels overlap. The layout keeps every two nodes at least
+    0.8 median element lengths apart, and within each subcircuit instance every node stays
+    nearer its own instance's centre than any other instance's."""
+    net = e2h.load(circuit("eye2heart_bilateral.yaml"))
+    g, nodes = _graph_of(net)
+    boxes = draw.instances(net)
+    pos = draw.positions(g, nodes, boxes)
+    assert set(pos) == set(nodes)
+    assert draw.room(pos, g) >= 0.8
+    centres = {name: np.mean([pos[n] for n in members], axis=0)
+               for name, members in boxes.items()}
+    for name, members in boxes.items():
+        for n in members:
+            nearest = min(centres, key=lambda b: np.linalg.norm(pos[n] - centres[b]))
+            assert nearest == name, (n, nearest)

@@ -9,12 +9,13 @@ netlist, on a cold compile; a cached one reads its result without importing symp
 """
 from __future__ import annotations
 
+import builtins
 import inspect
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from . import events
 from .integrators import cvode
-from .runtime import FrozenBreaks, Knots, Runtime
+from .runtime import MATH_NAMESPACE, FrozenBreaks, Knots, Runtime
 
 if TYPE_CHECKING:  # annotations only
     from .codegen.program import Program
@@ -34,10 +35,8 @@ def runtime_of(prog: Program, with_events: bool = True) -> Runtime:
             solver = cvode.linear_solver(len(eq.x), prog.jac_rows, prog.jac_cols)
         ev = events.collect(prog)
         symbols, f = ev.numeric()
-        if all(s in index for s in symbols):  # the numbers are of the run-time constants
-            source, name = None, ""
-            if f is not None:
-                source, name = inspect.getsource(f), f.__name__
+        source, name = (inspect.getsource(f), f.__name__) if f is not None else (None, "")
+        if all(s in index for s in symbols) and _runs_on_math(f):
             breaks = FrozenBreaks([Knots(tab.knots, tab.span, tab.wrap_jumps)
                                    for tab in ev.tables], len(ev.wraps), len(ev.times),
                                   source, name, [index[s] for s in symbols])
@@ -46,3 +45,20 @@ def runtime_of(prog: Program, with_events: bool = True) -> Runtime:
     return Runtime(eq.name, list(eq.states), list(eq.parameters), len(prog.c), prog.jac_rows,
                    prog.jac_cols, list(prog.output_names), list(prog.checks), constant_checks,
                    len(eq.blocks), breaks, owners, switch_source, solver)
+
+
+def _runs_on_math(f: Any) -> bool:
+    """Whether the generated function ``f`` (or None) reads no name but its arguments, the
+    builtins and :data:`runtime.MATH_NAMESPACE`: then its source runs without sympy."""
+    if f is None:
+        return True
+    known = set(MATH_NAMESPACE) | set(dir(builtins))
+
+    def names(code: Any) -> set[str]:
+        found = set(code.co_names)
+        for const in code.co_consts:
+            if inspect.iscode(const):
+                found |= names(const)
+        return found
+
+    return names(f.__code__) <= known

@@ -66,6 +66,7 @@ class CFunctions:
         self.n_parameters, self.n_constants = len(rt.parameters), rt.n_constants
         self.n_outputs = rt.n_outputs
         self.linear_solver = rt.linear_solver  # CVODE's, when chosen at compile time
+        self.band_order = rt.band_order
         prefix = f"e2h_{rt.name}_"
         sizes = (ctypes.c_int * 5)()
         getattr(library, prefix + "layout")(sizes)

@@ -11,8 +11,9 @@ Directory: ``$E2H_CACHE_DIR``, default ``~/.cache/e2h-netlist``. Entries:
   line numbers or variants: a program holds none of these, and the errors that name them
   are raised, never cached) and the package's own source, sympy's and numpy's versions:
   any change of the compiler itself invalidates every entry.
-- ``<text key>.netlist``: a big netlist as read and checked (pickled), by the hash of its
-  text, its file name and the package's source (one that includes no other file).
+- ``<text key>.netlist``: a netlist as read and checked (pickled), by the hash of its text,
+  its file name and the package's source; one that includes other files keeps their sha256
+  and counts as missing once one of them has changed.
 - ``<library key>.so`` and its ``.sha256``: the library built from a C source (kept beside
   it as ``<library key>.c``). A source cut into translation units (the C of a big circuit,
   :data:`UNIT_MARK`) is compiled unit by unit, as many at once as there are cores, then
@@ -241,11 +242,36 @@ def runtime(key: str, make: Callable[[], _T]) -> _T:
                    lambda rt: pickle.dumps(rt, protocol=pickle.HIGHEST_PROTOCOL), pickle.loads)
 
 
-def parsed(source: str, file: str | None, parse: Callable[[], Netlist]) -> Netlist:
-    """The netlist read from the YAML ``source`` (named ``file``), parsed once."""
-    key = _sha256(f"{package_digest()}\n{file}\n{source}".encode())
-    return _cached(f"{key}.netlist", parse,
-                   lambda net: pickle.dumps(net, protocol=pickle.HIGHEST_PROTOCOL), pickle.loads)
+def parsed(source: str, file: str | None, parse: Callable[[], Netlist],
+           files: set[str] | None = None) -> Netlist:
+    """The netlist read from the YAML ``source`` (named ``file``), parsed once.
+
+    ``files``: for a netlist that includes others, the set ``parse()`` fills with the real
+    path of every file it reads; the entry keeps their sha256 and is used only while each
+    file still has it (and the key holds the directory the includes are found from)."""
+    base = ""
+    if files is not None:
+        base = os.path.dirname(os.path.abspath(file)) if file else os.getcwd()
+    key = _sha256(f"{package_digest()}\n{file}\n{base}\n{source}".encode())
+
+    def dump(net: Netlist) -> bytes:
+        stamps = sorted((path, _file_sha256(path)) for path in files or ())
+        return pickle.dumps((net, stamps), protocol=pickle.HIGHEST_PROTOCOL)
+
+    def load(payload: bytes) -> Netlist:
+        net, stamps = pickle.loads(payload)
+        if any(_file_sha256(path) != digest for path, digest in stamps):
+            raise ValueError("a file the netlist includes has changed")  # read it again
+        return net
+
+    return _cached(f"{key}.netlist", parse, dump, load)
+
+
+def _file_sha256(path: str) -> str | None:
+    try:
+        return _sha256(Path(path).read_bytes())
+    except OSError:
+        return None
 
 
 def text(key: str, kind: str, generate: Callable[[], str]) -> str:

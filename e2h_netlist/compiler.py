@@ -29,12 +29,14 @@ if TYPE_CHECKING:  # annotations only
 BACKENDS = ("numpy", "c", AUTO)
 
 
-def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
+def load(source: str | os.PathLike, *, file: str | None = None,
+         files: set[str] | None = None) -> Netlist:
     """Load a netlist (``e2h.load``): a path or YAML text; raises :class:`NetlistError` with
     every problem of the file at once, in line order, the analyser's structural ones
     (``analysis.py``) included when the elements loaded whole beside other problems (a
-    netlist without other problems is analysed when it is compiled)."""
-    net, issues, sound = parse(source, file=file)
+    netlist without other problems is analysed when it is compiled). ``files``, when
+    given, gets the real path of every file it includes."""
+    net, issues, sound = parse(source, file=file, files=files)
     if issues:
         found: list[Issue] = list(issues)
         if sound and net is not None:
@@ -49,8 +51,8 @@ def load(source: str | os.PathLike, *, file: str | None = None) -> Netlist:
 # one, since checking even a small one builds sympy (``expressions.undefined_part``), which a
 # cached compile and run otherwise does without, and reading and checking a thousand-vessel
 # tree takes a second, loading what that made a twentieth of it. A refused netlist is never
-# kept, nor one that includes other files (the key is its own text only): those are read
-# and checked every time, as :func:`load` does.
+# kept; one that includes other files is kept with their sha256 and read again once one of
+# them changes (cache.parsed).
 CACHED_FROM = 0
 _INCLUDES = re.compile(r"^include\s*:", re.MULTILINE)
 
@@ -59,8 +61,11 @@ def read(source: str | os.PathLike) -> Netlist:
     """The netlist of a path or YAML text, as :func:`load` reads it; from the cache when read
     before (:data:`CACHED_FROM`)."""
     text, file = source_text(source)
-    if len(text) < CACHED_FROM or _INCLUDES.search(text):
+    if len(text) < CACHED_FROM:
         return load(source)
+    if _INCLUDES.search(text):
+        files: set[str] = set()
+        return cache.parsed(text, file, lambda: load(text, file=file, files=files), files)
     return cache.parsed(text, file, lambda: load(text, file=file))
 
 

@@ -13,6 +13,8 @@ import builtins
 import inspect
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from . import events
 from .integrators import cvode
 from .runtime import MATH_NAMESPACE, FrozenBreaks, Knots, Runtime
@@ -29,10 +31,13 @@ def runtime_of(prog: Program, with_events: bool = True) -> Runtime:
     index = {sym: i for i, sym in enumerate(prog.c)}
     constant_checks = [(el, fname, index.get(expr), float(expr) if expr.is_number else None)
                        for el, fname, expr in prog.constant_checks]
-    breaks, owners, switch_source, solver = None, [], "", None
+    breaks, owners, switch_source, solver, band = None, [], "", None, None
     if with_events:
         if eq.x:  # (a circuit without a state has nothing to integrate)
             solver = cvode.linear_solver(len(eq.x), prog.jac_rows, prog.jac_cols)
+        if solver == cvode.BAND:
+            band = cvode._band_order(len(eq.x), np.asarray(prog.jac_rows, dtype=np.int64),
+                                     np.asarray(prog.jac_cols, dtype=np.int64))
         ev = events.collect(prog)
         symbols, f = ev.numeric()
         source, name = (inspect.getsource(f), f.__name__) if f is not None else (None, "")
@@ -44,7 +49,7 @@ def runtime_of(prog: Program, with_events: bool = True) -> Runtime:
         switch_source = events.c_switch_source(prog, ev.switches) if ev.switches else ""
     return Runtime(eq.name, list(eq.states), list(eq.parameters), len(prog.c), prog.jac_rows,
                    prog.jac_cols, list(prog.output_names), list(prog.checks), constant_checks,
-                   len(eq.blocks), breaks, owners, switch_source, solver)
+                   len(eq.blocks), breaks, owners, switch_source, solver, band)
 
 
 def _runs_on_math(f: Any) -> bool:

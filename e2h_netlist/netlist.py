@@ -334,15 +334,16 @@ def source_text(source: str | os.PathLike, file: str | None = None
                              code="cannot-read"))
 
 
-def parse(source: str | os.PathLike, *, file: str | None = None
+def parse(source: str | os.PathLike, *, file: str | None = None, files: set[str] | None = None
           ) -> tuple[Netlist | None, list[Issue], bool]:
     """What of a netlist loaded, the problems found, and whether its elements all loaded
     whole (every element built, every field parsed, every node known), so that its
     structure can be analysed even though it has other problems. Raises
-    :class:`NetlistError` only for a source that is no netlist at all."""
+    :class:`NetlistError` only for a source that is no netlist at all. ``files``, when
+    given, gets the real path of every file the netlist includes (:func:`flatten`)."""
     text, file = source_text(source, file)
     issues = IssueCollector(file)
-    root = flatten(read(text, file, issues.issues), file, issues.issues)
+    root = flatten(read(text, file, issues.issues), file, issues.issues, files)
     builder = _Builder(root, file, issues)
     net = builder.build()
     return net, issues.issues, builder.sound and net is not None

@@ -217,8 +217,10 @@ class Runtime:
     breaks: FrozenBreaks | None  # None: the events are collected from the program
     owners: list[str] = field(default_factory=list)  # of each switching function
     switch_source: str = ""  # their C source (events.c_switch_source)
-    # CVODE's linear solver for the Jacobian's pattern (cvode.linear_solver), None: not chosen
+    # CVODE's linear solver for the Jacobian's pattern (cvode.linear_solver), None: not chosen;
+    # for the band solver, the states' ordering and bandwidths (cvode._band_order's)
     linear_solver: int | None = None
+    band_order: tuple | None = None
     format: int = RUNTIME_FORMAT
 
     @property

@@ -113,17 +113,23 @@ class _Scope:
         return self.ports.get(local, self.prefix + local)
 
 
-def flatten(root: Located, file: str | None, issues: list[Issue]) -> Located:
+def flatten(root: Located, file: str | None, issues: list[Issue],
+            files: set[str] | None = None) -> Located:
     """The flat located tree of a netlist with ``include:``, ``subcircuits:`` and instances.
 
-    A netlist without them comes back as it is. Problems are appended to ``issues``.
+    A netlist without them comes back as it is. Problems are appended to ``issues``; the
+    real path of every file read (the netlist's own and those it includes) is added to
+    ``files`` when given (the compile cache checks them before it reuses what they made).
     """
     if not isinstance(root.value, dict):
         return root
     top = root.value
     if "include" not in top and "subcircuits" not in top:
         return root
-    definitions = _Library(issues).read_root(root, file)
+    library = _Library(issues)
+    definitions = library.read_root(root, file)
+    if files is not None:
+        files.update(library.read_files)
     ground = top["ground"].text if "ground" in top else "ground"
     flat = _Flattener(definitions, ground if isinstance(ground, str) else "ground", issues)
     return flat.netlist(root, file)

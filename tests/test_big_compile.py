@@ -12,6 +12,7 @@ import importlib.util
 import os
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,6 +21,7 @@ import e2h_netlist as e2h
 from e2h_netlist import analysis, c_runtime, equations
 from e2h_netlist.codegen import program as programs
 from e2h_netlist.codegen.numpy_backend import NumpyFunctions
+from e2h_netlist.errors import NetlistError
 from conftest import ROOT
 
 _spec = importlib.util.spec_from_file_location("vessel_tree",
@@ -234,7 +236,7 @@ def test_flow_depth_scan_agrees_with_the_character_scan():
 
 def test_a_big_netlist_is_read_once(tmp_path, monkeypatch):
     """compile() of a big netlist's text keeps what it read: a second compile parses no YAML;
-    one that includes other files is read again (its key would not see them change)."""
+    one that includes other files is kept too, and read again once one of them changes."""
     from e2h_netlist import compiler
 
     monkeypatch.setattr(compiler, "CACHED_FROM", 20_000)  # a small tree stands for a big one
@@ -250,7 +252,19 @@ def test_a_big_netlist_is_read_once(tmp_path, monkeypatch):
     monkeypatch.setenv("E2H_CACHE_DIR", str(tmp_path / "cache"))
     parsed, load = [], compiler.load
     monkeypatch.setattr(compiler, "load", lambda *a, **k: parsed.append(a) or load(*a, **k))
-    including = "include: []\n" + text
+    part = tmp_path / "lib" / "part.yaml"
+    part.parent.mkdir()
+    part.write_text((Path(ROOT) / "circuits" / "lib" / "windkessel.yaml").read_text())
+    including = tmp_path / "tree.yaml"
+    including.write_text("include: [lib/part.yaml]\n" + text)
+    first = compiler.read(including)
+    assert len(parsed) == 1 and compiler.read(including).name == first.name
+    assert len(parsed) == 1  # from the cache
+    part.write_text(part.read_text().replace("Rd: 1.0 ", "Rd: 1.5 "))
     compiler.read(including)
+    assert len(parsed) == 2  # the part changed: read and checked again
     compiler.read(including)
     assert len(parsed) == 2
+    part.write_text(part.read_text().replace("ports: [inlet]", "ports: [inlet"))
+    with pytest.raises(NetlistError):  # a part broken since: the error, never the old netlist
+        compiler.read(including)

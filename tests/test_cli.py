@@ -146,16 +146,17 @@ def test_draw_command(tmp_path, capsys):
     assert code == 2 and ".svg or .png" in err
 
 
-@pytest.mark.parametrize("netlist", ["windkessel3.yaml", "closed_loop_heart.yaml"])
+@pytest.mark.parametrize("netlist", ["windkessel3.yaml", "closed_loop_heart.yaml",
+                                     "eye2heart.yaml"])
 def test_a_cached_small_run_imports_neither_sympy_nor_networkx(netlist, tmp_path):
     """Once a netlist has been compiled, the next process that simulates it reads the
-    checked netlist, the runtime entry and the library from the cache: it writes the same
-    CSV as the first run, having imported neither sympy, networkx nor scipy's integrators
-    (bench/bench_startup.py measures the time)."""
+    checked netlist (Eye2Heart's with the parts it includes), the runtime entry and the
+    library from the cache: it writes the same CSV as the first run, having imported
+    neither sympy, networkx nor scipy (bench/bench_startup.py measures the time)."""
     code = ("import sys\n"
             "from e2h_netlist import cli\n"
             f"code = cli.simulate_main([{circuit(netlist)!r}, '--t-end', '1.6', '-o', sys.argv[1]])\n"
-            "heavy = [m for m in ('sympy', 'networkx', 'scipy.integrate', 'scipy.optimize')\n"
+            "heavy = [m for m in ('sympy', 'networkx', 'scipy')\n"
             "         if m in sys.modules]\n"
             "print(f'exit {code} heavy:' + ','.join(heavy))\n")
     env = dict(os.environ, E2H_CACHE_DIR=str(tmp_path / "cache"))

@@ -297,7 +297,9 @@ class Solver:
         perm, mu, ml = None, 0, 0
         csc_rows = colptr = csc_pos = None
         if kind == BAND:
-            perm, mu, ml, rows, cols = _band_order(n, rows, cols)
+            # a model from the compile cache has its ordering (scipy.sparse) made already
+            found = getattr(functions, "band_order", None)
+            perm, mu, ml, rows, cols = found if found is not None else _band_order(n, rows, cols)
         elif kind == SPARSE:
             csc_rows, colptr, csc_pos = _csc_pattern(n, rows, cols)
         rows, cols = rows.astype(np.intc), cols.astype(np.intc)

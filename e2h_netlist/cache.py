@@ -2,14 +2,18 @@
 
 Directory: ``$E2H_CACHE_DIR``, default ``~/.cache/e2h-netlist``. Entries:
 
-- ``<netlist key>.program``: the derived :class:`Program` (pickled), and
+- ``<netlist key>.program``: the derived :class:`Program` (pickled),
+  ``<netlist key>.runtime``: what a run needs of it, without sympy
+  (:class:`~e2h_netlist.runtime.Runtime`: a cached compile and run of the C backend reads
+  this, never the program, so it imports neither sympy nor networkx), and
   ``<netlist key>.<kind>``: text generated from it (the C source). The netlist key hashes
   everything of the netlist that reaches the equations (not its comments, descriptions,
   line numbers or variants: a program holds none of these, and the errors that name them
   are raised, never cached) and the package's own source, sympy's and numpy's versions:
   any change of the compiler itself invalidates every entry.
-- ``<text key>.netlist``: a big netlist as read and checked (pickled), by the hash of its
-  text, its file name and the package's source (one that includes no other file).
+- ``<text key>.netlist``: a netlist as read and checked (pickled), by the hash of its text,
+  its file name and the package's source; one that includes other files keeps their sha256
+  and counts as missing once one of them has changed.
 - ``<library key>.so`` and its ``.sha256``: the library built from a C source (kept beside
   it as ``<library key>.c``). A source cut into translation units (the C of a big circuit,
   :data:`UNIT_MARK`) is compiled unit by unit, as many at once as there are cores, then
@@ -26,6 +30,7 @@ keep the cache directory private (it is created with mode 0700).
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import io
 import json
 import os
@@ -40,7 +45,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeVar
 
-from . import symbolic
 from .version import __version__
 
 if TYPE_CHECKING:  # for annotations only: the cache needs nothing of them at run time
@@ -107,21 +111,32 @@ _package_digest: str | None = None
 
 
 def package_digest() -> str:
-    """The package's source, and the versions of what shapes its output."""
+    """The package's source, and the versions of what shapes its output (sympy's read
+    from its ``release.py``, not imported: a cached compile does without sympy)."""
     global _package_digest
     if _package_digest is None:
         import numpy
-        import sympy
 
         h = hashlib.sha256()
         root = Path(__file__).resolve().parent
         for path in sorted(root.rglob("*.py")):
             h.update(path.relative_to(root).as_posix().encode() + b"\0")
             h.update(path.read_bytes() + b"\0")
-        h.update(f"{_package_version()} {sympy.__version__} {numpy.__version__} "
-                 f"{sys.version_info[:2]}".encode())
+        h.update(_sympy_release() + b"\0")
+        h.update(f"{_package_version()} {numpy.__version__} {sys.version_info[:2]}".encode())
         _package_digest = h.hexdigest()
     return _package_digest
+
+
+def _sympy_release() -> bytes:
+    """sympy's ``release.py`` (its version), found without importing sympy."""
+    spec = importlib.util.find_spec("sympy")
+    if spec is None or not spec.origin:
+        return b"no sympy"
+    try:
+        return (Path(spec.origin).parent / "release.py").read_bytes()
+    except OSError:
+        return b"sympy without release.py"
 
 
 def _expression_text(expr: Expression | None) -> str | None:
@@ -201,16 +216,17 @@ def _cached(name: str, make: Callable[[], _T], dump: Callable[[_T], bytes],
     return value
 
 
-class _Pickler(pickle.Pickler):
-    def reducer_override(self, obj: object):  # noqa: D102 - pickle's hook
-        return symbolic.reduce_unevaluated(obj)
-
-
 def _dumps(value: object) -> bytes:
     """``pickle.dumps``, sympy trees stored unevaluated (:func:`symbolic.reduce_unevaluated`):
     the program of a big circuit loads in a fraction of the time its evaluation took."""
+    from . import symbolic  # a program is sympy: only what makes one pickles one
+
+    class Pickler(pickle.Pickler):
+        def reducer_override(self, obj: object):  # noqa: D102 - pickle's hook
+            return symbolic.reduce_unevaluated(obj)
+
     out = io.BytesIO()
-    _Pickler(out, protocol=pickle.HIGHEST_PROTOCOL).dump(value)
+    Pickler(out, protocol=pickle.HIGHEST_PROTOCOL).dump(value)
     return out.getvalue()
 
 
@@ -219,11 +235,43 @@ def derived(key: str, derive: Callable[[], Program]) -> Program:
     return _cached(f"{key}.program", derive, _dumps, pickle.loads)
 
 
-def parsed(source: str, file: str | None, parse: Callable[[], Netlist]) -> Netlist:
-    """The netlist read from the YAML ``source`` (named ``file``), parsed once."""
-    key = _sha256(f"{package_digest()}\n{file}\n{source}".encode())
-    return _cached(f"{key}.netlist", parse,
-                   lambda net: pickle.dumps(net, protocol=pickle.HIGHEST_PROTOCOL), pickle.loads)
+def runtime(key: str, make: Callable[[], _T]) -> _T:
+    """What a run needs of the program of ``key`` (:mod:`e2h_netlist.runtime`), made once;
+    a plain pickle of names, numbers and text, loaded without sympy."""
+    return _cached(f"{key}.runtime", make,
+                   lambda rt: pickle.dumps(rt, protocol=pickle.HIGHEST_PROTOCOL), pickle.loads)
+
+
+def parsed(source: str, file: str | None, parse: Callable[[], Netlist],
+           files: set[str] | None = None) -> Netlist:
+    """The netlist read from the YAML ``source`` (named ``file``), parsed once.
+
+    ``files``: for a netlist that includes others, the set ``parse()`` fills with the real
+    path of every file it reads; the entry keeps their sha256 and is used only while each
+    file still has it (and the key holds the directory the includes are found from)."""
+    base = ""
+    if files is not None:
+        base = os.path.dirname(os.path.abspath(file)) if file else os.getcwd()
+    key = _sha256(f"{package_digest()}\n{file}\n{base}\n{source}".encode())
+
+    def dump(net: Netlist) -> bytes:
+        stamps = sorted((path, _file_sha256(path)) for path in files or ())
+        return pickle.dumps((net, stamps), protocol=pickle.HIGHEST_PROTOCOL)
+
+    def load(payload: bytes) -> Netlist:
+        net, stamps = pickle.loads(payload)
+        if any(_file_sha256(path) != digest for path, digest in stamps):
+            raise ValueError("a file the netlist includes has changed")  # read it again
+        return net
+
+    return _cached(f"{key}.netlist", parse, dump, load)
+
+
+def _file_sha256(path: str) -> str | None:
+    try:
+        return _sha256(Path(path).read_bytes())
+    except OSError:
+        return None
 
 
 def text(key: str, kind: str, generate: Callable[[], str]) -> str:

@@ -40,6 +40,7 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
+from sympy.core.function import ArgumentIndexError
 
 from . import cache, symbolic
 from .codegen import c_backend
@@ -276,7 +277,7 @@ def collect(prog: Program) -> Events:
     events = Events()
     exprs = [(sym.name, sp.sympify(e)) for sym, e in eq.assignments]
     exprs += [(name, sp.sympify(e)) for name, e in zip(eq.states, eq.rhs)]
-    tables_seen, wraps_seen, switches_seen = set(), set(), set()
+    tables_seen, wraps_seen, switches_seen, slopes_seen = set(), set(), set(), set()
     for owner, e in exprs:
         for tab in e.atoms(symbolic.Table):
             key = (int(tab.args[0]), tab.args[1])
@@ -299,10 +300,14 @@ def collect(prog: Program) -> Events:
             lin = _linear(m.args[0], t, states)
             if lin is not None and not (m.args[1].free_symbols & ({t} | states)):
                 events.wraps.append(Wrap(lin, m.args[1]))
-        for rel in e.atoms(sp.core.relational.Relational):
-            if not isinstance(rel, (sp.Gt, sp.Ge, sp.Lt, sp.Le)):
-                continue
-            d = _canonical(inline(rel.lhs - rel.rhs))
+        sides = [rel.lhs - rel.rhs for rel in e.atoms(sp.core.relational.Relational)
+                 if isinstance(rel, (sp.Gt, sp.Ge, sp.Lt, sp.Le))]
+        for f in e.atoms(sp.Function):
+            if f not in slopes_seen:
+                slopes_seen.add(f)
+                sides += _unbounded_slopes(f)
+        for side in sides:
+            d = _canonical(inline(side))
             if d in switches_seen or d.is_number:
                 continue
             if not d.free_symbols <= known:  # of an implicit unknown solved inside the
@@ -314,6 +319,35 @@ def collect(prog: Program) -> Events:
             # the derivation names its quantities Q_<element>, G_<element>, sig_<signal> ...
             events.owners.append(owner.partition("_")[2] or owner)
     return events
+
+
+def _unbounded_slopes(f: sp.Expr) -> list[sp.Expr]:
+    """The switching functions of a function of the derivation whose slope is unbounded
+    where an argument's ``Abs`` inside it is 0 (a stenosis without linear loss: its flow is
+    sign(dp) sqrt(|dp| / S), its slope 1 / sqrt(4 S |dp|)).
+
+    Such a point is no switch of the law's value, but no step may straddle it: a tank that
+    drains through it reaches dp = 0 in finite time, and an implicit step that lands a
+    little beside it oscillates about it (Newton's iteration on a square root maps x to
+    -x), which CVODE's error test sees as noise of the step's own size, so that its steps
+    stay tiny thereafter. Located as a root, the run restarts on dp = 0 and goes on with
+    steps of the solution's scale. Where the slope there depends on parameters, the
+    function is dp while that slope is unbounded and 1 (no switch) else."""
+    if isinstance(f, (sp.Piecewise, sp.Abs, symbolic.Table, symbolic.FlooredMod)):
+        return []
+    out = []
+    for i in range(1, len(f.args) + 1):
+        try:
+            slope = f.fdiff(i)
+        except (NotImplementedError, ArgumentIndexError, TypeError, ValueError):
+            continue
+        for a in sp.sympify(slope).atoms(sp.Abs):
+            at = slope.xreplace({a: sp.Integer(0)})
+            if at.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
+                out.append(a.args[0])
+            elif not at.is_number:
+                out.append(sp.Piecewise((a.args[0], sp.Eq(1 / at, 0)), (sp.Integer(1), True)))
+    return out
 
 
 # --- the switching functions, compiled ---------------------------------------------------

@@ -295,11 +295,15 @@ def test_a_stenosis_without_linear_loss_drains_a_tank_like_an_orifice(backend, t
     np.testing.assert_allclose(r.P["p"], expected, atol=1e-6)
 
 
-@pytest.mark.xfail(strict=True, reason="known defect: CVODE stalls (step limit) once the tank "
-                   "is empty, where the flow law's slope is unbounded (sqrt at 0) and P = 0 "
-                   "is reached in finite time; scipy's BDF gets past it")
-def test_cvode_gets_past_an_emptied_stenosis_tank(tmp_path, monkeypatch):
-    model = compiled(STENOSIS_TANK, "c", tmp_path, monkeypatch)
+@pytest.mark.parametrize("resistance", ["0", "Rx"])
+def test_cvode_gets_past_an_emptied_stenosis_tank(resistance, tmp_path, monkeypatch):
+    """Once the tank is empty (P = 0 at t*, in finite time) the flow law's slope is
+    unbounded; an implicit step beside P = 0 oscillates about it and CVODE's steps stayed
+    tiny until its step limit. P = 0 is located as a root (events.py), and the run goes on
+    from there; also where R is a parameter that happens to be 0."""
+    text = STENOSIS_TANK.replace("{S: 0.04}", "{S: 0.04, Rx: 0}").replace(
+        "R: 0,", f"R: {resistance},")
+    model = compiled(text, "c", tmp_path, monkeypatch)
     t_empty = 2 * 2.0 * np.sqrt(0.04 * 90.0)
     t = np.linspace(0, 1.3 * t_empty, 41)
     r = model.simulate(t_end=t[-1], t_eval=t, rtol=1e-10, atol=1e-10, method="CVODE")

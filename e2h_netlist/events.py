@@ -49,6 +49,7 @@ from .codegen.numpy_backend import table_function
 from .codegen.program import Program
 
 SLOPE_TOLERANCE = 1e-12  # a table knot where the slope changes by less (relative) is no kink
+MAX_NESTED = 1000  # wraps of a wrapped time within one period of the inner one, at most
 
 
 @dataclass(frozen=True)
@@ -77,9 +78,24 @@ class Wrap:
 
 
 @dataclass
+class NestedWrap:
+    """w % T2 with w = alpha v + beta and v = arg(t) % T1 (``((t % T) - s) % T``, a shifted
+    activation): besides v's own wraps it wraps where w = k T2 + offset, that is where v
+    takes the values (k T2 + offset - beta) / alpha in [0, T1), once in each of v's periods."""
+
+    arg: Linear
+    inner: sp.Expr  # T1
+    alpha: sp.Expr
+    beta: sp.Expr
+    period: sp.Expr  # T2
+    offset: sp.Expr = sp.Integer(0)
+
+
+@dataclass
 class Events:
     tables: list[TableKnots] = field(default_factory=list)
     wraps: list[Wrap] = field(default_factory=list)  # wraps and switches on time alone
+    nested: list[NestedWrap] = field(default_factory=list)  # likewise, of a wrapped time
     times: list[tuple[Linear, sp.Expr]] = field(default_factory=list)  # a t + b = s
     switches: list[sp.Expr] = field(default_factory=list)  # g(t, y, c): a sign change each
     owners: list[str] = field(default_factory=list)  # the element (or signal) of each
@@ -88,7 +104,7 @@ class Events:
 
     @property
     def smooth(self) -> bool:
-        return not (self.tables or self.wraps or self.times or self.switches)
+        return not (self.tables or self.wraps or self.nested or self.times or self.switches)
 
     def _values(self, c):
         if self._numeric is None:
@@ -97,6 +113,8 @@ class Events:
                 exprs += [tab.arg.a, tab.arg.b]
             for w in self.wraps:
                 exprs += [w.arg.a, w.arg.b, w.period, w.offset]
+            for w in self.nested:
+                exprs += [w.arg.a, w.arg.b, w.inner, w.alpha, w.beta, w.period, w.offset]
             for lin, s in self.times:
                 exprs += [lin.a, lin.b, s]
             symbols = sorted(set().union(*(sp.sympify(e).free_symbols for e in exprs)),
@@ -145,6 +163,16 @@ class Events:
             if a == 0 or not (T > 0 and math.isfinite(a * b * s)):
                 continue
             add(_lattice(a, b, T, s, t0, t1), True)
+        for _ in self.nested:
+            a, b, T1, alpha, beta, T2, s = (next(values) for _ in range(7))
+            if a == 0 or alpha == 0 or not (T1 > 0 and T2 > 0 and
+                                            math.isfinite(a * b * alpha * beta * s)):
+                continue
+            lo, hi = sorted((beta, alpha * T1 + beta))  # w over one period of v
+            ks = np.arange(math.floor((lo - s) / T2), math.ceil((hi - s) / T2) + 1)
+            vs = (ks * T2 + s - beta) / alpha
+            for v in vs[(vs >= 0) & (vs < T1)][:MAX_NESTED]:
+                add(_lattice(a, b, T1, float(v), t0, t1), True)
         for _ in self.times:
             a, b, s = next(values), next(values), next(values)
             if a != 0 and math.isfinite(a * b * s):
@@ -204,35 +232,62 @@ def _kinks(ts, vs, periodic):
     return ts[keep]
 
 
+def _affine(e, u, t, states):
+    """(alpha, beta) with e = alpha u + beta, both free of t, u and the states; or None."""
+    if (e.free_symbols & ({t} | states)) or e.has(symbolic.Table, symbolic.FlooredMod):
+        return None
+    alpha = sp.diff(e, u)
+    if u in alpha.free_symbols or alpha == 0:
+        return None
+    beta = sp.expand(e - alpha * u)
+    return None if u in beta.free_symbols else (alpha, beta)
+
+
+def _wrap_of(m, t, states, offset=sp.Integer(0)) -> Wrap | NestedWrap | None:
+    """Where ``m`` (a FlooredMod) reaches ``offset`` (0: its wraps): u % T with u linear in
+    t, or u = alpha (v % T1) + beta with v linear in t; None for any other form."""
+    arg, T = m.args
+    if T.free_symbols & ({t} | states) or T.has(symbolic.FlooredMod, symbolic.Table):
+        return None
+    lin = _linear(arg, t, states)
+    if lin is not None:
+        return Wrap(lin, T, offset)
+    inner = list(arg.atoms(symbolic.FlooredMod))
+    if len(inner) != 1:  # none, two, or nested deeper: located as roots if compared
+        return None
+    v = inner[0]
+    vlin = _linear(v.args[0], t, states)
+    T1 = v.args[1]
+    if vlin is None or T1.free_symbols & ({t} | states) or T1.has(symbolic.FlooredMod):
+        return None
+    u = sp.Dummy("u")
+    coeffs = _affine(arg.xreplace({v: u}), u, t, states)
+    return None if coeffs is None else NestedWrap(vlin, T1, *coeffs, T, offset)
+
+
 def _time_switch(d, t, states, events: Events) -> bool:
     """Record d(t) = 0 (d of time and constants) as breakpoints if it has a simple form:
-    alpha u + beta with u = (a t + b) % T or u = t, alpha and beta constants."""
-    mods = list(d.atoms(symbolic.FlooredMod))
-    if len(mods) > 1:
+    alpha u + beta with u = t, u = (a t + b) % T or u = (alpha' ((a t + b) % T') + beta') % T,
+    alpha and beta constants."""
+    mods = d.atoms(symbolic.FlooredMod)
+    outer = [m for m in mods if not any(m in o.args[0].atoms(symbolic.FlooredMod)
+                                        for o in mods if o != m)]
+    if len(outer) > 1:
         return False
     u = sp.Dummy("u")
-    if mods:
-        m = mods[0]
-        arg, T = m.args
-        lin = _linear(arg, t, states)
-        if lin is None or T.free_symbols & ({t} | states):
-            return False
-        e = d.xreplace({m: u})
-    else:
-        lin, T, e = Linear(sp.Integer(1), sp.Integer(0)), None, d.xreplace({t: u})
-    if t in e.free_symbols or e.has(symbolic.Table):
+    e = d.xreplace({outer[0]: u}) if outer else d.xreplace({t: u})
+    coeffs = _affine(e, u, t, states)
+    if coeffs is None:
         return False
-    alpha = sp.diff(e, u)
-    if u in alpha.free_symbols:
-        return False
-    beta = sp.expand(e - alpha * u)
-    if u in beta.free_symbols or alpha == 0:
-        return False
+    alpha, beta = coeffs
     s = -beta / alpha
-    if T is None:
-        events.times.append((lin, s))
-    else:
-        events.wraps.append(Wrap(lin, T, s))
+    if not outer:
+        events.times.append((Linear(sp.Integer(1), sp.Integer(0)), s))
+        return True
+    w = _wrap_of(outer[0], t, states, s)
+    if w is None:
+        return False
+    (events.wraps if isinstance(w, Wrap) else events.nested).append(w)
     return True
 
 
@@ -297,9 +352,9 @@ def collect(prog: Program) -> Events:
             if m in wraps_seen:
                 continue
             wraps_seen.add(m)
-            lin = _linear(m.args[0], t, states)
-            if lin is not None and not (m.args[1].free_symbols & ({t} | states)):
-                events.wraps.append(Wrap(lin, m.args[1]))
+            w = _wrap_of(m, t, states)
+            if w is not None:
+                (events.wraps if isinstance(w, Wrap) else events.nested).append(w)
         sides = [rel.lhs - rel.rhs for rel in e.atoms(sp.core.relational.Relational)
                  if isinstance(rel, (sp.Gt, sp.Ge, sp.Lt, sp.Le))]
         for f in e.atoms(sp.Function):

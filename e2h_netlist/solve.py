@@ -125,8 +125,6 @@ class Model:
     def method_for(self, method: str | None, dense_output: bool = False) -> str:
         """The integrator a run asked for with ``method`` uses (see :meth:`simulate`)."""
         if method is None or method == AUTO:
-            if not self.states:  # nothing to integrate: scipy's path evaluates the outputs
-                return "BDF"
             reason = cvode.unavailable(self.functions)
             if reason is None and not dense_output:
                 return "CVODE"

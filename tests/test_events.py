@@ -277,3 +277,46 @@ def test_scipys_path_locates_the_valve_switches_too():
         errors[rtol] = max(np.max(np.abs(res.Q[k] - q)) / np.max(np.abs(q))
                            for k, q in ref.Q.items())
     assert errors[1e-10] < 1e-7 and errors[1e-6] / errors[1e-10] > 1000, errors
+
+
+SHIFTED_SAW = """name: shifted_saw
+parameters: {T: 1.0, s: 0.3}
+signals:
+  w: "((t % T) - s) % T"
+  pulse: "where(((t % T) - s) % T < 0.25, 1, 0)"
+elements:
+  inflow: {type: flow_source, nodes: [ground, p], Q: w}
+  Cw: {type: capacitor, nodes: [p, ground], C: 2.0, p0: 1.0}
+  pin: {type: flow_source, nodes: [ground, q], Q: pulse}
+  Cq: {type: capacitor, nodes: [q, ground], C: 1.0}
+"""
+
+
+def test_a_wrap_of_a_wrapped_time_is_a_breakpoint():
+    """``((t % T) - s) % T`` (a shifted activation written as svZeroDSolver's two-hill
+    computes it) wraps at k T + s, besides the inner wrap at k T; the pulse compared with
+    it switches on at k T + s and off 0.25 later. CVODE stops and restarts at each, and
+    lands on the exact integrals: the capacitor fed the sawtooth holds its integral, the
+    other one 0.25 a period."""
+    model = e2h.compile(SHIFTED_SAW, backend="c")
+    ev = events.collect(model.program)
+    assert not ev.switches  # all on time alone
+    for s in (0.3, 0.8):
+        values, c = model.resolve({"s": s})
+        times, jumps = ev.breakpoints(dict(zip(model.program.c, c)), 0.0, 3.0)
+        expected = sorted({float(k) for k in (1, 2)} | {k + s for k in range(3)} |
+                          {k + (s + 0.25) % 1.0 for k in range(3)})
+        assert np.allclose(times, expected, rtol=0, atol=1e-12)
+        assert jumps.all()
+    t = np.linspace(0, 3, 31)
+    x = t % 1.0
+    s = 0.3
+    integral = np.floor(t) * 0.5 + np.where(
+        x < s, x ** 2 / 2 + (1 - s) * x, s ** 2 / 2 + (1 - s) * s + (x ** 2 - s ** 2) / 2
+        - s * (x - s))
+    on = np.clip(x - s, 0, 0.25)
+    rtol = 1e-8
+    res = model.simulate(t_end=3.0, t_eval=t, rtol=rtol, atol=rtol, method="CVODE")
+    assert res.stats["restarts"] == 8  # a restart at each jump of the inflows
+    assert np.max(np.abs(res.P["p"] - (1.0 + integral / 2.0))) < 10 * rtol
+    assert np.max(np.abs(res.P["q"] - (np.floor(t) * 0.25 + on))) < 10 * rtol

@@ -183,3 +183,35 @@ def test_without_sundials_the_runs_fall_back_to_scipy_and_say_why(tmp_path):
     assert "CVODE is not available" in warning and "libsundials_core" in warning
     assert "using scipy's BDF" in warning
     assert method == "BDF"
+
+
+NO_STATE = """
+name: nostate
+parameters: {R1: 2.0}
+elements:
+  src: {type: pressure_source, nodes: [a, ground], P: "where(t % 1 < 0.3, 10*sin(t), 1)"}
+  R1: {type: resistor, nodes: [a, ground], R: R1}
+"""
+
+
+def test_a_circuit_without_a_state_runs_on_the_default_path():
+    """Nothing to integrate: the default path (CVODE) evaluates the outputs where asked,
+    and at a grid and the breakpoints when no times are given; no fallback."""
+    model = c_model(NO_STATE)
+    assert model.method_for(None) == "CVODE"
+
+    def flow(t):
+        return np.where(t % 1 < 0.3, 10 * np.sin(t), 1.0) / 2.0
+
+    t = np.linspace(0, 2, 11)
+    res = model.simulate(t_end=2.0, t_eval=t, params={"R1": 2.0})
+    assert res.stats["method"] == "CVODE"
+    np.testing.assert_allclose(res.Q["R1"], flow(t), rtol=1e-14, atol=0)
+    res = model.simulate(t_end=2.0)
+    assert {0.3, 1.0, 1.3} <= set(np.round(res.t, 12)) and res.t[-1] == 2.0
+    np.testing.assert_allclose(res.Q["R1"], flow(res.t), rtol=1e-14, atol=0)
+    # the checks still run: a resistance that stops being positive is named
+    shrinking = c_model(NO_STATE.replace("R: R1}", 'R: "R1 - t"}'))
+    with pytest.raises(SimulationError) as info:
+        shrinking.simulate(t_end=3.0)
+    assert info.value.issues[0].element == "R1"

@@ -525,6 +525,8 @@ def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: 
     ``switches=False``: the switches are stepped over (breakpoints still stop the run)."""
     ev = events.of(model)
     f = model.functions
+    if int(f.n) == 0:
+        return _stateless(model, c, t0, t1, max_step, times, steps, values)
     s = solver(f, switches=ev.c if switches else None)
     if checked:
         s.checks(f.outputs_pointer, f.n_outputs, *failures.checked_outputs(model))
@@ -534,6 +536,27 @@ def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: 
             breaks=ev.breakpoints(model, c, t0, t1, values))
     out, step_t, step_y = s.advance(t1, [t1] if times is None else times, steps)
     return out, step_t, step_y, s.stats()
+
+
+def _stateless(model: Any, c: np.ndarray, t0: float, t1: float, max_step: float | None,
+               times: Sequence[float] | None, steps: bool, values: dict[str, float] | None
+               ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, dict[str, int]]:
+    """:func:`beat` for a circuit without a state (every quantity algebraic in t): nothing
+    to integrate, so no solver is made; the outputs are evaluated where asked (and checked
+    there by :meth:`Model.result_of`). Its "steps" are every ``max_step`` (default: a
+    hundredth of the run) and every breakpoint, so that a plot of them shows each switch."""
+    out = np.zeros((1 if times is None else len(times), 0))
+    step_t = step_y = None
+    breaks, _ = events.of(model).breakpoints(model, c, t0, t1, values)
+    if steps:
+        h = max_step if max_step else (t1 - t0) / 100.0
+        grid = np.linspace(t0, t1, int(np.ceil((t1 - t0) / h - 1e-9)) + 1)
+        step_t = np.union1d(grid, breaks)
+        step_y = np.zeros((len(step_t), 0))
+    st = dict.fromkeys(STAT_KEYS, 0)
+    st["steps"] = 0 if step_t is None else len(step_t) - 1
+    st["breakpoints"], st["sliding"] = len(breaks), -1
+    return out, step_t, step_y, st
 
 
 def failure(model: Any, c: np.ndarray, t0: float, y_start: np.ndarray,
@@ -621,6 +644,8 @@ def run(model: Any, c: np.ndarray, t0: float, t_end: float, y_start: np.ndarray,
                f"failures, {st['breakpoints']} breakpoints, {st['switches']} "
                f"switches located" + (f", {st['chattering']} chattering switches stepped "
                                       "over" if st["chattering"] else ""))
+    if not len(y_start):
+        message = "CVODE: no state to integrate, the outputs evaluated directly"
     if t_eval is None:
         return Solution(step_t, step_y.T, st["nfev"], st["njev"], st["nlu"], message,
                         stats=st)

@@ -17,7 +17,9 @@ largest difference over the probes in the last cycle, relative to each probe's l
 magnitude there. Ours runs through the default path (``simulate`` without a method:
 the compiled C backend with CVODE) at a ladder of tolerances; the fastest of those whose
 error is no larger than svZeroDSolver's is the matched one, and the ratio printed is our
-time there over svZeroDSolver's (below 1: we are faster). svZeroDSolver's time is ``Solver(config)``
+time there over svZeroDSolver's (below 1: we are faster). The run with ``simulate``'s own
+default tolerances (what a user gets who sets none) is printed beside it: its time, error
+and ratio. svZeroDSolver's time is ``Solver(config)``
 and ``run()``; ours a whole ``simulate`` call, outputs included. The two fine runs are
 compared too (the same circuit, written twice: they must agree).
 
@@ -274,9 +276,11 @@ def run_ours(model, case: Case, times, rtol, repeat, method=None):
     t_eval = np.clip(times, 0.0, t_end)
     options = {} if method is None else {"method": method}
 
+    if rtol is not None:  # None: simulate's own defaults, as a user gets them
+        options.update(rtol=rtol, atol=rtol * case.atol_scale)
+
     def solve():
-        return model.simulate(t_end=t_end, t_eval=t_eval, rtol=rtol,
-                              atol=rtol * case.atol_scale, **options)
+        return model.simulate(t_end=t_end, t_eval=t_eval, **options)
 
     seconds, res = best_time(solve, repeat)
     signals = {label: getattr(res, kind)[name] for label, (kind, name), _ in case.probes}
@@ -322,16 +326,20 @@ def bench(case: Case, repeat: int, rtols=RTOLS):
         runs.append((rtol, seconds, err))
         print(f"{'ours, rtol ' + format(rtol, 'g'):22s} {seconds:9.4f} {seconds / sv_s:7.2f} "
               f"{err:10.1e}  {stats['message']}")
+    seconds, signals, stats = run_ours(model, case, times, None, repeat)
+    default = (seconds, error(signals, fine))
+    print(f"{'ours, defaults':22s} {seconds:9.4f} {seconds / sv_s:7.2f} {default[1]:10.1e}  "
+          f"{stats['message']}")
     # matched: the fastest of our runs at svZeroDSolver's accuracy or better
     good = [r for r in runs if r[2] <= sv_err]
     matched = min(good, key=lambda r: r[1]) if good else None
     if matched is None:
         print("no tolerance reached svZeroDSolver's accuracy")
-        return case.name, sv_s, sv_err, None
+        return case.name, sv_s, sv_err, None, default
     rtol, seconds, err = matched
     print(f"at matched accuracy (rtol {rtol:g}): ours {seconds:.4f} s, svZeroDSolver "
           f"{sv_s:.4f} s, ratio {seconds / sv_s:.2f}")
-    return case.name, sv_s, sv_err, matched
+    return case.name, sv_s, sv_err, matched, default
 
 
 MEMORY_SCRIPT = """
@@ -395,14 +403,16 @@ def main(argv=None):
         sys.exit(f"unknown case {unknown[0]!r} (one of: {', '.join(CASES)})")
     rows = [bench(CASES[name](), args.repeat) for name in names]
     print(f"\n{'case':12s} {'svZeroD s':>10s} {'its error':>10s} {'ours s':>9s} {'our error':>10s} "
-          f"{'rtol':>6s} {'ratio':>6s}")
-    for name, sv_s, sv_err, matched in rows:
+          f"{'rtol':>6s} {'ratio':>6s}   {'defaults s':>10s} {'error':>8s} {'ratio':>6s}")
+    for name, sv_s, sv_err, matched, (d_s, d_err) in rows:
+        tail = f"   {d_s:10.4f} {d_err:8.1e} {d_s / sv_s:6.2f}"
         if matched is None:
-            print(f"{name:12s} {sv_s:10.4f} {sv_err:10.1e} {'-':>9s}")
+            print(f"{name:12s} {sv_s:10.4f} {sv_err:10.1e} {'-':>9s} {'':>10s} {'':>6s} "
+                  f"{'':>6s}{tail}")
             continue
         rtol, seconds, err = matched
         print(f"{name:12s} {sv_s:10.4f} {sv_err:10.1e} {seconds:9.4f} {err:10.1e} {rtol:6.0e} "
-              f"{seconds / sv_s:6.2f}")
+              f"{seconds / sv_s:6.2f}{tail}")
     print(f"peak memory of this process: "
           f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
 

@@ -45,6 +45,7 @@
    its LU factors are what CVODE spends most of its time in); or SuperLU_MT. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -137,6 +138,7 @@ enum { E2H_DENSE = 0, E2H_SPARSE = 1, E2H_BAND = 2 };
 enum { E2H_FULL = 0, E2H_DONE = 1, E2H_VIOLATION = 3, E2H_SLIDING = 4 };
 #define CHATTER_ROOTS 8  /* sign changes in a row, each within chatter_span of the last */
 #define CRAWL_STEPS 2000 /* steps after a chattering switch that may stay within its span */
+#define NUDGE_ULPS 8     /* a restart at a breakpoint starts this many ulps past it */
 
 typedef struct {
     int n, nnz, kind, initialised;
@@ -461,6 +463,21 @@ static int restart(e2h_cvode *h, double t)
     return CVodeSetStopTime(h->mem, piece_end(h));
 }
 
+/* Where to restart after the breakpoint t: a few ulps past it, on the far side of the
+   jump. At t itself the right-hand side may still give the law before it (t % T rounds to
+   just below T at t = k T), and a first step that starts there sees the jump inside itself
+   (its error test then cuts the step to nothing, by 10 a failure, until it gives up). The
+   state is continuous: it holds over those ulps. t itself where that would pass the next
+   stop. */
+static double far_side(const e2h_cvode *h, double t, double t_end)
+{
+    double on = t + NUDGE_ULPS * DBL_EPSILON * fmax(1.0, fabs(t));
+    int k = h->next_break;
+    while (k < h->n_breaks && h->breaks[k] <= t) ++k;
+    double next = k < h->n_breaks ? h->breaks[k] : h->t_stop;
+    return on < next && on < t_end ? on : t;
+}
+
 /* Start a run at (t0, y0) with the constants c, up to t_stop (never stepped past), stopping
    at each of the n_breaks breakpoints (increasing; those outside (t0, t_stop) are
    ignored), and restarting there where jumps[k]. A switch that sign-changes CHATTER_ROOTS times in a row, each
@@ -596,9 +613,16 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
             }
             int rflag;
             if (jump) {  /* (and a chattering switch is located again) */
-                if (flag != CV_ROOT_RETURN)
+                double t_on = t;
+                if (flag != CV_ROOT_RETURN) {
                     for (int i = 0; i < h->n_roots; ++i) h->masked[i] = h->burst[i] = 0;
-                rflag = restart(h, t);
+                    t_on = far_side(h, t, t_end);
+                    while (*done < n_out && times[*done] <= t_on) {  /* the state holds */
+                        copy_out(h, z, states + (size_t)*done * n);
+                        ++*done;
+                    }
+                }
+                rflag = restart(h, t_on);
                 ++h->n_restarts;
             } else {  /* a kink: on to the next stop, with the history */
                 while (h->next_break < h->n_breaks && h->breaks[h->next_break] <= t)

@@ -37,6 +37,7 @@ class Model:
         # sources) holds none
         self.states = list(equations.states)
         self.parameters = netlist.resolve_parameters()
+        self._fields_checked = b""  # the constants whose fields passed their checks last
         self.resolve()  # the defaults must make a usable circuit: refused here, not at a run
 
     @property
@@ -63,7 +64,10 @@ class Model:
             finite = False
         if not finite:
             raise failures.parameter_error(self.netlist, values, params)
-        failures.check_constant_fields(self, c, params)
+        key = c.tobytes()
+        if key != self._fields_checked:  # a parameter set that passed passes again
+            failures.check_constant_fields(self, c, params)
+            self._fields_checked = key
         return values, c
 
     def initial_state(self, params: dict[str, float] | None = None) -> dict[str, float]:

@@ -529,7 +529,10 @@ def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: 
         return _stateless(model, c, t0, t1, max_step, times, steps, values)
     s = solver(f, switches=ev.c if switches else None)
     if checked:
-        s.checks(f.outputs_pointer, f.n_outputs, *failures.checked_outputs(model))
+        found = model.__dict__.get("_checked_outputs")
+        if found is None:  # the same for every run of the model
+            found = model._checked_outputs = failures.checked_outputs(model)
+        s.checks(f.outputs_pointer, f.n_outputs, *found)
     else:
         s.checks(None, 0, ())
     s.start(c, t0, y0, t1, *tolerances(rtol, atol, factor), max_step,

@@ -37,7 +37,7 @@ class Model:
         # sources) holds none
         self.states = list(equations.states)
         self.parameters = netlist.resolve_parameters()
-        self._fields_checked = b""  # the constants whose fields passed their checks last
+        self._fields_checked: bytes | None = None  # the constants that passed the checks last
         self.resolve()  # the defaults must make a usable circuit: refused here, not at a run
 
     @property

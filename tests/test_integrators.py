@@ -187,9 +187,12 @@ def test_without_sundials_the_runs_fall_back_to_scipy_and_say_why(tmp_path):
 
 NO_STATE = """
 name: nostate
+period: 1.0
 parameters: {R1: 2.0}
+signals:
+  drive: "where(t % 1 < 0.3, 10*sin(t), 1)"
 elements:
-  src: {type: pressure_source, nodes: [a, ground], P: "where(t % 1 < 0.3, 10*sin(t), 1)"}
+  src: {type: pressure_source, nodes: [a, ground], P: drive}
   R1: {type: resistor, nodes: [a, ground], R: R1}
 """
 

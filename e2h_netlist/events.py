@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
+from sympy.core.function import ArgumentIndexError
 
 from . import runtime, symbolic
 from .codegen import c_backend
@@ -74,9 +75,24 @@ class Wrap:
 
 
 @dataclass
+class NestedWrap:
+    """w % T2 with w = alpha v + beta and v = arg(t) % T1 (``((t % T) - s) % T``, a shifted
+    activation): besides v's own wraps it wraps where w = k T2 + offset, that is where v
+    takes the values (k T2 + offset - beta) / alpha in [0, T1), once in each of v's periods."""
+
+    arg: Linear
+    inner: sp.Expr  # T1
+    alpha: sp.Expr
+    beta: sp.Expr
+    period: sp.Expr  # T2
+    offset: sp.Expr = sp.Integer(0)
+
+
+@dataclass
 class Events:
     tables: list[TableKnots] = field(default_factory=list)
     wraps: list[Wrap] = field(default_factory=list)  # wraps and switches on time alone
+    nested: list[NestedWrap] = field(default_factory=list)  # likewise, of a wrapped time
     times: list[tuple[Linear, sp.Expr]] = field(default_factory=list)  # a t + b = s
     switches: list[sp.Expr] = field(default_factory=list)  # g(t, y, c): a sign change each
     owners: list[str] = field(default_factory=list)  # the element (or signal) of each
@@ -85,7 +101,7 @@ class Events:
 
     @property
     def smooth(self) -> bool:
-        return not (self.tables or self.wraps or self.times or self.switches)
+        return not (self.tables or self.wraps or self.nested or self.times or self.switches)
 
     def numeric(self) -> tuple[list, Any]:
         """(symbols, f): f([values of symbols]) is the list of the breakpoints' numbers, in
@@ -96,6 +112,8 @@ class Events:
                 exprs += [tab.arg.a, tab.arg.b]
             for w in self.wraps:
                 exprs += [w.arg.a, w.arg.b, w.period, w.offset]
+            for w in self.nested:
+                exprs += [w.arg.a, w.arg.b, w.inner, w.alpha, w.beta, w.period, w.offset]
             for lin, s in self.times:
                 exprs += [lin.a, lin.b, s]
             symbols = sorted(set().union(*(sp.sympify(e).free_symbols for e in exprs)),
@@ -120,7 +138,8 @@ class Events:
         ends k * period when a period is given; and whether the right-hand side may jump
         at each (True: restart there) or merely has a kink (a table knot, a period end)."""
         return runtime.breakpoints(self.tables, len(self.wraps), len(self.times),
-                                   self._values(c_by_symbol), t0, t1, period)
+                                   self._values(c_by_symbol), t0, t1, period,
+                                   n_nested=len(self.nested))
 
 
 def _linear(u, t, states) -> Linear | None:
@@ -152,35 +171,62 @@ def _kinks(ts, vs, periodic):
     return ts[keep]
 
 
+def _affine(e, u, t, states):
+    """(alpha, beta) with e = alpha u + beta, both free of t, u and the states; or None."""
+    if (e.free_symbols & ({t} | states)) or e.has(symbolic.Table, symbolic.FlooredMod):
+        return None
+    alpha = sp.diff(e, u)
+    if u in alpha.free_symbols or alpha == 0:
+        return None
+    beta = sp.expand(e - alpha * u)
+    return None if u in beta.free_symbols else (alpha, beta)
+
+
+def _wrap_of(m, t, states, offset=sp.Integer(0)) -> Wrap | NestedWrap | None:
+    """Where ``m`` (a FlooredMod) reaches ``offset`` (0: its wraps): u % T with u linear in
+    t, or u = alpha (v % T1) + beta with v linear in t; None for any other form."""
+    arg, T = m.args
+    if T.free_symbols & ({t} | states) or T.has(symbolic.FlooredMod, symbolic.Table):
+        return None
+    lin = _linear(arg, t, states)
+    if lin is not None:
+        return Wrap(lin, T, offset)
+    inner = list(arg.atoms(symbolic.FlooredMod))
+    if len(inner) != 1:  # none, two, or nested deeper: located as roots if compared
+        return None
+    v = inner[0]
+    vlin = _linear(v.args[0], t, states)
+    T1 = v.args[1]
+    if vlin is None or T1.free_symbols & ({t} | states) or T1.has(symbolic.FlooredMod):
+        return None
+    u = sp.Dummy("u")
+    coeffs = _affine(arg.xreplace({v: u}), u, t, states)
+    return None if coeffs is None else NestedWrap(vlin, T1, *coeffs, T, offset)
+
+
 def _time_switch(d, t, states, events: Events) -> bool:
     """Record d(t) = 0 (d of time and constants) as breakpoints if it has a simple form:
-    alpha u + beta with u = (a t + b) % T or u = t, alpha and beta constants."""
-    mods = list(d.atoms(symbolic.FlooredMod))
-    if len(mods) > 1:
+    alpha u + beta with u = t, u = (a t + b) % T or u = (alpha' ((a t + b) % T') + beta') % T,
+    alpha and beta constants."""
+    mods = d.atoms(symbolic.FlooredMod)
+    outer = [m for m in mods if not any(m in o.args[0].atoms(symbolic.FlooredMod)
+                                        for o in mods if o != m)]
+    if len(outer) > 1:
         return False
     u = sp.Dummy("u")
-    if mods:
-        m = mods[0]
-        arg, T = m.args
-        lin = _linear(arg, t, states)
-        if lin is None or T.free_symbols & ({t} | states):
-            return False
-        e = d.xreplace({m: u})
-    else:
-        lin, T, e = Linear(sp.Integer(1), sp.Integer(0)), None, d.xreplace({t: u})
-    if t in e.free_symbols or e.has(symbolic.Table):
+    e = d.xreplace({outer[0]: u}) if outer else d.xreplace({t: u})
+    coeffs = _affine(e, u, t, states)
+    if coeffs is None:
         return False
-    alpha = sp.diff(e, u)
-    if u in alpha.free_symbols:
-        return False
-    beta = sp.expand(e - alpha * u)
-    if u in beta.free_symbols or alpha == 0:
-        return False
+    alpha, beta = coeffs
     s = -beta / alpha
-    if T is None:
-        events.times.append((lin, s))
-    else:
-        events.wraps.append(Wrap(lin, T, s))
+    if not outer:
+        events.times.append((Linear(sp.Integer(1), sp.Integer(0)), s))
+        return True
+    w = _wrap_of(outer[0], t, states, s)
+    if w is None:
+        return False
+    (events.wraps if isinstance(w, Wrap) else events.nested).append(w)
     return True
 
 
@@ -225,7 +271,7 @@ def collect(prog: Program) -> Events:
     events = Events()
     exprs = [(sym.name, sp.sympify(e)) for sym, e in eq.assignments]
     exprs += [(name, sp.sympify(e)) for name, e in zip(eq.states, eq.rhs)]
-    tables_seen, wraps_seen, switches_seen = set(), set(), set()
+    tables_seen, wraps_seen, switches_seen, slopes_seen = set(), set(), set(), set()
     for owner, e in exprs:
         for tab in e.atoms(symbolic.Table):
             key = (int(tab.args[0]), tab.args[1])
@@ -245,13 +291,17 @@ def collect(prog: Program) -> Events:
             if m in wraps_seen:
                 continue
             wraps_seen.add(m)
-            lin = _linear(m.args[0], t, states)
-            if lin is not None and not (m.args[1].free_symbols & ({t} | states)):
-                events.wraps.append(Wrap(lin, m.args[1]))
-        for rel in e.atoms(sp.core.relational.Relational):
-            if not isinstance(rel, (sp.Gt, sp.Ge, sp.Lt, sp.Le)):
-                continue
-            d = _canonical(inline(rel.lhs - rel.rhs))
+            w = _wrap_of(m, t, states)
+            if w is not None:
+                (events.wraps if isinstance(w, Wrap) else events.nested).append(w)
+        sides = [rel.lhs - rel.rhs for rel in e.atoms(sp.core.relational.Relational)
+                 if isinstance(rel, (sp.Gt, sp.Ge, sp.Lt, sp.Le))]
+        for f in e.atoms(sp.Function):
+            if f not in slopes_seen:
+                slopes_seen.add(f)
+                sides += _unbounded_slopes(f)
+        for side in sides:
+            d = _canonical(inline(side))
             if d in switches_seen or d.is_number:
                 continue
             if not d.free_symbols <= known:  # of an implicit unknown solved inside the
@@ -263,6 +313,35 @@ def collect(prog: Program) -> Events:
             # the derivation names its quantities Q_<element>, G_<element>, sig_<signal> ...
             events.owners.append(owner.partition("_")[2] or owner)
     return events
+
+
+def _unbounded_slopes(f: sp.Expr) -> list[sp.Expr]:
+    """The switching functions of a function of the derivation whose slope is unbounded
+    where an argument's ``Abs`` inside it is 0 (a stenosis without linear loss: its flow is
+    sign(dp) sqrt(|dp| / S), its slope 1 / sqrt(4 S |dp|)).
+
+    Such a point is no switch of the law's value, but no step may straddle it: a tank that
+    drains through it reaches dp = 0 in finite time, and an implicit step that lands a
+    little beside it oscillates about it (Newton's iteration on a square root maps x to
+    -x), which CVODE's error test sees as noise of the step's own size, so that its steps
+    stay tiny thereafter. Located as a root, the run restarts on dp = 0 and goes on with
+    steps of the solution's scale. Where the slope there depends on parameters, the
+    function is dp while that slope is unbounded and 1 (no switch) else."""
+    if isinstance(f, (sp.Piecewise, sp.Abs, symbolic.Table, symbolic.FlooredMod)):
+        return []
+    out = []
+    for i in range(1, len(f.args) + 1):
+        try:
+            slope = f.fdiff(i)
+        except (NotImplementedError, ArgumentIndexError, TypeError, ValueError):
+            continue
+        for a in sp.sympify(slope).atoms(sp.Abs):
+            at = slope.xreplace({a: sp.Integer(0)})
+            if at.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
+                out.append(a.args[0])
+            elif not at.is_number:
+                out.append(sp.Piecewise((a.args[0], sp.Eq(1 / at, 0)), (sp.Integer(1), True)))
+    return out
 
 
 # --- the switching functions, compiled ---------------------------------------------------

@@ -44,7 +44,7 @@ def runtime_of(prog: Program, with_events: bool = True) -> Runtime:
         if all(s in index for s in symbols) and _runs_on_math(f):
             breaks = FrozenBreaks([Knots(tab.knots, tab.span, tab.wrap_jumps)
                                    for tab in ev.tables], len(ev.wraps), len(ev.times),
-                                  source, name, [index[s] for s in symbols])
+                                  len(ev.nested), source, name, [index[s] for s in symbols])
         owners = list(ev.owners)
         switch_source = events.c_switch_source(prog, ev.switches) if ev.switches else ""
     return Runtime(eq.name, list(eq.states), list(eq.parameters), len(prog.c), prog.jac_rows,

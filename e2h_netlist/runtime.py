@@ -26,7 +26,7 @@ import numpy as np
 
 from . import cache
 
-RUNTIME_FORMAT = 1  # bumped when the fields below change meaning
+RUNTIME_FORMAT = 2  # bumped when the fields below change meaning
 
 
 @dataclass
@@ -50,6 +50,7 @@ class FrozenBreaks:
     tables: list[Knots]
     n_wraps: int
     n_times: int
+    n_nested: int
     source: str | None  # "def <function>(args): ... return [...]", None: no numbers
     function: str  # the name the source defines
     indices: list[int]  # the positions in c of its argument's items
@@ -77,8 +78,11 @@ MATH_NAMESPACE: dict[str, Any] = {"math": math, **{n: getattr(math, n) for n in 
                                                    if not n.startswith("_")}}
 
 
+MAX_NESTED = 1000  # wraps of a wrapped time within one period of the inner one, at most
+
+
 def breakpoints(tables: Sequence[Any], n_wraps: int, n_times: int, values: Sequence[float],
-                t0: float, t1: float, period: float | None = None
+                t0: float, t1: float, period: float | None = None, n_nested: int = 0
                 ) -> tuple[np.ndarray, np.ndarray]:
     """The breakpoints in (t0, t1), increasing, and whether the right-hand side may jump at
     each (True: restart there) or merely has a kink (a table knot, a period end).
@@ -115,6 +119,16 @@ def breakpoints(tables: Sequence[Any], n_wraps: int, n_times: int, values: Seque
         if a == 0 or not (T > 0 and math.isfinite(a * b * s)):
             continue
         add(lattice(a, b, T, s, t0, t1), True)
+    for _ in range(n_nested):
+        a, b, T1, alpha, beta, T2, s = (next(values) for _ in range(7))
+        if a == 0 or alpha == 0 or not (T1 > 0 and T2 > 0 and
+                                        math.isfinite(a * b * alpha * beta * s)):
+            continue
+        lo, hi = sorted((beta, alpha * T1 + beta))  # w over one period of v
+        ks = np.arange(math.floor((lo - s) / T2), math.ceil((hi - s) / T2) + 1)
+        vs = (ks * T2 + s - beta) / alpha
+        for v in vs[(vs >= 0) & (vs < T1)][:MAX_NESTED]:
+            add(lattice(a, b, T1, float(v), t0, t1), True)
     for _ in range(n_times):
         a, b, s = next(values), next(values), next(values)
         if a != 0 and math.isfinite(a * b * s):
@@ -194,7 +208,8 @@ class ReadyEvents:
                     values: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
         period = model.netlist.period_value(values if values is not None else model.parameters)
         b = self._breaks
-        return breakpoints(b.tables, b.n_wraps, b.n_times, b.values(c), t0, t1, period)
+        return breakpoints(b.tables, b.n_wraps, b.n_times, b.values(c), t0, t1, period,
+                           n_nested=b.n_nested)
 
 
 @dataclass

@@ -46,6 +46,7 @@ class Model:
         # sources) holds none
         self.states = list(runtime.states)
         self.parameters = netlist.resolve_parameters()
+        self._fields_checked: bytes | None = None  # the constants that passed the checks last
         self.resolve()  # the defaults must make a usable circuit: refused here, not at a run
 
     @property
@@ -102,7 +103,10 @@ class Model:
             finite = False
         if not finite:
             raise failures.parameter_error(self.netlist, values, params)
-        failures.check_constant_fields(self, c, params)
+        key = c.tobytes()
+        if key != self._fields_checked:  # a parameter set that passed passes again
+            failures.check_constant_fields(self, c, params)
+            self._fields_checked = key
         return values, c
 
     def initial_state(self, params: dict[str, float] | None = None) -> dict[str, float]:
@@ -164,8 +168,6 @@ class Model:
     def method_for(self, method: str | None, dense_output: bool = False) -> str:
         """The integrator a run asked for with ``method`` uses (see :meth:`simulate`)."""
         if method is None or method == AUTO:
-            if not self.states:  # nothing to integrate: scipy's path evaluates the outputs
-                return "BDF"
             reason = cvode.unavailable(self.functions)
             if reason is None and not dense_output:
                 return "CVODE"

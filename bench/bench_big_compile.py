@@ -8,11 +8,14 @@ split), c_source (code generation), cc (the C compiler, cache.shared_library) an
 once the first has filled the cache. The earlier revision (default: where this branch left
 main, ``git merge-base HEAD main``) is exported with ``git archive`` into a temporary
 directory and run the same way, in the same run, so the ratios compare like with like on
-this machine's load at the time. Trees come from bench/vessel_tree.py.
+this machine's load at the time; ``--old-code`` names a checkout to run as the old code
+instead. Trees come from bench/vessel_tree.py; ``--stenosis A`` puts a stenosis of area
+ratio A on every vessel, so that every compliance-free junction is an implicit cluster.
 
     python bench/bench_big_compile.py                          # 255, 1023, 4095 vessels
     python bench/bench_big_compile.py --sizes 255,1023 --old-sizes 255
     python bench/bench_big_compile.py --sizes 10000 --old-sizes "" --run 0.05
+    python bench/bench_big_compile.py --sizes 1023 --old-code ../other-checkout --stenosis 2
 
 Wall time per stage is printed, and ``cpu``: the process's and its compilers' CPU seconds
 (on a machine shared with other work the wall time carries the others' load too).
@@ -44,8 +47,8 @@ from e2h_netlist import analysis, cache, c_runtime, equations
 from e2h_netlist.codegen import program as programs
 from e2h_netlist.codegen.c_backend import c_source
 assert os.path.dirname(e2h.__file__) == os.path.join(sys.argv[1], "e2h_netlist"), e2h.__file__
-size, mode, run_for = int(sys.argv[3]), sys.argv[4], float(sys.argv[5])
-text = vt.tree_netlist(vt.make_tree(size))
+size, mode, run_for, stenosis = int(sys.argv[3]), sys.argv[4], float(sys.argv[5]), float(sys.argv[6])
+text = vt.tree_netlist(vt.make_tree(size, stenosis=stenosis or None))
 out = {}
 def stage(name, f):
     t = time.perf_counter(); value = f(); out[name] = time.perf_counter() - t
@@ -58,7 +61,7 @@ if mode == "stages":
     source = stage("c_source", lambda: c_source(prog))
     path = stage("cc", lambda: cache.shared_library(source))
     stage("ctypes", lambda: c_runtime.load(prog, source))
-    out["elements"], out["states"] = len(net.elements), len(eq.x)
+    out["elements"], out["states"], out["clusters"] = len(net.elements), len(eq.x), len(eq.blocks)
     # what e2h.compile keeps beside the library: the program and its source (not timed)
     key = cache.netlist_key(net)
     cache.derived(key, lambda: prog)
@@ -81,11 +84,13 @@ print(json.dumps(out))
 """
 
 
-def child(code: Path, size: int, mode: str, cache_dir: str, run_for: float = 0.0) -> dict:
+def child(code: Path, size: int, mode: str, cache_dir: str, run_for: float = 0.0,
+          stenosis: float = 0.0) -> dict:
     env = dict(os.environ, E2H_CACHE_DIR=cache_dir)
     env.pop("PYTHONPATH", None)
     proc = subprocess.run([sys.executable, "-c", CHILD, str(code), str(ROOT / "bench"),
-                           str(size), mode, str(run_for)], env=env, capture_output=True,
+                           str(size), mode, str(run_for), str(stenosis)], env=env,
+                          capture_output=True,
                           text=True, cwd=tempfile.gettempdir(), check=False)
     if proc.returncode != 0:
         raise SystemExit(f"{code} {size} {mode} failed:\n{proc.stderr[-3000:]}")
@@ -101,10 +106,10 @@ def export(revision: str, into: str) -> Path:
     return Path(into)
 
 
-def measure(code: Path, size: int, run_for: float) -> dict:
+def measure(code: Path, size: int, run_for: float, stenosis: float = 0.0) -> dict:
     with tempfile.TemporaryDirectory(prefix="e2h-bench-big-") as tmp:
-        result = child(code, size, "stages", tmp, run_for)
-        result.update({k: v for k, v in child(code, size, "cached", tmp).items()
+        result = child(code, size, "stages", tmp, run_for, stenosis)
+        result.update({k: v for k, v in child(code, size, "cached", tmp, 0.0, stenosis).items()
                        if k in ("cached", "backend")})
     return result
 
@@ -115,26 +120,33 @@ def main(argv=None) -> None:
     ap.add_argument("--old-sizes", default="255,1023",
                     help="the sizes the old revision runs too (empty: none)")
     ap.add_argument("--base", default=None, help="the old revision (default: merge-base with main)")
+    ap.add_argument("--old-code", default=None, type=Path,
+                    help="a checkout whose e2h_netlist is the old code (instead of --base)")
+    ap.add_argument("--stenosis", type=float, default=0.0,
+                    help="a stenosis of this area ratio on every vessel (implicit clusters)")
     ap.add_argument("--run", type=float, default=0.0, help="simulate the new model this long")
     args = ap.parse_args(argv)
     sizes = [int(s) for s in args.sizes.split(",") if s]
     old_sizes = {int(s) for s in args.old_sizes.split(",") if s}
-    base = args.base or subprocess.run(["git", "-C", str(ROOT), "merge-base", "HEAD", "main"],
+    base = str(args.old_code) if args.old_code else args.base or subprocess.run(["git", "-C", str(ROOT), "merge-base", "HEAD", "main"],
                                        capture_output=True, text=True,
                                        check=True).stdout.strip()
     columns = STAGES + ("total", "cpu", "cached")
-    print(f"seconds, each a fresh process with an empty cache; old = {base[:10]}, new = "
+    print(f"seconds, each a fresh process with an empty cache; old = "
+          f"{base if args.old_code else base[:10]}, new = "
           f"this tree; total = the stages' sum (a cold e2h.compile), cached = e2h.compile "
           f"in a new process with the cache filled")
     head = f"{'vessels':>7} {'elements':>8} {'code':>7} " + "".join(f"{c:>9}" for c in columns)
     print(head)
     print("-" * len(head))
     with tempfile.TemporaryDirectory(prefix="e2h-bench-old-") as old_dir:
-        old_code = export(base, old_dir) if old_sizes & set(sizes) else None
+        old_code = args.old_code or (export(base, old_dir) if old_sizes & set(sizes) else None)
+        if args.stenosis:
+            print(f"every vessel with a stenosis (area ratio {args.stenosis:g})")
         for size in sizes:
-            rows = [("new", measure(ROOT, size, args.run))]
+            rows = [("new", measure(ROOT, size, args.run, args.stenosis))]
             if size in old_sizes:
-                rows.append(("old", measure(old_code, size, 0.0)))
+                rows.append(("old", measure(old_code, size, 0.0, args.stenosis)))
             for label, r in rows:
                 r["total"] = sum(r[s] for s in STAGES)
                 print(f"{size:7d} {r['elements']:8d} {label:>7} "

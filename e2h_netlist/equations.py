@@ -212,9 +212,13 @@ class _Derivation:
 
         # flows that inductors and flow sources push into each group, in element order
         self.injected: dict[str, list[sp.Expr]] = {}
+        self.flow_elements_at: dict[str, list[str]] = {}  # group root -> flow elements at it
+        self.element_order = {name: i for i, name in enumerate(net.elements)}
         for name, el in net.elements.items():
             if s.roles[name] is not Role.FLOW:
                 continue
+            for r in {s.root[n] for n in el.nodes}:
+                self.flow_elements_at.setdefault(r, []).append(name)
             q = self.fixed_flow(name)
             ra, rb = s.root[el.nodes[0]], s.root[el.nodes[1]]
             if ra != rb:
@@ -619,9 +623,8 @@ class _Derivation:
                     outflow[s.root[a]].append(q)
                 if s.root[b] in members:
                     outflow[s.root[b]].append(-q)
-        for name, el in net.elements.items():  # what pushes flow in, for the messages
-            if s.roles[name] is Role.FLOW and {s.root[n] for n in el.nodes} & members:
-                elements.append(name)
+        pushing = {name for r in cluster for name in self.flow_elements_at.get(r, ())}
+        elements += sorted(pushing, key=self.element_order.get)  # for the messages
         residuals = [self.prog.assign(f"g_{r}", sp.Add(*outflow[r]), always=True)
                      for r in cluster]
         scales = [sp.Add(*(sp.Abs(q) for q in outflow[r])) for r in cluster]
@@ -696,11 +699,33 @@ def _regularised(d: sp.Expr) -> sp.Expr:
                 and not e.base.is_number)
 
     def bounded(e):
+        if _above_tiny(e.base):  # as sympy would find, at a small part of its cost
+            return e
         inside = sp.Gt(e.base, TINY)
         return sp.Piecewise((sp.Pow(sp.Piecewise((e.base, inside), (TINY, True)), e.exp),
                              inside), (sp.Integer(0), True))
 
     return d.replace(unbounded, bounded)
+
+
+def _above_tiny(base: sp.Expr) -> bool:
+    """Whether ``base`` is plainly above TINY: a sum of a number above it and terms that are
+    positive numbers times absolute values (a stenosis's R^2 + 4 S |dp| with S > 0). False
+    says nothing (sympy's relation decides then)."""
+    if not base.is_Add:
+        return False
+    above = False
+    for term in base.args:
+        if term.is_Number:
+            if not term.is_positive:
+                return False
+            above = above or bool(term > TINY)
+        elif term.is_Mul and all((a.is_Number and a.is_positive) or isinstance(a, sp.Abs)
+                                 for a in term.args):
+            continue
+        else:
+            return False
+    return above
 
 
 def _diff(expr: sp.Expr, sym: sp.Symbol) -> sp.Expr:
@@ -721,7 +746,7 @@ def _eliminate(A: list[dict[int, sp.Expr]], b: list[dict], assign) -> list[dict]
     while remaining:
         p = min(remaining, key=lambda q: (len(rows[q]), q))
         remaining.discard(p)
-        inv = assign(f"piv_{p}", 1 / rows[p][p])
+        inv = assign(f"piv_{p}", _inverse(rows[p][p]))
         for q in sorted(remaining):
             if p not in rows[q]:
                 continue
@@ -742,6 +767,13 @@ def _eliminate(A: list[dict[int, sp.Expr]], b: list[dict], assign) -> list[dict]
     return x
 
 
+def _inverse(d: sp.Expr) -> sp.Expr:
+    """1/d, left unevaluated unless d is a number: sympy's evaluation of a power of a sum
+    (a cluster's sum of slopes) looks for common factors at a cost that dominates a big
+    tree's derivation, for a pivot that is printed as the division it is anyway."""
+    return 1 / d if d.is_number else sp.Pow(d, -1, evaluate=False)
+
+
 def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None):
     """Sparse d(rhs)/dx by forward accumulation through the assignments.
 
@@ -758,9 +790,12 @@ def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None):
     for k, block in enumerate(blocks):
         ends.setdefault(block.end, []).append(k)
 
+    def varies(sym):
+        return sym in index or sym in free_z or bool(deriv.get(sym))
+
     def gradient(expr):
         grad: dict = {}
-        linear = _linear_coefficients(expr)
+        linear = _partials(expr, varies)
         for sym in expr.free_symbols:
             if sym in index or sym in free_z:
                 key = index.get(sym, sym)
@@ -820,6 +855,27 @@ def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None):
             if d != 0:
                 jac[(i, j)] = d
     return jac
+
+
+def _partials(expr: sp.Expr, varies) -> dict | None:
+    """{symbol: d expr / d symbol} read off without ``sp.diff``, else None.
+
+    A sum of number * symbol terms (:func:`_linear_coefficients`), or a law's function of
+    such a sum whose other arguments do not vary (``varies(symbol)`` false for all their
+    symbols: a stenosis's flow of its pressure drop): then the chain rule, the function's
+    regularised slope found once for all its symbols, where ``sp.diff`` would find it
+    anew for each (the same expression: coefficient times slope).
+    """
+    linear = _linear_coefficients(expr)
+    if linear is not None or not isinstance(expr, sp.Function) or not expr.args:
+        return linear
+    if any(varies(sym) for a in expr.args[1:] for sym in a.free_symbols):
+        return None
+    inner = _linear_coefficients(expr.args[0])
+    if not inner:  # not linear, or constant (a table's index): nothing to read off
+        return None
+    slope = _regularised(expr.fdiff(1))
+    return {sym: slope if c == 1 else c * slope for sym, c in inner.items()}
 
 
 def _linear_coefficients(expr):

@@ -254,3 +254,70 @@ def test_a_big_netlist_is_read_once(tmp_path, monkeypatch):
     compiler.read(including)
     compiler.read(including)
     assert len(parsed) == 2
+
+
+def _implicit_cases():
+    import test_implicit as ti
+
+    return {"chain": ti.CHAIN, "junction": ti.JUNCTION,
+            "orifice": ti.ORIFICE_INTO_NODE, "formerly_invalid": ti.FORMERLY_INVALID,
+            "stenosis_tank": ti.STENOSIS_TANK,
+            "stenosis_tree": vt.tree_netlist(vt.make_tree(15, stenosis=2.0))}
+
+
+@pytest.mark.parametrize("case", list(_implicit_cases()))
+def test_implicit_clusters_on_the_straight_line(case):
+    """Circuits with Newton blocks on the straight line: numpy and C the same bits, the
+    inlined (common-subexpression) program's numbers to rounding, and the Jacobian the
+    derivative of the right-hand side (central differences)."""
+    net, eq, fast, reference = both_paths(_implicit_cases()[case])
+    assert fast.steps and reference.steps is None
+    assert eq.blocks or case == "stenosis_tank"  # explicit: a stenosis of S alone, printed
+    numpy_fast, ref = NumpyFunctions(fast), NumpyFunctions(reference)
+    c_fast = c_runtime.functions_or_fallback(fast)
+    assert c_fast.backend == "c"
+    values = net.resolve_parameters()
+    p = np.array([values[name] for name in eq.parameters])
+    c = numpy_fast.constants(p)
+    assert np.array_equal(c, c_fast.constants(p))
+    c = c.tolist()
+    y0 = numpy_fast.initial(c)
+    assert np.array_equal(y0, c_fast.initial(c))
+    rng = np.random.default_rng(5)
+    n = len(eq.x)
+    points = [(t, y0 + rng.uniform(-20, 20, n)) for t in (0.0, 0.4, 1.7)]
+    # both backends called alike: Newton's method starts from each one's last solution
+    for t, y in points:
+        for name in ("rhs", "jac_values"):
+            a, b = getattr(numpy_fast, name)(t, y, c), getattr(c_fast, name)(t, y, c)
+            assert np.array_equal(a, b), name
+            r = getattr(ref, name)(t, y, c)
+            np.testing.assert_allclose(a, r, rtol=1e-10, atol=1e-10 * np.abs(r).max(initial=0))
+    ts = np.linspace(0.0, 1.0, 4)
+    ys = y0[:, None] + rng.uniform(-5, 5, (n, ts.size))
+    a, b = numpy_fast.outputs(ts, ys, c), c_fast.outputs(ts, ys, c)
+    assert np.array_equal(a, b)
+    r = ref.outputs(ts, ys, c)
+    np.testing.assert_allclose(a, r, rtol=1e-10, atol=1e-10 * np.abs(r).max())
+    for t, y in points:
+        J = np.zeros((n, n))
+        J[numpy_fast.rows, numpy_fast.cols] = numpy_fast.jac_values(t, y, c)
+        for j in range(n):
+            h = 1e-6 * max(1.0, abs(y[j]))
+            e = np.zeros(n)
+            e[j] = h
+            fd = (numpy_fast.rhs(t, y + e, c) - numpy_fast.rhs(t, y - e, c)) / (2 * h)
+            np.testing.assert_allclose(J[:, j], fd, rtol=2e-6, atol=1e-6 * np.abs(fd).max())
+
+
+def test_a_big_stenosis_tree_takes_the_straight_path_and_simulates_alike():
+    """A tree with a stenosis on every vessel (a Newton block per junction) above the
+    threshold compiles to the straight line; numpy and C simulate it to the same numbers."""
+    text = vt.tree_netlist(vt.make_tree(127, stenosis=2.0))
+    model = e2h.compile(text, backend="numpy")
+    assert model.program.steps is not None and model.program.blocks
+    c_model = e2h.compile(text, backend="c")
+    assert c_model.backend == "c"
+    a = model.simulate(t_end=0.005, rtol=1e-6, atol=1e-8, method="BDF")
+    b = c_model.simulate(t_end=0.005, rtol=1e-6, atol=1e-8, method="BDF")
+    assert np.array_equal(a.t, b.t) and np.array_equal(a.y, b.y)

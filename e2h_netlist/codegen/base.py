@@ -36,11 +36,7 @@ def table_slopes(prog: Program) -> list[int]:
 
 def input_names(prog: Program) -> dict[sp.Symbol, str]:
     """The printed name of every symbol the right-hand side, Jacobian and outputs may use."""
-    names = {prog.eq.t: "t"}
-    names.update({x: f"y[{i}]" for i, x in enumerate(prog.eq.x)})
-    names.update({s: f"c[{i}]" for i, s in enumerate(prog.c)})
-    names.update({z: f"z[{i}]" for i, z in enumerate(prog.z)})  # implicit clusters' unknowns
-    return names
+    return dict(prog.input_names)
 
 
 def parameter_names(prog: Program) -> dict[sp.Symbol, str]:

@@ -151,8 +151,11 @@ class CGenerator(CodeGenerator):
         at_time = "double t, const double *y, const double *c, double *{}"
         declarations, definitions, cold = [], [], []
 
-        def add(signature, arguments, call, lines, slots):
-            more, texts = straight.c_function(name, signature, arguments, call, lines, slots)
+        nz = len(prog.z)
+
+        def add(signature, arguments, call, lines, slots, implicit=None):
+            more, texts = straight.c_function(name, signature, arguments, call, lines, slots,
+                                              implicit)
             declarations.extend(more)
             # the outputs are computed once per output time, not at every solver step
             (cold if signature.startswith("outputs") else definitions).extend(texts)
@@ -168,8 +171,20 @@ class CGenerator(CodeGenerator):
                 add("initial(const double *c, double *y0)", "const double *c, double *y0",
                     "c, y0", lines, slots)
             else:
+                count = {"dydt": ns, "values": len(prog.jac_values), "out": no}[out]
                 add(f"{fname}({at_time.format(out)})", at_time.format(out), f"t, y, c, {out}",
-                    lines, slots)
+                    lines, slots, (nz, out, count) if nz else None)
+        if nz:  # each cluster's Newton step and cold start, Newton's method and the solve
+            declarations.append("int e2h_{0}_solve(double t, const double *y, const double *c, "
+                                "double *z);".format(name))
+            for k, (_, exprs) in enumerate(prog.blocks):
+                for fname, values in ((f"e2h_{name}_step_{k}", exprs),
+                                      (f"e2h_{name}_guess_{k}", prog.guesses[k])):
+                    declaration, definition = straight.c_cluster_function(prog, fname, values)
+                    declarations.append(declaration)
+                    definitions.append(definition)
+            newton, solve = self.implicit_functions(cluster_functions=False)
+            definitions.append((newton + "\n" + solve, 0))
         first = "\n".join(self.arrays() + [
             self.function(f"void e2h_{name}_layout(int *sizes)", ["sizes"],
                           ["; ".join(f"sizes[{i}] = {v}" for i, v in enumerate(sizes)) + ";"]),
@@ -227,16 +242,17 @@ class CGenerator(CodeGenerator):
                   for signature, args, body in functions]
         return "\n".join(parts)
 
-    def implicit_functions(self) -> list[str]:
+    def implicit_functions(self, cluster_functions: bool = True) -> list[str]:
         """Newton's method, each cluster's step (residuals, then the Newton step) and the
-        solve of all clusters in order."""
+        solve of all clusters in order; without ``cluster_functions`` (a big program prints
+        them itself, :mod:`.straight`) Newton's method and the solve alone."""
         prog, name = self.prog, self.prog.eq.name
         sizes = [len(b.z) for b in prog.eq.blocks]
         parts = [C_NEWTON.format(max_n=max(sizes), max_iterations=MAX_ITERATIONS,
                                  max_halvings=MAX_HALVINGS, rtol=repr(RTOL),
                                  balance=repr(BALANCE), probe=repr(PROBE),
                                  narrowest=repr(NARROWEST))]
-        for k, (first, exprs) in enumerate(prog.blocks):
+        for k, (first, exprs) in enumerate(prog.blocks if cluster_functions else ()):
             comments = [f"g {node}" for node in prog.eq.blocks[k].nodes] + \
                 [f"dz {node}" for node in prog.eq.blocks[k].nodes] + \
                 [f"scale {node}" for node in prog.eq.blocks[k].nodes]

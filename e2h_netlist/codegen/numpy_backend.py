@@ -12,6 +12,7 @@ order as the C backend's, without lambdify's common-subexpression elimination.
 from __future__ import annotations
 
 import math
+import types
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -105,6 +106,12 @@ IEEE_FUNCTIONS.update(asin=np.arcsin, acos=np.arccos, atan=np.arctan, atan2=np.a
                       fabs=np.fabs, pow=np.power)
 
 
+# the ``math`` of the straight-line text with implicit clusters: numpy's functions (IEEE
+# arithmetic on numpy scalars) where there are, the math module's otherwise
+_IEEE_MATH = types.SimpleNamespace(**{**{k: v for k, v in vars(math).items()
+                                         if not k.startswith("_")}, **IEEE_FUNCTIONS})
+
+
 def _ieee(values: Sequence[float]) -> list:
     """Numpy scalars, on which the generated code follows IEEE arithmetic."""
     return list(np.asarray(values, dtype=float))
@@ -126,8 +133,16 @@ class NumpyFunctions:
             vector_tables[f"table_slope_{i}"] = slope_function(*eq.tables[i], vectorised=True)
         self.rows, self.cols = prog.jac_rows, prog.jac_cols
         self.n = len(eq.x)
-        if prog.steps is not None:  # never with implicit clusters (program.build)
-            self.nz, self.blocks, self.guesses, self.last_failure = 0, [], [], None
+        self.nz = len(prog.z)
+        self.blocks = []  # (step function, first unknown, number of unknowns)
+        self.guesses = []  # each block's cold start
+        self.last_failure: tuple[int, float] | None = None  # (cluster, t) of a failed solve
+        if prog.blocks:  # Newton's method inside every evaluation at (t, y)
+            self._z = [0.0] * self.nz  # the last solution: the next one starts there
+            self._c_seen: tuple = (None, [])
+            self.rhs, self.jac_values, self.outputs = (self._rhs_implicit, self._jac_implicit,
+                                                       self._outputs_implicit)
+        if prog.steps is not None:
             self._straight(prog, scalar_tables, vector_tables)
             return
         scalar = [scalar_tables, "math"]
@@ -137,10 +152,6 @@ class NumpyFunctions:
         self._constants = sp.lambdify([list(eq.p)], inlined, modules=scalar,
                                       cse=True) if inlined else None
         args = [eq.t, list(eq.x), prog.c]
-        self.nz = len(prog.z)
-        self.blocks = []  # (step function, first unknown, number of unknowns)
-        self.guesses = []  # each block's cold start
-        self.last_failure: tuple[int, float] | None = None  # (cluster, t) of a failed solve
         if prog.blocks:  # the implicit clusters' unknowns are an input like the state
             args.append(list(prog.z))
             # IEEE arithmetic, as in C: Newton's trial points may leave a law's domain, and
@@ -151,10 +162,6 @@ class NumpyFunctions:
                 self.blocks.append((sp.lambdify(args, exprs, modules=scalar, cse=True), first,
                                     len(block.z)))
                 self.guesses.append(sp.lambdify(args, guess, modules=scalar, cse=True))
-            self._z = [0.0] * self.nz  # the last solution: the next one starts there
-            self._c_seen: tuple = (None, [])
-            self.rhs, self.jac_values, self.outputs = (self._rhs_implicit, self._jac_implicit,
-                                                       self._outputs_implicit)
         self._rhs = sp.lambdify(args, prog.rhs, modules=scalar, cse=True)
         self._jac = sp.lambdify(args, prog.jac_values, modules=scalar, cse=True) \
             if prog.jac_values else None
@@ -174,13 +181,26 @@ class NumpyFunctions:
         extra = straight.python_constants(prog)
         constants = define(extra, "constants", dict(scalar))
         self._constants = (lambda p: constants(p)[len(p):]) if prog.constants else None
+        if prog.blocks:  # IEEE arithmetic at (t, y), as in C (see __init__): numpy's math
+            scalar = {"math": _IEEE_MATH, **scalar_tables}
+            clusters = [straight.python_function(prog, f"step_{k}", exprs, "python")
+                        for k, (_, exprs) in enumerate(prog.blocks)]
+            clusters += [straight.python_function(prog, f"guess_{k}", guess, "python")
+                         for k, guess in enumerate(prog.guesses)]
+            namespace = dict(scalar)
+            exec(compile("\n".join(clusters), f"<e2h {prog.eq.name} clusters>", "exec"),  # noqa: S102
+                 namespace)
+            for k, ((first, _), block) in enumerate(zip(prog.blocks, prog.eq.blocks)):
+                self.blocks.append((namespace[f"step_{k}"], first, len(block.z)))
+                self.guesses.append(namespace[f"guess_{k}"])
         self._rhs = define(straight.python_function(prog, "rhs", prog.rhs, "python"), "rhs",
                            dict(scalar))
         self._jac = define(straight.python_function(prog, "jac", prog.jac_values, "python"),
                            "jac", dict(scalar)) if prog.jac_values else None
         initial = define(straight.python_function(prog, "initial", prog.initial, "python"),
                          "initial", dict(scalar))
-        self._initial = lambda c: initial(0.0, [], c)
+        self._initial = (lambda c: initial(0.0, [], c, [])) if prog.z else \
+            (lambda c: initial(0.0, [], c))
         self._outputs = define(straight.python_function(prog, "outputs", prog.outputs, "numpy"),
                                "outputs", dict(vector))
 

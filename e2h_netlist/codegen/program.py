@@ -15,6 +15,7 @@ needs it (the standalone module).
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,15 +44,43 @@ class Program:
     # scales, in t, y, c, z)
     blocks: list[tuple[int, list[sp.Expr]]] = field(default_factory=list)
     guesses: list[list[sp.Expr]] = field(default_factory=list)  # each block's cold start
-    # the straight line (symbol, expression) of what depends on time or the state, in
-    # order, when the expressions above are written in its symbols (a big circuit without
-    # implicit clusters); None when they are inlined
+    # the straight line (symbol, expression) of what depends on time, the state or the
+    # clusters' unknowns, in order, when the expressions above are written in its symbols
+    # (a big circuit, its clusters' Newton steps included); None when they are inlined
     steps: list[tuple[sp.Symbol, sp.Expr]] | None = None
 
     @property
     def z(self) -> list[sp.Symbol]:
         """The unknowns of the implicit clusters: inputs of rhs, jac and outputs with them."""
         return self.eq.z
+
+    def __getstate__(self) -> dict:
+        """What is pickled (the compile cache keeps programs): not the indexes below."""
+        return {k: v for k, v in self.__dict__.items() if k not in _INDEXES}
+
+    @functools.cached_property
+    def step_index(self) -> dict[sp.Symbol, int]:
+        """Where each symbol of the straight line is assigned in :attr:`steps`."""
+        return {sym: k for k, (sym, _) in enumerate(self.steps or ())}
+
+    @functools.cached_property
+    def step_uses(self) -> list[list[int]]:
+        """The steps each step uses, by their indexes in :attr:`steps`."""
+        at = self.step_index
+        return [[at[s] for s in expr.free_symbols if s in at] for _, expr in self.steps or ()]
+
+    @functools.cached_property
+    def input_names(self) -> dict[sp.Symbol, str]:
+        """The printed name of every input of the functions at (t, y): ``t``, ``y[i]``,
+        ``c[i]`` and the clusters' unknowns ``z[i]``, whatever the user called them."""
+        names = {self.eq.t: "t"}
+        names.update({x: f"y[{i}]" for i, x in enumerate(self.eq.x)})
+        names.update({s: f"c[{i}]" for i, s in enumerate(self.c)})
+        names.update({z: f"z[{i}]" for i, z in enumerate(self.z)})
+        return names
+
+
+_INDEXES = ("step_index", "step_uses", "input_names")  # Program's cached properties
 
 
 def _signed_infinity(expr: sp.Expr) -> sp.Expr:
@@ -75,23 +104,27 @@ def build(eq: Equations, straight: bool | None = None) -> Program:
     """The program of ``eq``; ``straight`` keeps the straight line (default: for a big one)."""
     if straight is None:
         straight = len(eq.assignments) >= STRAIGHT_FROM
-    straight = straight and not eq.blocks  # a Newton loop is printed by the inlined path
     params = set(eq.p)
     constants, const_syms = [], set()
     known = set(params)  # parameters and the constants so far (one set, not a union a step)
     value: dict[sp.Symbol, sp.Expr] = {}
     steps: list[tuple[sp.Symbol, sp.Expr]] = []
-    for sym, expr in eq.assignments:
-        free = expr.free_symbols
-        if free <= known:
-            constants.append((sym, expr))
-            const_syms.add(sym)
-            known.add(sym)
-            continue
-        if straight:
-            steps.append((sym, expr))
-        else:
-            value[sym] = expr.xreplace(value)
+    # a straight line holds each cluster's Newton step where its residuals are complete
+    newton_steps = {}
+    if straight:
+        for block in eq.blocks:
+            newton_steps.setdefault(block.end, []).extend(block.step_assignments)
+    for n, (sym, expr) in enumerate(eq.assignments, start=1):
+        for sym, expr in [(sym, expr), *newton_steps.get(n, ())]:
+            free = expr.free_symbols
+            if free <= known:
+                constants.append((sym, expr))
+                const_syms.add(sym)
+                known.add(sym)
+            elif straight:
+                steps.append((sym, _signed_infinity(expr)))
+            else:
+                value[sym] = expr.xreplace(value)
 
     def inline(expr):
         return _signed_infinity(sp.sympify(expr) if straight else sp.sympify(expr).xreplace(value))
@@ -99,17 +132,20 @@ def build(eq: Equations, straight: bool | None = None) -> Program:
     rhs = [inline(r) for r in eq.rhs]
     blocks, first = [], 0
     for block in eq.blocks:
-        local = dict(value)
-        for sym, expr in block.step_assignments:
-            local[sym] = expr.xreplace(local)
-        blocks.append((first, [inline(g) for g in block.residuals]
-                       + [_signed_infinity(sp.sympify(e).xreplace(local)) for e in block.step]
+        if straight:  # the Newton step's assignments are steps
+            step = [inline(e) for e in block.step]
+        else:
+            local = dict(value)
+            for sym, expr in block.step_assignments:
+                local[sym] = expr.xreplace(local)
+            step = [_signed_infinity(sp.sympify(e).xreplace(local)) for e in block.step]
+        blocks.append((first, [inline(g) for g in block.residuals] + step
                        + [inline(e) for e in block.scales]))
         first += len(block.z)
     guesses = [[inline(g) for g in block.guess] for block in eq.blocks]
     for sym, expr in eq.jac_assignments:
         if straight:
-            steps.append((sym, expr))
+            steps.append((sym, _signed_infinity(expr)))
         else:
             value[sym] = expr.xreplace(value)
     entries = sorted(eq.jacobian)

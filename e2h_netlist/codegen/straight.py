@@ -17,7 +17,9 @@ length of one function, and the parts can be compiled as separate translation un
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+import functools
+from collections import ChainMap
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import sympy as sp
@@ -26,7 +28,6 @@ from sympy.logic.boolalg import BooleanFalse, BooleanTrue
 from .. import symbolic
 from ..cache import COLD_UNIT_MARK, UNIT_MARK
 from ..functions import printer_functions
-from .base import input_names
 from .program import Program
 
 PART = 400  # statements in one C function
@@ -65,6 +66,9 @@ class Language:
         return {"c": f"sqrt({a})", "python": f"math.sqrt({a})",
                 "numpy": f"numpy.sqrt({a})"}[self.name]
 
+    def absolute(self, a: str) -> str:
+        return {"c": f"fabs({a})", "python": f"abs({a})", "numpy": f"numpy.abs({a})"}[self.name]
+
     def constant(self, value: bool) -> str:
         if self.name == "c":
             return "1" if value else "0"
@@ -93,7 +97,10 @@ def number(value: sp.Basic, lang: Language) -> str:
         text = repr(float(value))
     else:
         text = repr(float(value))
-    if text in ("inf", "-inf", "nan"):
+    if text in ("inf", "-inf"):  # a degenerate point's slope (program._signed_infinity)
+        text = text.replace("inf", {"c": "INFINITY", "python": "math.inf",
+                                    "numpy": "numpy.inf"}[lang.name])
+    if text == "nan":
         raise AssertionError(f"not printable as a number: {value}")
     return f"({text})" if text.startswith("-") else text
 
@@ -105,7 +112,7 @@ class FastPrinter:
     error, not a guess: the straight line of a circuit is made of a few kinds of nodes.
     """
 
-    def __init__(self, names: dict[sp.Symbol, str], lang: Language):
+    def __init__(self, names: Mapping[sp.Symbol, str], lang: Language):
         self.names = names
         self.lang = lang
 
@@ -148,6 +155,13 @@ class FastPrinter:
             return lang.logic("or", [self(a) for a in e.args])
         if isinstance(e, sp.Not):
             return lang.negation(self(e.args[0]))
+        if isinstance(e, sp.Abs):
+            return lang.absolute(self(e.args[0]))
+        if isinstance(e, sp.sign):
+            a = self(e.args[0])
+            one, zero = number(sp.S.One, lang), number(sp.S.Zero, lang)
+            return lang.conditional(f"({a} > {zero})", one, lang.conditional(
+                f"({a} < {zero})", f"(-{one})", zero))
         if isinstance(e, symbolic.FlooredMod):
             return lang.fmod(self(e.args[0]), self(e.args[1]))
         if isinstance(e, symbolic.Table):
@@ -156,21 +170,29 @@ class FastPrinter:
             return lang.table(int(e.args[0]), self(e.args[1]), "slope_")
         if isinstance(e, sp.Function) and type(e).__name__ in lang.functions:
             return f"{lang.functions[type(e).__name__]}({', '.join(self(a) for a in e.args)})"
+        if isinstance(e, sp.Function) and hasattr(e, "formula"):  # a law's own function
+            return self(_formula(e))
         raise AssertionError(f"not printable by the straight-line printer: {type(e).__name__}")
+
+
+@functools.lru_cache(maxsize=1 << 16)
+def _formula(e: sp.Function) -> sp.Basic:
+    """A function's ``formula()``, once: a cluster's steps are printed in several functions."""
+    return e.formula()
 
 
 def needed(prog: Program, exprs: Sequence[sp.Basic]) -> list[tuple[sp.Symbol, sp.Expr]]:
     """The steps ``exprs`` depend on, in program order."""
     steps = prog.steps or []
-    at = {sym: k for k, (sym, _) in enumerate(steps)}
+    at, uses = prog.step_index, prog.step_uses
     want: set[int] = set()
-    stack = [s for e in exprs for s in sp.sympify(e).free_symbols if s in at]
+    stack = [at[s] for e in exprs for s in sp.sympify(e).free_symbols if s in at]
     while stack:
-        k = at[stack.pop()]
+        k = stack.pop()
         if k in want:
             continue
         want.add(k)
-        stack.extend(s for s in steps[k][1].free_symbols if s in at)
+        stack.extend(uses[k])
     return [steps[k] for k in sorted(want)]
 
 
@@ -178,12 +200,11 @@ def statements(prog: Program, exprs: Sequence[sp.Basic], lang: str, target,
                names: dict[sp.Symbol, str] | None = None) -> tuple[list[str], int]:
     """(statements, work slots): the steps ``exprs`` need into the work slots, then
     ``target(k) = exprs[k]``. C writes a work array ``w[j]``, Python locals ``wj``."""
-    names = dict(input_names(prog) if names is None else names)
     steps = needed(prog, exprs)
     spell = "w[{}]".format if lang == "c" else "w{}".format
-    for j, (sym, _) in enumerate(steps):
-        names[sym] = spell(j)
-    printer = FastPrinter(names, language(lang))
+    local = {sym: spell(j) for j, (sym, _) in enumerate(steps)}
+    printer = FastPrinter(ChainMap(local, prog.input_names if names is None else names),
+                          language(lang))
     end = ";" if lang == "c" else ""
     lines = [f"{spell(j)} = {printer(expr)}{end}" for j, (_, expr) in enumerate(steps)]
     lines += [f"{target(k)} = {printer(sp.sympify(e))}{end}" for k, e in enumerate(exprs)]
@@ -202,29 +223,56 @@ def constants_statements(prog: Program, lang: str) -> list[str]:
 
 # --- C ---------------------------------------------------------------------------------
 def c_function(name: str, signature: str, arguments: str, call: str, lines: list[str],
-               slots: int) -> tuple[list[str], list[tuple[str, int]]]:
+               slots: int, implicit: tuple[int, str, int] | None = None
+               ) -> tuple[list[str], list[tuple[str, int]]]:
     """(declarations, [(definition, statements)]) of one C function of a big program:
     parts of at most ``PART`` statements (into a work array of ``slots`` values when there
-    are steps), called in order by the function ``e2h_<name>_<signature>``."""
+    are steps), called in order by the function ``e2h_<name>_<signature>``.
+
+    ``implicit`` (unknowns, target, count): the function solves the implicit clusters
+    first (``e2h_<name>_solve``) into an array ``z`` that the parts read; where that fails,
+    ``target[0..count)`` is NaN."""
     parts = [lines[i:i + PART] for i in range(0, len(lines), PART)]
     base = signature.split("(")[0]
-    work = ", double *w" if slots else ""
+    extra = (", const double *z" if implicit else "") + (", double *w" if slots else "")
+    passed = (", z" if implicit else "") + (", w" if slots else "")
     declarations, definitions = [], []
     for j, body in enumerate(parts):
-        head = f"void e2h_{name}_{base}_part_{j}({arguments}{work})"
+        head = f"void e2h_{name}_{base}_part_{j}({arguments}{extra})"
         declarations.append(head + ";")
         definitions.append(("\n".join([head, "{"] + [f"    {b}" for b in body] + ["}", ""]),
                             len(body)))
     top = [f"void e2h_{name}_{signature}", "{"]
+    if implicit:
+        nz, target, count = implicit
+        top += [f"    double *z = malloc(sizeof(double) * {nz});",
+                "    if (z == NULL) abort();  /* no memory for the unknowns */",
+                f"    if (e2h_{name}_solve(t, y, c, z) >= 0) {{",
+                f"        for (int i = 0; i < {count}; ++i) {target}[i] = NAN;",
+                "        free(z);", "        return;", "    }"]
     if slots:
         top += [f"    double *w = malloc(sizeof(double) * {slots});",
                 "    if (w == NULL) abort();  /* no memory for the work array */"]
-    top += [f"    e2h_{name}_{base}_part_{j}({call}{', w' if slots else ''});"
-            for j in range(len(parts))]
+    top += [f"    e2h_{name}_{base}_part_{j}({call}{passed});" for j in range(len(parts))]
     if slots:
         top.append("    free(w);")
+    if implicit:
+        top.append("    free(z);")
     definitions.append(("\n".join(top + ["}", ""]), len(parts)))
     return declarations, definitions
+
+
+def c_cluster_function(prog: Program, fname: str, exprs: Sequence[sp.Basic]
+                       ) -> tuple[str, tuple[str, int]]:
+    """(declaration, (definition, statements)) of one implicit cluster's function
+    ``fname(t, y, c, z, out)`` (its Newton step or its cold start) of a big program: the
+    steps it needs in a local work array, then ``out[k] = exprs[k]``."""
+    lines, slots = statements(prog, exprs, "c", "out[{}]".format)
+    head = (f"void {fname}(double t, const double *y, const double *c, const double *z, "
+            "double *out)")
+    body = ([f"double w[{slots}];"] if slots else []) + lines
+    return head + ";", ("\n".join([head, "{"] + [f"    {b}" for b in body] + ["}", ""]),
+                        len(lines))
 
 
 def units(definitions: list[tuple[str, int]], cold: bool = False) -> str:
@@ -245,10 +293,12 @@ def units(definitions: list[tuple[str, int]], cold: bool = False) -> str:
 
 # --- Python ----------------------------------------------------------------------------
 def python_function(prog: Program, fname: str, exprs: Sequence[sp.Basic], lang: str) -> str:
-    """Python source of ``fname(t, y, c)`` returning the list of ``exprs``."""
+    """Python source of ``fname(t, y, c)`` (``fname(t, y, c, z)`` with implicit clusters,
+    ``z`` their unknowns) returning the list of ``exprs``."""
     lines, _ = statements(prog, exprs, lang, "out[{}]".format)
     body = [f"out = [0.0] * {len(exprs)}"] + lines + ["return out"]
-    return "\n".join([f"def {fname}(t, y, c):"] + [f"    {b}" for b in body]) + "\n"
+    arguments = "t, y, c, z" if prog.z else "t, y, c"
+    return "\n".join([f"def {fname}({arguments}):"] + [f"    {b}" for b in body]) + "\n"
 
 
 def python_constants(prog: Program) -> str:

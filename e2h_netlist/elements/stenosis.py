@@ -25,6 +25,12 @@ import sympy as sp
 from .base import RESISTANCE, Bound, ElementKind, Field, FieldProblem, Role, Values
 
 
+def _abs(x: sp.Expr) -> sp.Expr:
+    """|x|, not simplified unless x is a number: sympy's sign simplification of a pressure
+    drop costs more than the rest of a big tree's derivation and changes no value."""
+    return sp.Abs(x) if x.is_number else sp.Abs(x, evaluate=False)
+
+
 class StenosisFlow(sp.Function):
     """Q(dp, R, S) = 2 dp / (R + sqrt(R^2 + 4 S |dp|)), 0 where that is 0/0 (R = 0, dp = 0).
 
@@ -47,7 +53,24 @@ class StenosisFlow(sp.Function):
         if argindex != 1:
             raise NotImplementedError("R and S of a stenosis depend on parameters only")
         dp, r, s = self.args
-        return 1 / sp.sqrt(r ** 2 + 4 * s * sp.Abs(dp))
+        # the power as it is: sympy's evaluation of a power of a sum is the costly part
+        return sp.Pow(r ** 2 + 4 * s * _abs(dp), sp.Rational(-1, 2), evaluate=False)
+
+    def formula(self) -> sp.Piecewise:
+        """The same guarded fraction as the printers' (NaN stays NaN), as a sympy tree left
+        unevaluated (building it costs nothing of sympy's simplification): for the
+        straight-line printer of big programs (codegen/straight.py)."""
+        dp, r, s = self.args
+
+        def plus(a, b):  # r = 0 (S alone) adds nothing
+            return b if a.is_zero else sp.Add(a, b, evaluate=False)
+
+        quadratic = sp.Mul(4 * s, sp.Abs(dp, evaluate=False), evaluate=False)
+        den = plus(r, sp.Pow(plus(r ** 2, quadratic), sp.S.Half, evaluate=False))
+        value = sp.Mul(sp.Mul(2, dp, evaluate=False), sp.Pow(den, -1, evaluate=False),
+                       evaluate=False)
+        return sp.Piecewise((value, sp.Ne(den, 0, evaluate=False)), (sp.Integer(0), sp.true),
+                            evaluate=False)
 
     def _parts(self, printer):
         dp, r, s = self.args
@@ -91,7 +114,7 @@ class Stenosis(ElementKind):
 
     def discriminant(self, f: Values, across: sp.Expr) -> sp.Expr:
         """R^2 + 4 S |dp|: where it is negative, no flow satisfies the law."""
-        return f["R"] ** 2 + 4 * f["S"] * sp.Abs(across)
+        return f["R"] ** 2 + 4 * f["S"] * _abs(across)
 
     def flow_of_pressures(self, f: Values, across: sp.Expr) -> sp.Expr:
         return StenosisFlow(across, f["R"], f["S"])

@@ -166,7 +166,7 @@ class CGenerator(CodeGenerator):
         for fname, out, exprs in (("initial", "y0", prog.initial), ("rhs", "dydt", prog.rhs),
                                   ("jac", "values", prog.jac_values),
                                   ("outputs", "out", prog.outputs)):
-            lines, slots = straight.statements(prog, exprs, "c", f"{out}[{{}}]".format)
+            lines, slots = straight.c_statements(prog, exprs, out)
             if fname == "initial":
                 add("initial(const double *c, double *y0)", "const double *c, double *y0",
                     "c, y0", lines, slots)

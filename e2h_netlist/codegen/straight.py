@@ -32,6 +32,7 @@ from .program import Program
 
 PART = 400  # statements in one C function
 UNIT_STATEMENTS = 6000  # statements in one translation unit of the C source
+DATA_FROM = 64  # plain numbers among a C function's results from which they are a table
 
 _RELATIONS = {"StrictGreaterThan": ">", "GreaterThan": ">=", "StrictLessThan": "<",
               "LessThan": "<=", "Equality": "==", "Unequality": "!="}
@@ -209,6 +210,23 @@ def statements(prog: Program, exprs: Sequence[sp.Basic], lang: str, target,
     lines = [f"{spell(j)} = {printer(expr)}{end}" for j, (_, expr) in enumerate(steps)]
     lines += [f"{target(k)} = {printer(sp.sympify(e))}{end}" for k, e in enumerate(exprs)]
     return lines, len(steps)
+
+
+def c_statements(prog: Program, exprs: Sequence[sp.Basic], out: str) -> tuple[list[str], int]:
+    """:func:`statements` in C into ``out[k]``, the results that are plain numbers (a
+    linear circuit's Jacobian) as data: one table copied in a loop rather than a statement
+    each, which costs the C compiler far less. The same doubles as the Python text's."""
+    exprs = [sp.sympify(e) for e in exprs]
+    data = [(k, e) for k, e in enumerate(exprs) if e.is_Float or e.is_Integer]
+    if len(data) < DATA_FROM:
+        return statements(prog, exprs, "c", f"{out}[{{}}]".format)
+    at = [k for k, e in enumerate(exprs) if not (e.is_Float or e.is_Integer)]
+    lines, slots = statements(prog, [exprs[k] for k in at], "c", lambda j: f"{out}[{at[j]}]")
+    n = len(data)
+    table = (f"static const int at[{n}] = {{{', '.join(str(k) for k, _ in data)}}}; "
+             f"static const double value[{n}] = {{{', '.join(repr(float(e)) for _, e in data)}}}; "
+             f"for (int i = 0; i < {n}; ++i) {out}[at[i]] = value[i];")
+    return [table] + lines, slots
 
 
 def constants_statements(prog: Program, lang: str) -> list[str]:

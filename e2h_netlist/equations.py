@@ -70,6 +70,9 @@ class Equations:
     blocks: list[Block] = field(default_factory=list)
     jac_assignments: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
     bound_outputs: dict[str, sp.Expr] = field(default_factory=dict)  # "D[ST]" -> expression
+    # the slopes of laws' functions, each assigned just after its law: assignment number
+    # (from 1) -> [(symbol, expression)]; Jacobian entries and Newton steps use them
+    slopes: dict[int, list[tuple[sp.Symbol, sp.Expr]]] = field(default_factory=dict)
 
     @property
     def z(self) -> list[sp.Symbol]:
@@ -310,7 +313,8 @@ class _Derivation:
 
         xs = [self.x[n] for n in s.states]
         jac_prog = _Program(self.prog.names)
-        jac = _jacobian(self.prog.assignments, rhs, xs, self.blocks, jac_prog)
+        slopes: dict[int, list[tuple[sp.Symbol, sp.Expr]]] = {}
+        jac = _jacobian(self.prog.assignments, rhs, xs, self.blocks, jac_prog, slopes)
         initial = []
         for name in s.states:
             el = net.elements[name]
@@ -328,7 +332,7 @@ class _Derivation:
             assignments=self.prog.assignments, rhs=rhs, jacobian=jac, initial=initial,
             pressures={n: self.P[n] for n in net.nodes}, flows={n: self.Q[n] for n in net.elements},
             volumes=volumes, tables=self.tables, positive=positive, driven=dict(s.driven),
-            blocks=self.blocks, jac_assignments=jac_prog.assignments,
+            blocks=self.blocks, jac_assignments=jac_prog.assignments, slopes=slopes,
             bound_outputs=bound_outputs)
 
     # --- what pressure-fixing and flow-fixing elements fix ------------------------------
@@ -774,7 +778,8 @@ def _inverse(d: sp.Expr) -> sp.Expr:
     return 1 / d if d.is_number else sp.Pow(d, -1, evaluate=False)
 
 
-def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None):
+def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None,
+              slopes: dict | None = None):
     """Sparse d(rhs)/dx by forward accumulation through the assignments.
 
     The unknowns of an implicit block are independent variables until its residuals g are
@@ -782,8 +787,13 @@ def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None):
     and dz/dx = -G^-1 dg/dx (the implicit-function theorem) is solved by sparse elimination
     of that small G alone, in ``prog``'s assignments. From there on each z is a function of
     the state like any assigned symbol, and every gradient that held a z takes its part.
+
+    The slope of a law's function (a stenosis's flow) is named where the law is assigned,
+    in ``slopes`` (assignment number -> its slopes' assignments): the Newton steps and
+    the Jacobian entries that need it share it rather than each writing it out.
     """
     index = {x: j for j, x in enumerate(xs)}
+    slope_prog = _Program(prog.names) if prog is not None and slopes is not None else None
     deriv: dict[sp.Symbol, dict] = {}
     free_z: set[sp.Symbol] = set()
     ends = {}
@@ -793,9 +803,9 @@ def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None):
     def varies(sym):
         return sym in index or sym in free_z or bool(deriv.get(sym))
 
-    def gradient(expr):
+    def gradient(expr, name=None):
         grad: dict = {}
-        linear = _partials(expr, varies)
+        linear = _partials(expr, varies, name)
         for sym in expr.free_symbols:
             if sym in index or sym in free_z:
                 key = index.get(sym, sym)
@@ -845,7 +855,13 @@ def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None):
     free_z.update(z for block in blocks for z in block.z)
     started = 0
     for n, (sym, expr) in enumerate(assignments, start=1):
-        deriv[sym] = gradient(expr)
+        if slope_prog is None:
+            deriv[sym] = gradient(expr)
+        else:
+            before = len(slope_prog.assignments)
+            deriv[sym] = gradient(expr, lambda e, sym=sym: slope_prog.assign(f"d_{sym.name}", e))
+            if len(slope_prog.assignments) > before:
+                slopes[n] = slope_prog.assignments[before:]
         for k in ends.get(n, ()):
             solve_block(blocks[k], [s for s, _ in assignments[started:n]])
             started = n
@@ -857,14 +873,15 @@ def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None):
     return jac
 
 
-def _partials(expr: sp.Expr, varies) -> dict | None:
+def _partials(expr: sp.Expr, varies, name=None) -> dict | None:
     """{symbol: d expr / d symbol} read off without ``sp.diff``, else None.
 
     A sum of number * symbol terms (:func:`_linear_coefficients`), or a law's function of
     such a sum whose other arguments do not vary (``varies(symbol)`` false for all their
     symbols: a stenosis's flow of its pressure drop): then the chain rule, the function's
     regularised slope found once for all its symbols, where ``sp.diff`` would find it
-    anew for each (the same expression: coefficient times slope).
+    anew for each (the same expression: coefficient times slope); ``name(slope)`` names
+    it (an assigned symbol) when given.
     """
     linear = _linear_coefficients(expr)
     if linear is not None or not isinstance(expr, sp.Function) or not expr.args:
@@ -875,6 +892,8 @@ def _partials(expr: sp.Expr, varies) -> dict | None:
     if not inner:  # not linear, or constant (a table's index): nothing to read off
         return None
     slope = _regularised(expr.fdiff(1))
+    if name is not None:
+        slope = name(slope)
     return {sym: slope if c == 1 else c * slope for sym, c in inner.items()}
 
 

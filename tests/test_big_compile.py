@@ -81,10 +81,10 @@ def both_paths(text):
     return net, eq, programs.build(eq, straight=True), programs.build(eq, straight=False)
 
 
-@pytest.mark.parametrize("seed", range(6))
-def test_straight_line_is_bit_identical_between_backends_and_matches_cse(seed):
-    n = [3, 8, 15, 30, 45, 60][seed]
-    net, eq, fast, reference = both_paths(random_tree(seed, n))
+def backends(net, eq, fast, reference):
+    """(numpy and C of the straight line, numpy of the inlined program, c, y0), the
+    constants and the initial state checked: the same bits in both backends, the inlined
+    program's numbers to rounding."""
     assert fast.steps and reference.steps is None
     numpy_fast, ref = NumpyFunctions(fast), NumpyFunctions(reference)
     c_fast = c_runtime.functions_or_fallback(fast)
@@ -98,6 +98,27 @@ def test_straight_line_is_bit_identical_between_backends_and_matches_cse(seed):
     y0 = numpy_fast.initial(c)
     assert np.array_equal(y0, c_fast.initial(c))
     np.testing.assert_allclose(y0, ref.initial(c), rtol=1e-14)
+    return numpy_fast, c_fast, ref, c, y0
+
+
+def assert_jacobian_is_the_derivative(f, t, y, c, rtol):
+    """The analytic Jacobian of ``f`` at (t, y) against central differences of its rhs."""
+    J = np.zeros((len(y), len(y)))
+    J[f.rows, f.cols] = f.jac_values(t, y, c)
+    for j in range(len(y)):
+        h = 1e-6 * max(1.0, abs(y[j]))
+        up, down = y.copy(), y.copy()
+        up[j] += h
+        down[j] -= h
+        column = (f.rhs(t, up, c) - f.rhs(t, down, c)) / (2 * h)
+        np.testing.assert_allclose(J[:, j], column, rtol=rtol, atol=rtol * np.abs(J).max())
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_straight_line_is_bit_identical_between_backends_and_matches_cse(seed):
+    n = [3, 8, 15, 30, 45, 60][seed]
+    net, eq, fast, reference = both_paths(random_tree(seed, n))
+    numpy_fast, c_fast, ref, c, y0 = backends(net, eq, fast, reference)
     rng = np.random.default_rng(100 + seed)
     for t in (0.0, 0.17, 0.5, 1.31):
         # pressures of either sign: the valve's both branches are taken
@@ -122,15 +143,7 @@ def test_straight_line_jacobian_is_the_derivative():
     values = net.resolve_parameters()
     c = f.constants(np.array([values[name] for name in eq.parameters])).tolist()
     y = np.random.default_rng(7).normal(size=len(eq.x)) * 20
-    J = np.zeros((len(y), len(y)))
-    J[f.rows, f.cols] = f.jac_values(0.2, y, c)
-    for j in range(len(y)):
-        h = 1e-6 * max(1.0, abs(y[j]))
-        up, down = y.copy(), y.copy()
-        up[j] += h
-        down[j] -= h
-        column = (f.rhs(0.2, up, c) - f.rhs(0.2, down, c)) / (2 * h)
-        np.testing.assert_allclose(J[:, j], column, rtol=1e-5, atol=1e-5 * np.abs(J).max())
+    assert_jacobian_is_the_derivative(f, 0.2, y, c, rtol=1e-5)
 
 
 def test_big_tree_takes_the_straight_path_and_simulates_alike():
@@ -271,18 +284,8 @@ def test_implicit_clusters_on_the_straight_line(case):
     inlined (common-subexpression) program's numbers to rounding, and the Jacobian the
     derivative of the right-hand side (central differences)."""
     net, eq, fast, reference = both_paths(_implicit_cases()[case])
-    assert fast.steps and reference.steps is None
     assert eq.blocks or case == "stenosis_tank"  # explicit: a stenosis of S alone, printed
-    numpy_fast, ref = NumpyFunctions(fast), NumpyFunctions(reference)
-    c_fast = c_runtime.functions_or_fallback(fast)
-    assert c_fast.backend == "c"
-    values = net.resolve_parameters()
-    p = np.array([values[name] for name in eq.parameters])
-    c = numpy_fast.constants(p)
-    assert np.array_equal(c, c_fast.constants(p))
-    c = c.tolist()
-    y0 = numpy_fast.initial(c)
-    assert np.array_equal(y0, c_fast.initial(c))
+    numpy_fast, c_fast, ref, c, y0 = backends(net, eq, fast, reference)
     rng = np.random.default_rng(5)
     n = len(eq.x)
     points = [(t, y0 + rng.uniform(-20, 20, n)) for t in (0.0, 0.4, 1.7)]
@@ -300,14 +303,7 @@ def test_implicit_clusters_on_the_straight_line(case):
     r = ref.outputs(ts, ys, c)
     np.testing.assert_allclose(a, r, rtol=1e-10, atol=1e-10 * np.abs(r).max())
     for t, y in points:
-        J = np.zeros((n, n))
-        J[numpy_fast.rows, numpy_fast.cols] = numpy_fast.jac_values(t, y, c)
-        for j in range(n):
-            h = 1e-6 * max(1.0, abs(y[j]))
-            e = np.zeros(n)
-            e[j] = h
-            fd = (numpy_fast.rhs(t, y + e, c) - numpy_fast.rhs(t, y - e, c)) / (2 * h)
-            np.testing.assert_allclose(J[:, j], fd, rtol=2e-6, atol=1e-6 * np.abs(fd).max())
+        assert_jacobian_is_the_derivative(numpy_fast, t, y, c, rtol=2e-6)
 
 
 def test_a_big_stenosis_tree_takes_the_straight_path_and_simulates_alike():

@@ -177,14 +177,15 @@ class CGenerator(CodeGenerator):
         if nz:  # each cluster's Newton step and cold start, Newton's method and the solve
             declarations.append("int e2h_{0}_solve(double t, const double *y, const double *c, "
                                 "double *z);".format(name))
+            clusters = []  # declared where the solve needs them, not in every unit's head
             for k, (_, exprs) in enumerate(prog.blocks):
                 for fname, values in ((f"e2h_{name}_step_{k}", exprs),
                                       (f"e2h_{name}_guess_{k}", prog.guesses[k])):
                     declaration, definition = straight.c_cluster_function(prog, fname, values)
-                    declarations.append(declaration)
+                    clusters.append(declaration)
                     definitions.append(definition)
             newton, solve = self.implicit_functions(cluster_functions=False)
-            definitions.append((newton + "\n" + solve, 0))
+            definitions.append(("\n".join(clusters + ["", newton, solve]), 0))
         first = "\n".join(self.arrays() + [
             self.function(f"void e2h_{name}_layout(int *sizes)", ["sizes"],
                           ["; ".join(f"sizes[{i}] = {v}" for i, v in enumerate(sizes)) + ";"]),

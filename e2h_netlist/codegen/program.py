@@ -11,7 +11,10 @@ then finding the common subexpressions again costs sympy time that grows faster 
 circuit, for a program whose sharing the derivation already made explicit. Its right-hand
 side, Jacobian and outputs are then expressions of the steps, and the backends print the
 steps as they are (:mod:`.straight`); :func:`inlined` gives the other form when a printer
-needs it (the standalone module).
+needs it (the standalone module). Implicit clusters take this path too: each cluster's
+Newton step is a step of the line where its residuals are complete, so a big tree with a
+stenosis at every junction costs its compile about what the plain tree does, where
+inlining every cluster's step and finding its common subexpressions took minutes.
 """
 from __future__ import annotations
 
@@ -109,13 +112,14 @@ def build(eq: Equations, straight: bool | None = None) -> Program:
     known = set(params)  # parameters and the constants so far (one set, not a union a step)
     value: dict[sp.Symbol, sp.Expr] = {}
     steps: list[tuple[sp.Symbol, sp.Expr]] = []
-    # a straight line holds each cluster's Newton step where its residuals are complete
-    newton_steps = {}
+    # a law's slopes follow it; a straight line holds each cluster's Newton step where its
+    # residuals are complete
+    after = {n: list(assigned) for n, assigned in eq.slopes.items()}
     if straight:
         for block in eq.blocks:
-            newton_steps.setdefault(block.end, []).extend(block.step_assignments)
+            after.setdefault(block.end, []).extend(block.step_assignments)
     for n, (sym, expr) in enumerate(eq.assignments, start=1):
-        for sym, expr in [(sym, expr), *newton_steps.get(n, ())]:
+        for sym, expr in [(sym, expr), *after.get(n, ())]:
             free = expr.free_symbols
             if free <= known:
                 constants.append((sym, expr))

@@ -13,7 +13,16 @@ shortest text that reads back as the same double (``repr``), in both languages.
 The C text of a big program is cut into parts of at most ``PART`` statements, each its own
 function writing the steps into a work array: a compiler's time grows faster than the
 length of one function, and the parts can be compiled as separate translation units
-(:data:`UNIT_MARK`, :func:`e2h_netlist.cache.shared_library`) on several cores.
+(:data:`UNIT_MARK`, :func:`e2h_netlist.cache.shared_library`) on several cores. Results
+that are plain numbers (a linear circuit's Jacobian) are a table in C, copied in a loop:
+statements cost the compiler far more than data.
+
+With implicit clusters, each cluster's Newton step (its residuals, step and scales) and
+its cold start are small functions of (t, y, c, z) of the steps they need, and the
+functions at (t, y) solve the clusters first (:mod:`.newton`, the same loop in both
+languages); in Python on numpy scalars, so that a trial point beyond a law's domain gives
+NaN as in C. A law's own sympy function (a stenosis's flow) is printed by the walk of its
+``formula()``, the guarded expression its own printers write.
 """
 from __future__ import annotations
 
@@ -32,6 +41,7 @@ from .program import Program
 
 PART = 400  # statements in one C function
 UNIT_STATEMENTS = 6000  # statements in one translation unit of the C source
+UNIT_CHARACTERS = 400_000  # and characters
 DATA_FROM = 64  # plain numbers among a C function's results from which they are a table
 
 _RELATIONS = {"StrictGreaterThan": ">", "GreaterThan": ">=", "StrictLessThan": "<",
@@ -294,15 +304,18 @@ def c_cluster_function(prog: Program, fname: str, exprs: Sequence[sp.Basic]
 
 
 def units(definitions: list[tuple[str, int]], cold: bool = False) -> str:
-    """Definitions grouped into translation units of about ``UNIT_STATEMENTS`` statements,
-    each after its mark (``cold``: functions not worth optimising)."""
-    out, current, count = [], [], 0
+    """Definitions grouped into translation units of about ``UNIT_STATEMENTS`` statements
+    or ``UNIT_CHARACTERS`` characters, whichever comes first (long statements, a
+    stenosis's, cost the compiler by their length), each after its mark (``cold``:
+    functions not worth optimising)."""
+    out, current, count, size = [], [], 0, 0
     for text, n in definitions:
-        if current and count + n > UNIT_STATEMENTS:
+        if current and (count + n > UNIT_STATEMENTS or size + len(text) > UNIT_CHARACTERS):
             out.append("\n".join(current))
-            current, count = [], 0
+            current, count, size = [], 0, 0
         current.append(text)
         count += n
+        size += len(text)
     if current:
         out.append("\n".join(current))
     mark = COLD_UNIT_MARK if cold else UNIT_MARK

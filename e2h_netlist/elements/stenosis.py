@@ -69,6 +69,8 @@ class StenosisFlow(sp.Function):
         den = plus(r, sp.Pow(plus(r ** 2, quadratic), sp.S.Half, evaluate=False))
         value = sp.Mul(sp.Mul(2, dp, evaluate=False), sp.Pow(den, -1, evaluate=False),
                        evaluate=False)
+        if r.is_positive:  # den >= R > 0 (or NaN, which the guard would keep): no guard
+            return value
         return sp.Piecewise((value, sp.Ne(den, 0, evaluate=False)), (sp.Integer(0), sp.true),
                             evaluate=False)
 

@@ -25,6 +25,8 @@ import time
 import warnings
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+# this checkout's package, not whichever one the interpreter has installed
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import bench_tree as bt  # noqa: E402
 import vessel_tree as vt  # noqa: E402
 

@@ -47,7 +47,8 @@ from e2h_netlist import analysis, cache, c_runtime, equations
 from e2h_netlist.codegen import program as programs
 from e2h_netlist.codegen.c_backend import c_source
 assert os.path.dirname(e2h.__file__) == os.path.join(sys.argv[1], "e2h_netlist"), e2h.__file__
-size, mode, run_for, stenosis = int(sys.argv[3]), sys.argv[4], float(sys.argv[5]), float(sys.argv[6])
+size, mode = int(sys.argv[3]), sys.argv[4]
+run_for, stenosis = float(sys.argv[5]), float(sys.argv[6])
 text = vt.tree_netlist(vt.make_tree(size, stenosis=stenosis or None))
 out = {}
 def stage(name, f):
@@ -128,9 +129,9 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     sizes = [int(s) for s in args.sizes.split(",") if s]
     old_sizes = {int(s) for s in args.old_sizes.split(",") if s}
-    base = str(args.old_code) if args.old_code else args.base or subprocess.run(["git", "-C", str(ROOT), "merge-base", "HEAD", "main"],
-                                       capture_output=True, text=True,
-                                       check=True).stdout.strip()
+    base = str(args.old_code) if args.old_code else args.base or subprocess.run(
+        ["git", "-C", str(ROOT), "merge-base", "HEAD", "main"], capture_output=True, text=True,
+        check=True).stdout.strip()
     columns = STAGES + ("total", "cpu", "cached")
     print(f"seconds, each a fresh process with an empty cache; old = "
           f"{base if args.old_code else base[:10]}, new = "

@@ -188,8 +188,8 @@ class NumpyFunctions:
             clusters += [straight.python_function(prog, f"guess_{k}", guess, "python")
                          for k, guess in enumerate(prog.guesses)]
             namespace = dict(scalar)
-            exec(compile("\n".join(clusters), f"<e2h {prog.eq.name} clusters>", "exec"),  # noqa: S102
-                 namespace)
+            code = compile("\n".join(clusters), f"<e2h {prog.eq.name} clusters>", "exec")
+            exec(code, namespace)  # noqa: S102 - text printed by straight.py from sympy trees
             for k, ((first, _), block) in enumerate(zip(prog.blocks, prog.eq.blocks)):
                 self.blocks.append((namespace[f"step_{k}"], first, len(block.z)))
                 self.guesses.append(namespace[f"guess_{k}"])

@@ -70,6 +70,9 @@ class Equations:
     blocks: list[Block] = field(default_factory=list)
     jac_assignments: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
     bound_outputs: dict[str, sp.Expr] = field(default_factory=dict)  # "D[ST]" -> expression
+    # the slopes of laws' functions, each assigned just after its law: assignment number
+    # (from 1) -> [(symbol, expression)]; Jacobian entries and Newton steps use them
+    slopes: dict[int, list[tuple[sp.Symbol, sp.Expr]]] = field(default_factory=dict)
 
     @property
     def z(self) -> list[sp.Symbol]:
@@ -212,9 +215,13 @@ class _Derivation:
 
         # flows that inductors and flow sources push into each group, in element order
         self.injected: dict[str, list[sp.Expr]] = {}
+        self.flow_elements_at: dict[str, list[str]] = {}  # group root -> flow elements at it
+        self.element_order = {name: i for i, name in enumerate(net.elements)}
         for name, el in net.elements.items():
             if s.roles[name] is not Role.FLOW:
                 continue
+            for r in {s.root[n] for n in el.nodes}:
+                self.flow_elements_at.setdefault(r, []).append(name)
             q = self.fixed_flow(name)
             ra, rb = s.root[el.nodes[0]], s.root[el.nodes[1]]
             if ra != rb:
@@ -306,7 +313,8 @@ class _Derivation:
 
         xs = [self.x[n] for n in s.states]
         jac_prog = _Program(self.prog.names)
-        jac = _jacobian(self.prog.assignments, rhs, xs, self.blocks, jac_prog)
+        slopes: dict[int, list[tuple[sp.Symbol, sp.Expr]]] = {}
+        jac = _jacobian(self.prog.assignments, rhs, xs, self.blocks, jac_prog, slopes)
         initial = []
         for name in s.states:
             el = net.elements[name]
@@ -324,7 +332,7 @@ class _Derivation:
             assignments=self.prog.assignments, rhs=rhs, jacobian=jac, initial=initial,
             pressures={n: self.P[n] for n in net.nodes}, flows={n: self.Q[n] for n in net.elements},
             volumes=volumes, tables=self.tables, positive=positive, driven=dict(s.driven),
-            blocks=self.blocks, jac_assignments=jac_prog.assignments,
+            blocks=self.blocks, jac_assignments=jac_prog.assignments, slopes=slopes,
             bound_outputs=bound_outputs)
 
     # --- what pressure-fixing and flow-fixing elements fix ------------------------------
@@ -619,9 +627,8 @@ class _Derivation:
                     outflow[s.root[a]].append(q)
                 if s.root[b] in members:
                     outflow[s.root[b]].append(-q)
-        for name, el in net.elements.items():  # what pushes flow in, for the messages
-            if s.roles[name] is Role.FLOW and {s.root[n] for n in el.nodes} & members:
-                elements.append(name)
+        pushing = {name for r in cluster for name in self.flow_elements_at.get(r, ())}
+        elements += sorted(pushing, key=self.element_order.get)  # for the messages
         residuals = [self.prog.assign(f"g_{r}", sp.Add(*outflow[r]), always=True)
                      for r in cluster]
         scales = [sp.Add(*(sp.Abs(q) for q in outflow[r])) for r in cluster]
@@ -696,11 +703,33 @@ def _regularised(d: sp.Expr) -> sp.Expr:
                 and not e.base.is_number)
 
     def bounded(e):
+        if _above_tiny(e.base):  # as sympy would find, at a small part of its cost
+            return e
         inside = sp.Gt(e.base, TINY)
         return sp.Piecewise((sp.Pow(sp.Piecewise((e.base, inside), (TINY, True)), e.exp),
                              inside), (sp.Integer(0), True))
 
     return d.replace(unbounded, bounded)
+
+
+def _above_tiny(base: sp.Expr) -> bool:
+    """Whether ``base`` is plainly above TINY: a sum of a number above it and terms that are
+    positive numbers times absolute values (a stenosis's R^2 + 4 S |dp| with S > 0). False
+    says nothing (sympy's relation decides then)."""
+    if not base.is_Add:
+        return False
+    above = False
+    for term in base.args:
+        if term.is_Number:
+            if not term.is_positive:
+                return False
+            above = above or bool(term > TINY)
+        elif term.is_Mul and all((a.is_Number and a.is_positive) or isinstance(a, sp.Abs)
+                                 for a in term.args):
+            continue
+        else:
+            return False
+    return above
 
 
 def _diff(expr: sp.Expr, sym: sp.Symbol) -> sp.Expr:
@@ -721,7 +750,7 @@ def _eliminate(A: list[dict[int, sp.Expr]], b: list[dict], assign) -> list[dict]
     while remaining:
         p = min(remaining, key=lambda q: (len(rows[q]), q))
         remaining.discard(p)
-        inv = assign(f"piv_{p}", 1 / rows[p][p])
+        inv = assign(f"piv_{p}", _inverse(rows[p][p]))
         for q in sorted(remaining):
             if p not in rows[q]:
                 continue
@@ -742,7 +771,15 @@ def _eliminate(A: list[dict[int, sp.Expr]], b: list[dict], assign) -> list[dict]
     return x
 
 
-def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None):
+def _inverse(d: sp.Expr) -> sp.Expr:
+    """1/d, left unevaluated unless d is a number: sympy's evaluation of a power of a sum
+    (a cluster's sum of slopes) looks for common factors at a cost that dominates a big
+    tree's derivation, for a pivot that is printed as the division it is anyway."""
+    return 1 / d if d.is_number else sp.Pow(d, -1, evaluate=False)
+
+
+def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None,
+              slopes: dict | None = None):
     """Sparse d(rhs)/dx by forward accumulation through the assignments.
 
     The unknowns of an implicit block are independent variables until its residuals g are
@@ -750,17 +787,25 @@ def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None):
     and dz/dx = -G^-1 dg/dx (the implicit-function theorem) is solved by sparse elimination
     of that small G alone, in ``prog``'s assignments. From there on each z is a function of
     the state like any assigned symbol, and every gradient that held a z takes its part.
+
+    The slope of a law's function (a stenosis's flow) is named where the law is assigned,
+    in ``slopes`` (assignment number -> its slopes' assignments): the Newton steps and
+    the Jacobian entries that need it share it rather than each writing it out.
     """
     index = {x: j for j, x in enumerate(xs)}
+    slope_prog = _Program(prog.names) if prog is not None and slopes is not None else None
     deriv: dict[sp.Symbol, dict] = {}
     free_z: set[sp.Symbol] = set()
     ends = {}
     for k, block in enumerate(blocks):
         ends.setdefault(block.end, []).append(k)
 
-    def gradient(expr):
+    def varies(sym):
+        return sym in index or sym in free_z or bool(deriv.get(sym))
+
+    def gradient(expr, name=None):
         grad: dict = {}
-        linear = _linear_coefficients(expr)
+        linear = _partials(expr, varies, name)
         for sym in expr.free_symbols:
             if sym in index or sym in free_z:
                 key = index.get(sym, sym)
@@ -810,7 +855,13 @@ def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None):
     free_z.update(z for block in blocks for z in block.z)
     started = 0
     for n, (sym, expr) in enumerate(assignments, start=1):
-        deriv[sym] = gradient(expr)
+        if slope_prog is None:
+            deriv[sym] = gradient(expr)
+        else:
+            before = len(slope_prog.assignments)
+            deriv[sym] = gradient(expr, lambda e, sym=sym: slope_prog.assign(f"d_{sym.name}", e))
+            if len(slope_prog.assignments) > before:
+                slopes[n] = slope_prog.assignments[before:]
         for k in ends.get(n, ()):
             solve_block(blocks[k], [s for s, _ in assignments[started:n]])
             started = n
@@ -820,6 +871,30 @@ def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None):
             if d != 0:
                 jac[(i, j)] = d
     return jac
+
+
+def _partials(expr: sp.Expr, varies, name=None) -> dict | None:
+    """{symbol: d expr / d symbol} read off without ``sp.diff``, else None.
+
+    A sum of number * symbol terms (:func:`_linear_coefficients`), or a law's function of
+    such a sum whose other arguments do not vary (``varies(symbol)`` false for all their
+    symbols: a stenosis's flow of its pressure drop): then the chain rule, the function's
+    regularised slope found once for all its symbols, where ``sp.diff`` would find it
+    anew for each (the same expression: coefficient times slope); ``name(slope)`` names
+    it (an assigned symbol) when given.
+    """
+    linear = _linear_coefficients(expr)
+    if linear is not None or not isinstance(expr, sp.Function) or not expr.args:
+        return linear
+    if any(varies(sym) for a in expr.args[1:] for sym in a.free_symbols):
+        return None
+    inner = _linear_coefficients(expr.args[0])
+    if not inner:  # not linear, or constant (a table's index): nothing to read off
+        return None
+    slope = _regularised(expr.fdiff(1))
+    if name is not None:
+        slope = name(slope)
+    return {sym: slope if c == 1 else c * slope for sym, c in inner.items()}
 
 
 def _linear_coefficients(expr):

@@ -83,10 +83,10 @@ def both_paths(text):
     return net, eq, programs.build(eq, straight=True), programs.build(eq, straight=False)
 
 
-@pytest.mark.parametrize("seed", range(6))
-def test_straight_line_is_bit_identical_between_backends_and_matches_cse(seed):
-    n = [3, 8, 15, 30, 45, 60][seed]
-    net, eq, fast, reference = both_paths(random_tree(seed, n))
+def backends(net, eq, fast, reference):
+    """(numpy and C of the straight line, numpy of the inlined program, c, y0), the
+    constants and the initial state checked: the same bits in both backends, the inlined
+    program's numbers to rounding."""
     assert fast.steps and reference.steps is None
     numpy_fast, ref = NumpyFunctions(fast), NumpyFunctions(reference)
     c_fast = c_runtime.functions_or_fallback(fast)
@@ -100,6 +100,27 @@ def test_straight_line_is_bit_identical_between_backends_and_matches_cse(seed):
     y0 = numpy_fast.initial(c)
     assert np.array_equal(y0, c_fast.initial(c))
     np.testing.assert_allclose(y0, ref.initial(c), rtol=1e-14)
+    return numpy_fast, c_fast, ref, c, y0
+
+
+def assert_jacobian_is_the_derivative(f, t, y, c, rtol):
+    """The analytic Jacobian of ``f`` at (t, y) against central differences of its rhs."""
+    J = np.zeros((len(y), len(y)))
+    J[f.rows, f.cols] = f.jac_values(t, y, c)
+    for j in range(len(y)):
+        h = 1e-6 * max(1.0, abs(y[j]))
+        up, down = y.copy(), y.copy()
+        up[j] += h
+        down[j] -= h
+        column = (f.rhs(t, up, c) - f.rhs(t, down, c)) / (2 * h)
+        np.testing.assert_allclose(J[:, j], column, rtol=rtol, atol=rtol * np.abs(J).max())
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_straight_line_is_bit_identical_between_backends_and_matches_cse(seed):
+    n = [3, 8, 15, 30, 45, 60][seed]
+    net, eq, fast, reference = both_paths(random_tree(seed, n))
+    numpy_fast, c_fast, ref, c, y0 = backends(net, eq, fast, reference)
     rng = np.random.default_rng(100 + seed)
     for t in (0.0, 0.17, 0.5, 1.31):
         # pressures of either sign: the valve's both branches are taken
@@ -124,15 +145,7 @@ def test_straight_line_jacobian_is_the_derivative():
     values = net.resolve_parameters()
     c = f.constants(np.array([values[name] for name in eq.parameters])).tolist()
     y = np.random.default_rng(7).normal(size=len(eq.x)) * 20
-    J = np.zeros((len(y), len(y)))
-    J[f.rows, f.cols] = f.jac_values(0.2, y, c)
-    for j in range(len(y)):
-        h = 1e-6 * max(1.0, abs(y[j]))
-        up, down = y.copy(), y.copy()
-        up[j] += h
-        down[j] -= h
-        column = (f.rhs(0.2, up, c) - f.rhs(0.2, down, c)) / (2 * h)
-        np.testing.assert_allclose(J[:, j], column, rtol=1e-5, atol=1e-5 * np.abs(J).max())
+    assert_jacobian_is_the_derivative(f, 0.2, y, c, rtol=1e-5)
 
 
 def test_big_tree_takes_the_straight_path_and_simulates_alike():
@@ -268,3 +281,53 @@ def test_a_big_netlist_is_read_once(tmp_path, monkeypatch):
     part.write_text(part.read_text().replace("ports: [inlet]", "ports: [inlet"))
     with pytest.raises(NetlistError):  # a part broken since: the error, never the old netlist
         compiler.read(including)
+
+
+def _implicit_cases():
+    import test_implicit as ti
+
+    return {"chain": ti.CHAIN, "junction": ti.JUNCTION,
+            "orifice": ti.ORIFICE_INTO_NODE, "formerly_invalid": ti.FORMERLY_INVALID,
+            "stenosis_tank": ti.STENOSIS_TANK,
+            "stenosis_tree": vt.tree_netlist(vt.make_tree(15, stenosis=2.0))}
+
+
+@pytest.mark.parametrize("case", list(_implicit_cases()))
+def test_implicit_clusters_on_the_straight_line(case):
+    """Circuits with Newton blocks on the straight line: numpy and C the same bits, the
+    inlined (common-subexpression) program's numbers to rounding, and the Jacobian the
+    derivative of the right-hand side (central differences)."""
+    net, eq, fast, reference = both_paths(_implicit_cases()[case])
+    assert eq.blocks or case == "stenosis_tank"  # explicit: a stenosis of S alone, printed
+    numpy_fast, c_fast, ref, c, y0 = backends(net, eq, fast, reference)
+    rng = np.random.default_rng(5)
+    n = len(eq.x)
+    points = [(t, y0 + rng.uniform(-20, 20, n)) for t in (0.0, 0.4, 1.7)]
+    # both backends called alike: Newton's method starts from each one's last solution
+    for t, y in points:
+        for name in ("rhs", "jac_values"):
+            a, b = getattr(numpy_fast, name)(t, y, c), getattr(c_fast, name)(t, y, c)
+            assert np.array_equal(a, b), name
+            r = getattr(ref, name)(t, y, c)
+            np.testing.assert_allclose(a, r, rtol=1e-10, atol=1e-10 * np.abs(r).max(initial=0))
+    ts = np.linspace(0.0, 1.0, 4)
+    ys = y0[:, None] + rng.uniform(-5, 5, (n, ts.size))
+    a, b = numpy_fast.outputs(ts, ys, c), c_fast.outputs(ts, ys, c)
+    assert np.array_equal(a, b)
+    r = ref.outputs(ts, ys, c)
+    np.testing.assert_allclose(a, r, rtol=1e-10, atol=1e-10 * np.abs(r).max())
+    for t, y in points:
+        assert_jacobian_is_the_derivative(numpy_fast, t, y, c, rtol=2e-6)
+
+
+def test_a_big_stenosis_tree_takes_the_straight_path_and_simulates_alike():
+    """A tree with a stenosis on every vessel (a Newton block per junction) above the
+    threshold compiles to the straight line; numpy and C simulate it to the same numbers."""
+    text = vt.tree_netlist(vt.make_tree(127, stenosis=2.0))
+    model = e2h.compile(text, backend="numpy")
+    assert model.program.steps is not None and model.program.blocks
+    c_model = e2h.compile(text, backend="c")
+    assert c_model.backend == "c"
+    a = model.simulate(t_end=0.005, rtol=1e-6, atol=1e-8, method="BDF")
+    b = c_model.simulate(t_end=0.005, rtol=1e-6, atol=1e-8, method="BDF")
+    assert np.array_equal(a.t, b.t) and np.array_equal(a.y, b.y)

@@ -28,6 +28,14 @@ if TYPE_CHECKING:  # annotations only: the laws build sympy, the module needs no
     import sympy as sp
 
 
+def _abs(x: sp.Expr) -> sp.Expr:
+    """|x|, not simplified unless x is a number: sympy's sign simplification of a pressure
+    drop costs more than the rest of a big tree's derivation and changes no value."""
+    import sympy as sp
+
+    return sp.Abs(x) if x.is_number else sp.Abs(x, evaluate=False)
+
+
 def __getattr__(name: str) -> Any:  # PEP 562: the sympy function is made when first asked for
     if name == "StenosisFlow":
         return _stenosis_flow()
@@ -62,7 +70,26 @@ def _stenosis_flow() -> type:
             if argindex != 1:
                 raise NotImplementedError("R and S of a stenosis depend on parameters only")
             dp, r, s = self.args
-            return 1 / sp.sqrt(r ** 2 + 4 * s * sp.Abs(dp))
+            # the power as it is: sympy's evaluation of a power of a sum is the costly part
+            return sp.Pow(r ** 2 + 4 * s * _abs(dp), sp.Rational(-1, 2), evaluate=False)
+
+        def formula(self) -> sp.Piecewise:
+            """The same guarded fraction as the printers' (NaN stays NaN), as a sympy tree
+            left unevaluated (building it costs nothing of sympy's simplification): for the
+            straight-line printer of big programs (codegen/straight.py)."""
+            dp, r, s = self.args
+
+            def plus(a, b):  # r = 0 (S alone) adds nothing
+                return b if a.is_zero else sp.Add(a, b, evaluate=False)
+
+            quadratic = sp.Mul(4 * s, sp.Abs(dp, evaluate=False), evaluate=False)
+            den = plus(r, sp.Pow(plus(r ** 2, quadratic), sp.S.Half, evaluate=False))
+            value = sp.Mul(sp.Mul(2, dp, evaluate=False), sp.Pow(den, -1, evaluate=False),
+                           evaluate=False)
+            if r.is_positive:  # den >= R > 0 (or NaN, which the guard would keep): no guard
+                return value
+            return sp.Piecewise((value, sp.Ne(den, 0, evaluate=False)),
+                                (sp.Integer(0), sp.true), evaluate=False)
 
         def _parts(self, printer):
             dp, r, s = self.args
@@ -109,9 +136,7 @@ class Stenosis(ElementKind):
 
     def discriminant(self, f: Values, across: sp.Expr) -> sp.Expr:
         """R^2 + 4 S |dp|: where it is negative, no flow satisfies the law."""
-        import sympy as sp
-
-        return f["R"] ** 2 + 4 * f["S"] * sp.Abs(across)
+        return f["R"] ** 2 + 4 * f["S"] * _abs(across)
 
     def flow_of_pressures(self, f: Values, across: sp.Expr) -> sp.Expr:
         return _stenosis_flow()(across, f["R"], f["S"])

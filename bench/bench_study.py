@@ -1,6 +1,6 @@
 """Eye2Heart Sobol' study through the engine, against a bare loop, side by side in one run.
 
-    python bench/bench_study.py [--N 1024] [--bare 150] [--n1 N1]
+    python bench/bench_study.py [--N 1024] [--bare 150] [--n1 N1] [--against /work/main]
 
 The study is the shipped Eye2Heart sensitivity study
 (e2h_netlist/studies/eye2heart/sensitivity.yaml) with eight of its inputs (C_art and C_crv2
@@ -19,14 +19,18 @@ left at their values), first and total order: N (8 + 2) runs, 10,240 for N = 102
 - how close the study's tolerance gets the outputs: the largest relative difference from
   runs at tol 1e-9, rtol 1e-10 on a few design points.
 
-Other processes share the machine: the load average is printed before and after, and the
-ratios (not the absolute rates) are what carries over.
+Every measurement runs in a process of its own. ``--against CHECKOUT`` measures another
+checkout's e2h_netlist (e.g. /work/main) too, phase by phase in turn with this one, and
+prints the ratios: other processes share the machine (the load average is printed before and
+after), and the ratios measured side by side, not the absolute rates, are what carries over.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
+import subprocess
 import sys
 import tempfile
 import time
@@ -35,15 +39,26 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))  # this checkout's e2h_netlist, not an installed one
+HERE = Path(__file__).resolve().parent.parent
+
+
+def _root(argv) -> Path:
+    """The checkout whose e2h_netlist is measured: ``--root DIR`` (a phase run for
+    ``--against``), else this one."""
+    if "--root" in argv:
+        return Path(argv[argv.index("--root") + 1]).resolve()
+    return HERE
+
+
+ROOT = _root(sys.argv)
+sys.path.insert(0, str(ROOT))  # that checkout's e2h_netlist, not an installed one
 
 import e2h_netlist as e2h  # noqa: E402
 from e2h_netlist.study import engine, sampling  # noqa: E402
 from e2h_netlist.study import spec as specs  # noqa: E402
 from e2h_netlist.study.run import run_study  # noqa: E402
 
-STUDY = ROOT / "e2h_netlist" / "studies" / "eye2heart" / "sensitivity.yaml"
+STUDY = HERE / "e2h_netlist" / "studies" / "eye2heart" / "sensitivity.yaml"
 LEFT_OUT = ("C_art", "C_crv2")  # the two inputs of the shipped study the benchmark fixes
 
 
@@ -101,6 +116,79 @@ def accuracy(model, study, design, base, rows: int) -> dict[str, float]:
     return worst
 
 
+PHASES = ("bare", "engine1", "engine2")
+
+
+def phase(name: str, args) -> dict:
+    """One measurement of this checkout, as a dict (printed as JSON by ``--phase``)."""
+    mapping = study_mapping(args.N)
+    study = specs.load(mapping)
+    design = sampling.design(study)
+    solver = study.solver
+    if name == "bare":
+        model, base, wspec = engine.prepare(study)
+        rows = [design.params(i) for i in range(min(args.bare, len(design)))]
+        cold = e2h.compile(e2h.load(study.netlist), backend="c")
+        out = {}
+        for key, options in (("default", {"tol": 1e-6}),
+                             ("cold", {"tol": solver["tol"], "rtol": solver["rtol"],
+                                       "atol": solver["atol"]}),
+                             ("warm", {"tol": solver["tol"], "rtol": solver["rtol"],
+                                       "atol": solver["atol"], "y0": np.asarray(wspec.y0)})):
+            cpu = time.process_time()
+            t, beats = bare_loop(cold, rows, base, **options)
+            out[key] = {"s": t, "cpu": (time.process_time() - cpu) / len(rows),
+                        "beats": float(np.mean(beats))}
+        return out
+    if name == "accuracy":
+        model, base, _ = engine.prepare(study)
+        cold = e2h.compile(e2h.load(study.netlist), backend="c")
+        return accuracy(cold, study, design, base, min(args.accuracy, len(design)))
+    workers = 1 if name == "engine1" else 2
+    n = (args.n1 or max(2, args.N // 4)) if workers == 1 else args.N
+    wall, inside, runs, cpu, beats = engine_run(study_mapping(n), workers)
+    return {"wall": wall, "inside": inside, "runs": runs, "cpu": cpu, "beats": beats}
+
+
+def run_phase(root: Path, name: str, args) -> dict:
+    """``phase`` in a process of its own, importing ``root``'s e2h_netlist."""
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--root", str(root), "--phase", name,
+           "--N", str(args.N), "--bare", str(args.bare), "--accuracy", str(args.accuracy)]
+    if args.n1:
+        cmd += ["--n1", str(args.n1)]
+    out = subprocess.run(cmd, cwd=root, capture_output=True, text=True, check=False)
+    if out.returncode != 0:
+        raise SystemExit(f"{root}: phase {name} failed:\n{out.stderr}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def report(label: str, m: dict, args, study, design) -> None:
+    bare, e1, e2 = m["bare"], m["engine1"], m["engine2"]
+    rate1, rate2 = e1["runs"] / e1["wall"], e2["runs"] / e2["wall"]
+    t_default, t_warm = bare["default"]["s"], bare["warm"]["s"]
+    print(f"--- {label}")
+    print(f"{'':52s} {'runs/s':>8s} {'ms/run':>8s} {'beats':>6s}")
+    line = "{:52s} {:8.1f} {:8.2f} {:6.1f}"
+    for key, text in (("default", "bare loop, initial state, tol 1e-6 (defaults)"),
+                      ("cold", "bare loop, initial state, the study's tolerance"),
+                      ("warm", "bare loop, nominal periodic state (warm start)")):
+        print(line.format(text, 1 / bare[key]["s"], 1e3 * bare[key]["s"], bare[key]["beats"]))
+    print(line.format(f"engine, 1 worker ({e1['runs']} runs)", rate1, 1e3 / rate1, e1["beats"]))
+    print(line.format(f"engine, 2 workers ({e2['runs']} runs, {e2['wall']:.1f} s)", rate2,
+                      1e3 / rate2, e2["beats"]))
+    print(f"engine, 2 workers: {rate2:.1f} runs/s, {rate2 / 2:.1f} runs/s per core; "
+          f"parallel efficiency 1 -> 2 workers: {100 * rate2 / (2 * rate1):.0f} %")
+    print(f"engine overhead: the wall time outside the runs' own calls: "
+          f"{100 * (e1['wall'] - e1['inside']) / e1['inside']:.1f} % (1 worker), "
+          f"{100 * (2 * e2['wall'] - e2['inside']) / e2['inside']:.1f} % (2 workers); "
+          f"1 worker against the warm bare loop: {100 * (1 / rate1 - t_warm) / t_warm:+.1f} %")
+    c1, c2 = e1["cpu"] / e1["runs"], e2["cpu"] / e2["runs"]
+    print(f"CPU per run: bare warm {1e3 * bare['warm']['cpu']:.2f} ms, engine "
+          f"{1e3 * c1:.2f} ms (1 worker), {1e3 * c2:.2f} ms (2 workers); CPU-bound rate on 2 "
+          f"idle cores {2 / c2:.0f} runs/s; speed-up over the bare default loop "
+          f"{rate2 * t_default:.2f} x")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--N", type=int, default=1024,
@@ -111,73 +199,49 @@ def main(argv=None) -> int:
     parser.add_argument("--bare", type=int, default=150, help="runs of each bare loop")
     parser.add_argument("--accuracy", type=int, default=20,
                         help="design points checked against a tight reference")
+    parser.add_argument("--against", type=Path, metavar="CHECKOUT",
+                        help="another checkout (e.g. /work/main) measured in the same run, "
+                             "phase by phase in turn with this one, printed side by side")
+    parser.add_argument("--root", type=Path, help=argparse.SUPPRESS)
+    parser.add_argument("--phase", choices=(*PHASES, "accuracy"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    n1 = args.n1 or max(2, args.N // 4)
+    if args.phase:
+        print(json.dumps(phase(args.phase, args)))
+        return 0
+    roots = {"this checkout": ROOT}
+    if args.against is not None:
+        roots[f"against {args.against}"] = args.against.resolve()
     load0 = os.getloadavg()[0]
-    mapping = study_mapping(args.N)
-    study = specs.load(mapping)
-    design = sampling.design(study)
-    model, base, wspec = engine.prepare(study)
-    solver = study.solver
-    rows = [design.params(i) for i in range(min(args.bare, len(design)))]
-    cold = e2h.compile(e2h.load(study.netlist), backend="c")
-    cpu = time.process_time()
-    t_default, beats_default = bare_loop(cold, rows, base, tol=1e-6)
-    cpu_default = (time.process_time() - cpu) / len(rows)
-    t_cold, beats_cold = bare_loop(cold, rows, base, tol=solver["tol"], rtol=solver["rtol"],
-                                   atol=solver["atol"])
-    cpu = time.process_time()
-    t_warm, beats_warm = bare_loop(cold, rows, base, tol=solver["tol"], rtol=solver["rtol"],
-                                   atol=solver["atol"], y0=np.asarray(wspec.y0))
-    cpu_warm = (time.process_time() - cpu) / len(rows)
-    wall1, inside1, runs1, cpu1, beats1 = engine_run(study_mapping(n1), 1)
-    wall2, inside2, runs2, cpu2, beats2 = engine_run(mapping, 2)
-    rate1, rate2 = runs1 / wall1, runs2 / wall2
-    worst = accuracy(cold, study, design, base, min(args.accuracy, len(design)))
+    measured = {label: {} for label in roots}
+    for name in PHASES:  # in turn, so that both see the same load
+        for label, root in roots.items():
+            measured[label][name] = run_phase(root, name, args)
+    worst = run_phase(ROOT, "accuracy", args)
     load1 = os.getloadavg()[0]
-
+    study = specs.load(study_mapping(args.N))
+    design = sampling.design(study)
+    solver = study.solver
     print(f"Eye2Heart Sobol' study, {len(study.parameters)} inputs, N = {args.N}: "
           f"{len(design)} runs, first and total order; {os.cpu_count()} cores")
     print(f"study tolerance: tol {solver['tol']:g}, rtol {solver['rtol']:g}; load average "
           f"{load0:.1f} before, {load1:.1f} after (other processes share the machine)")
-    print()
-    print(f"{'':52s} {'runs/s':>8s} {'ms/run':>8s} {'beats':>6s}")
-    line = "{:52s} {:8.1f} {:8.2f} {:6.1f}"
-    print(line.format("bare loop, initial state, tol 1e-6 (defaults)", 1 / t_default,
-                      1e3 * t_default, np.mean(beats_default)))
-    print(line.format("bare loop, initial state, the study's tolerance", 1 / t_cold,
-                      1e3 * t_cold, np.mean(beats_cold)))
-    print(line.format("bare loop, nominal periodic state (warm start)", 1 / t_warm,
-                      1e3 * t_warm, np.mean(beats_warm)))
-    print(line.format(f"engine, 1 worker ({runs1} runs)", rate1, 1e3 / rate1, beats1))
-    print(line.format(f"engine, 2 workers ({runs2} runs, {wall2:.1f} s)", rate2, 1e3 / rate2,
-                      beats2))
-    print()
-    print(f"engine, 2 workers: {rate2:.1f} runs/s, {rate2 / 2:.1f} runs/s per core; "
-          f"wall {wall2:.1f} s for {runs2} runs")
-    print(f"parallel efficiency 1 -> 2 workers: rate(2) / (2 rate(1)) = "
-          f"{100 * rate2 / (2 * rate1):.0f} %")
-    print(f"engine overhead per run: the wall time outside the runs' own calls (dispatch, "
-          f"batches, journal, outputs): {100 * (wall1 - inside1) / inside1:.1f} % (1 worker), "
-          f"{100 * (2 * wall2 - inside2) / inside2:.1f} % (2 workers) of the calls; 1 worker "
-          f"against the warm bare loop: {100 * (1 / rate1 - t_warm) / t_warm:+.1f} %")
-    print(f"speed-up over the bare default loop: {rate2 * t_default:.2f} x (2 workers)")
-    print()
-    c1, c2 = cpu1 / runs1, cpu2 / runs2
-    print("CPU time per run (what the load of other processes does not change): bare default "
-          f"loop {1e3 * cpu_default:.2f} ms, bare warm loop {1e3 * cpu_warm:.2f} ms, engine "
-          f"{1e3 * c1:.2f} ms (1 worker), {1e3 * c2:.2f} ms (2 workers, workers and main)")
-    warm_beat = cpu_warm / np.mean(beats_warm)  # the design points differ: compare per beat
-    print(f"  per beat: bare warm {1e3 * warm_beat:.3f} ms, engine {1e3 * c1 / beats1:.3f} ms "
-          f"(1 worker), {1e3 * c2 / beats2:.3f} ms (2 workers): engine overhead in CPU "
-          f"{100 * (c1 / beats1 - warm_beat) / warm_beat:+.1f} % (1 worker), "
-          f"{100 * (c2 / beats2 - warm_beat) / warm_beat:+.1f} % (2 workers)")
-    print(f"  CPU-bound rate on 2 idle cores: {2 / c2:.0f} runs/s; CPU efficiency 1 -> 2 "
-          f"workers (CPU per beat, 1 worker / 2 workers): "
-          f"{100 * (c1 / beats1) / (c2 / beats2):.0f} %")
+    for label in roots:
+        print()
+        report(label, measured[label], args, study, design)
+    if args.against is not None:
+        a, b = measured.values()
+        print()
+        print("--- ratios, this checkout / the other (same run)")
+        for name in ("engine1", "engine2"):
+            ra, rb = a[name]["runs"] / a[name]["wall"], b[name]["runs"] / b[name]["wall"]
+            ca, cb = a[name]["cpu"] / a[name]["runs"], b[name]["cpu"] / b[name]["runs"]
+            print(f"{name}: runs/s x {ra / rb:.2f}, beats/run {a[name]['beats']:.1f} against "
+                  f"{b[name]['beats']:.1f}, CPU per run x {ca / cb:.2f}")
+        for key in ("default", "warm"):
+            print(f"bare {key} loop: runs/s x {b['bare'][key]['s'] / a['bare'][key]['s']:.2f}")
     print()
     print(f"outputs at the study's tolerance against tol 1e-9, rtol 1e-10 ({args.accuracy} "
-          "points), largest relative difference:")
+          "points, this checkout), largest relative difference:")
     print("  " + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))
     return 0
 

@@ -33,6 +33,7 @@ returned one included. ``accelerate=False`` iterates F plainly (the brute-force 
 from __future__ import annotations
 
 import math
+import threading
 from collections import deque
 
 import numpy as np
@@ -124,13 +125,18 @@ class _BeatMap:
         self.model, self.c, self.values, self.period = model, c, values, period
         self.method, self.rtol, self.atol = method, rtol, atol
         self.beats = 0
+        # the coarse levels looser than the run's own tolerance (a level no looser would
+        # only integrate a start twice at the same tolerance)
+        self.coarse = tuple(level for level in COARSE if level[0] > rtol)
 
-    def __call__(self, y, sampled=False, level=len(COARSE)):
+    def __call__(self, y, sampled=False, level=None):
+        """(end state, solution) of a beat from ``y``; ``level`` indexes ``self.coarse``
+        (None, or past its end: the run's own tolerance)."""
         t0 = self.beats * self.period
         t1 = t0 + self.period
         rtol, atol = self.rtol, self.atol
-        if level < len(COARSE) and COARSE[level][0] > rtol:  # atol in proportion
-            rtol, atol = COARSE[level][0], atol * COARSE[level][0] / rtol
+        if level is not None and level < len(self.coarse):  # atol in proportion
+            rtol, atol = self.coarse[level][0], atol * self.coarse[level][0] / rtol
         t_eval = np.linspace(t0, t1, SAMPLES_PER_BEAT + 1) if sampled else np.array([t1])
         self.beats += 1
         if self.method == "CVODE":
@@ -198,13 +204,17 @@ def periodic_steady_state(model: PeriodicModel, params: dict[str, float] | None 
                           atol: float = 1e-8, method: str = "auto",
                           y0: dict[str, float] | np.ndarray | None = None,
                           progress: Callable[[int, float], None] | None = None,
-                          accelerate: bool = True) -> Beat:
+                          accelerate: bool = True,
+                          monodromy: np.ndarray | None = None) -> Beat:
     """One whole beat at the periodic steady state; see the module docstring.
 
     ``method``: ``"auto"`` (CVODE with the C backend when available, else BDF), ``"CVODE"``
     or one of scipy's. ``rtol`` and ``atol`` are those of the last beats; both are scaled
     down as far as needed for rtol to stay below tol / NOISE_MARGIN. ``progress(beats,
-    change)`` is called after every beat integrated.
+    change)`` is called after every beat integrated. ``monodromy``: the beat map's Jacobian
+    at a nearby periodic state (:func:`monodromy`, e.g. a study's nominal point): the
+    search is then a quasi-Newton one (:func:`_newton`), which needs a few beats where
+    Anderson's needs a dozen.
     """
     values, c = model.resolve(params)
     period = model.netlist.period_value(values)
@@ -221,8 +231,16 @@ def periodic_steady_state(model: PeriodicModel, params: dict[str, float] | None 
     beat_map = _BeatMap(model, c, values, period, method, rtol * tighten, atol * tighten)
     beat_map.watch = _Progress(model, tol, max_beats)
     y = model.start_vector(y0, c)
-    find = _accelerated if accelerate else _brute_force
-    y, sol, change = find(model, beat_map, y, tol, max_beats, progress)
+    if not accelerate:
+        y, sol, change = _brute_force(model, beat_map, y, tol, max_beats, progress)
+    elif monodromy is not None:
+        jac = np.asarray(monodromy, dtype=float)
+        if jac.shape != (len(y), len(y)):
+            raise NetlistError(f"{model.name}: monodromy must be a {len(y)} x {len(y)} "
+                               f"matrix (one row and column per state), got {jac.shape}")
+        y, sol, change = _newton(model, beat_map, y, tol, max_beats, progress, jac)
+    else:
+        y, sol, change = _accelerated(model, beat_map, y, tol, max_beats, progress)
     beat_map.check(sol)
     res = model.result_of(sol, c, values)
     beat = Beat(res.t, res.y, res.states, res.P, res.Q, res.V, res.params, res.stats)
@@ -346,12 +364,13 @@ def _accelerated(model, beat_map, y, tol, max_beats, progress):
     accelerating = False  # the plain beats showed the linear regime
     rho = RHO_UNKNOWN  # the slowest contraction a beat, as the plain beats showed it
     extrapolated = False  # whether y came from the secant model
-    level = 0  # index into COARSE; len(COARSE): the run's own tolerance
+    coarse = beat_map.coarse
+    level = 0  # index into coarse; len(coarse): the run's own tolerance
     change = np.inf
     while True:
         if beat_map.beats >= max_beats:
             raise _too_many(model, max_beats, change, tol)
-        final = level == len(COARSE)
+        final = level == len(coarse)
         sampled = final and change < 100 * tol
         try:
             g, sol = beat_map(y, sampled=sampled, level=level)
@@ -370,9 +389,9 @@ def _accelerated(model, beat_map, y, tol, max_beats, progress):
             y, extrapolated, accelerating = base[1], False, False
             continue
         finer = level
-        while finer < len(COARSE) and change < COARSE[finer][1]:
+        while finer < len(coarse) and change < coarse[finer][1]:
             finer += 1
-        if finer > level and change < TRUST * COARSE[level][0]:
+        if finer > level and change < TRUST * coarse[level][0]:
             # a change this small is within the coarse beat's own error: the beat tells
             # nothing, and its end is no better a start than y. Integrate y again, finer.
             level = finer
@@ -396,3 +415,217 @@ def _accelerated(model, beat_map, y, tol, max_beats, progress):
             rho = float(np.clip(_ratios(plain, 1)[0], RHO_UNKNOWN, RHO_MAX))
         extrapolated = accelerating and bool(pairs)
         y = estimate if extrapolated else g
+
+
+# --- quasi-Newton shooting from a known monodromy ----------------------------------------
+
+INVARIANT_RCOND = 1e-9  # singular values of the scaled right-hand sides below this: invariant
+SPREAD = 0.05  # the states the right-hand side is sampled at: the start +- this, relative
+FD_STEP = 1e-4  # finite-difference step of :func:`monodromy`, relative to each state's scale
+SHRINK = 4.0  # a rejected Newton step shrinks the reach by this; an accepted one grows it
+NEAR = 10  # a Newton step below this times tol: its beat may be the last, sampled
+
+
+def invariants(model: PeriodicModel, c: np.ndarray, y: np.ndarray, period: float
+               ) -> np.ndarray:
+    """The circuit's linear invariants near ``y`` (columns w: w . f(t, y) = 0), in the
+    states' own units; an empty (n, 0) array for a circuit that conserves nothing.
+
+    The right-hand side at 2 n + 4 states scattered around ``y`` (and times across a period)
+    spans every direction but the invariant ones; a direction it never reaches at all
+    (a chamber between two valves that stay shut) is taken as invariant too, which only
+    makes a step a little more cautious, never the periodic state another one.
+    """
+    n = len(y)
+    scale = np.maximum(np.abs(y), 1e-3 * np.max(np.abs(y)) + 1e-12)
+    rng = np.random.default_rng(0)  # the same samples every time: evaluations repeat
+    cl = c.tolist()
+    samples = []
+    for _ in range(2 * n + 4):
+        ys = y + SPREAD * scale * rng.standard_normal(n)
+        with np.errstate(all="ignore"):
+            f = np.asarray(model.functions.rhs(float(rng.uniform(0, period)), ys, cl),
+                           dtype=float)
+        if np.all(np.isfinite(f)):
+            samples.append(f / scale)  # d(y / scale)/dt
+    if len(samples) < n:
+        return np.zeros((n, 0))
+    U, s, _ = np.linalg.svd(np.column_stack(samples), full_matrices=True)
+    top = s[0] if len(s) and s[0] > 0 else 1.0
+    s_full = np.zeros(n)
+    s_full[:len(s)] = s
+    null = U[:, s_full <= INVARIANT_RCOND * top]
+    return null / scale[:, None]  # w . f = (w_s / scale) . f
+
+
+_last_invariants = threading.local()  # .key, .value: the last parameter set asked, per thread
+
+
+def run_invariants(model: PeriodicModel, c: np.ndarray, y: np.ndarray, period: float
+                   ) -> np.ndarray:
+    """:func:`invariants` under the constants ``c``, found at the first state asked and
+    kept for the next calls with the same model and constants (a warm start is moved onto
+    them, then the search steps along them: one computation for both). Exact for linear
+    invariants (volumes of linear compliances and chambers), whatever the state."""
+    key = (np.asarray(c, dtype=float).tobytes(), float(period))
+    memo = _last_invariants
+    if getattr(memo, "functions", None) is not model.functions or memo.key != key:
+        memo.functions, memo.key = model.functions, key
+        memo.value = invariants(model, c, y, period)
+    return memo.value
+
+
+def monodromy(model: PeriodicModel, y: np.ndarray, params: dict[str, float] | None = None,
+              rtol: float = 1e-9, atol: float = 1e-9, method: str = "auto") -> np.ndarray:
+    """The beat map's Jacobian dF/dy at the beat-start state ``y`` (forward differences:
+    n + 1 beats). At a periodic state its eigenvalues are the modes' contractions a beat
+    (1 for a conserved quantity); given to :func:`periodic_steady_state` for points nearby
+    (a study's runs around its nominal point), it turns the search into a quasi-Newton one.
+    """
+    values, c = model.resolve(params)
+    period = model.netlist.period_value(values)
+    if period is None:
+        raise NetlistError(f"{model.name}: monodromy needs a 'period' in the netlist")
+    y = np.asarray(y, dtype=float)
+    beat_map = _BeatMap(model, c, values, period, integrator(model, method), rtol, atol)
+
+    def beat(start):
+        beat_map.beats = 0  # every beat from t = 0: the same forcing, phase for phase
+        return beat_map(start)[0]
+
+    f0 = beat(y)
+    scale = _scale(y)
+    jac = np.empty((len(y), len(y)))
+    for j in range(len(y)):
+        step = np.zeros(len(y))
+        step[j] = FD_STEP * scale[j]
+        jac[:, j] = (beat(y + step) - f0) / step[j]
+    return jac
+
+
+class _Shooting:
+    """The quasi-Newton model of the residual r(y) = (F(y) - y) / scale, on the states
+    that keep every invariant of the start: y = y_start + scale * (Q z).
+
+    Q spans the (scaled) directions orthogonal to the invariants, so every start the
+    search tries carries the start's blood volume exactly, as brute force's beats do; J is
+    the residual's Jacobian in z, the monodromy's to begin with, corrected after every
+    beat by Broyden's (good) secant update.
+    """
+
+    def __init__(self, model, beat_map, y, jac):
+        self.scale = scale = _scale(y)
+        n = len(y)
+        W = run_invariants(model, beat_map.c, y, beat_map.period) * scale[:, None]
+        if W.shape[1]:
+            full = np.linalg.qr(W, mode="complete")[0]
+            self.Q = full[:, W.shape[1]:]
+        else:
+            self.Q = np.eye(n)
+        self.J = (jac * scale[None, :] / scale[:, None] - np.eye(n)) @ self.Q
+
+    def residual(self, y, g):
+        return (g - y) / self.scale
+
+    def update(self, dz, dr):
+        norm = float(dz @ dz)
+        if norm > 0:
+            self.J += np.outer(dr - self.J @ dz, dz) / norm
+
+    def step(self, r):
+        """The Newton step in z, and its size in y (relative, as ``relative_change``)."""
+        dz = np.linalg.lstsq(self.J, -r, rcond=RCOND)[0]
+        return dz, float(np.max(np.abs(self.Q @ dz)))
+
+    def contraction(self) -> float:
+        """The slowest mode's contraction a beat, as the model has it (on the invariants'
+        complement: the conserved directions do not contract)."""
+        m = self.Q.T @ self.J + np.eye(self.Q.shape[1])
+        return float(np.max(np.abs(np.linalg.eigvals(m)), initial=0.0))
+
+
+def _newton(model, beat_map, y, tol, max_beats, progress, jac):
+    """Quasi-Newton shooting on the beat map, safeguarded as :func:`_accelerated` is.
+
+    From the start, each beat's residual gives a Newton step through the model's Jacobian
+    (:class:`_Shooting`), held to ``reach`` times the beat's change (REACH at most). A
+    start whose beat does not change less than the one it came from is rejected: the
+    model, which misled, goes back to the monodromy given, the reach shrinks by
+    SHRINK, and a new step is taken from the last start kept; a second rejection in a row
+    takes a plain beat from it (from which brute force would have gone on). Tolerance
+    levels as in :func:`_accelerated`; secants only between beats of one level.
+    Converged: at the run's own tolerance the beat's change is below tol (1 - rho), rho
+    the slowest contraction the model shows, and the Newton step (the model's distance to
+    the periodic state) below tol.
+    """
+    shooting = _Shooting(model, beat_map, y, jac)
+    if shooting.contraction() >= 1.0:  # no contracting periodic state in that model
+        return _accelerated(model, beat_map, y, tol, max_beats, progress)
+    scale = shooting.scale
+    base = None  # the last start kept: (z, beat end, residual, change, level)
+    prev = None  # the last beat: (z, residual, level), for the secant
+    z = np.zeros(shooting.Q.shape[1])  # y = y_start + scale * Q z
+    y_start = y
+    stepped = False  # whether y came from a Newton step
+    rejected = 0  # rejections in a row
+    reach = REACH
+    coarse = beat_map.coarse
+    level = 0  # index into coarse; len(coarse): the run's own tolerance
+    change = np.inf
+    near = False  # the last step was small: this beat may be the last
+
+    def take(z_from, r, change):
+        dz, size = shooting.step(r)
+        limit = reach * change
+        if size > limit:
+            dz, size = dz * (limit / size), limit
+        return z_from + dz, size
+
+    while True:
+        if beat_map.beats >= max_beats:
+            raise _too_many(model, max_beats, change, tol)
+        final = level == len(coarse)
+        try:
+            g, sol = beat_map(y, sampled=final and near, level=level)
+        except SimulationError:
+            if not stepped:
+                raise
+            g, sol = None, None  # a start the solver cannot integrate: rejected below
+        if g is not None:
+            change = relative_change(y, g)
+            if progress is not None:
+                progress(beat_map.beats, change)
+            beat_map.watch.add(beat_map.beats, y, g)
+            r = shooting.residual(y, g)
+            if prev is not None and prev[2] == level:
+                shooting.update(z - prev[0], r - prev[1])
+            prev = (z, r, level)
+        if stepped and (g is None or change >= base[3]):
+            # the model misled: a shorter reach and a new step from the last start kept,
+            # the model corrected by this beat's secant; a second time, Anderson's search
+            # from the last beat kept on
+            rejected += 1
+            if rejected > 1:
+                return _accelerated(model, beat_map, base[1], tol, max_beats, progress)
+            reach = max(1.0, reach / SHRINK)
+            z, size = take(base[0], base[2], base[3])
+            y = y_start + scale * (shooting.Q @ z)
+            prev, near = None, size < NEAR * tol
+            continue
+        finer = level
+        while finer < len(coarse) and change < coarse[finer][1]:
+            finer += 1
+        if finer > level and change < TRUST * coarse[level][0]:
+            level, prev = finer, None  # within the coarse beat's own error: again, finer
+            continue
+        if stepped:
+            rejected, reach = 0, min(REACH, reach * SHRINK)
+        base = (z, g, r, change, level)
+        z_next, size = take(z, r, change)
+        if (final and size < tol
+                and change < tol * (1.0 - min(shooting.contraction(), RHO_MAX))):
+            return y, _sampled(beat_map, y, sol, change, progress), change
+        level = finer
+        z = z_next
+        y = y_start + scale * (shooting.Q @ z)
+        stepped, near = True, size < NEAR * tol

@@ -41,6 +41,7 @@ from ..errors import Issue, NetlistError
 from ..metrics import beat_mean, quantity
 from ..netlist import load
 from ..runs import Trace
+from .predict import BeatModel
 from .spec import Output, Study, check_against
 from .warmstart import conserve
 
@@ -49,6 +50,7 @@ BATCHES_PER_WORKER = 8  # ... and at least this many batches for each worker, fo
 IN_FLIGHT_PER_WORKER = 3  # batches submitted ahead, per worker
 PARENT_POLL = 0.5  # s: how often a pool worker checks that its main process is alive
 TRACE = "trace"  # the key of a row's waveforms (not a column of the table)
+STATE = "state"  # the key of a row's periodic state, its children's start (not a column)
 RETRIES = 1  # how often a run may take a worker down before it is recorded as failed
 
 
@@ -67,6 +69,7 @@ class WorkerSpec:
     max_beats: int
     y0: tuple[float, ...]  # the nominal periodic state, where every run starts
     keep: tuple[tuple[str, tuple[str, ...]], ...] = ()  # waveforms each run sends back
+    beat_model: BeatModel | None = None  # the runs' monodromy, predicted (:mod:`.predict`)
 
     @property
     def key(self) -> str:
@@ -130,19 +133,25 @@ def output_value(beat, output: Output) -> float:
     return value * output.scale
 
 
-def run_one(model, spec: WorkerSpec, run: int, params: dict[str, float]) -> dict:
-    """One run to its periodic steady state, as a row of the table."""
+def run_one(model, spec: WorkerSpec, run: int, params: dict[str, float],
+            start_state: np.ndarray | None = None) -> dict:
+    """One run to its periodic steady state, as a row of the table (and, under STATE, that
+    state). ``start_state``: a parent's periodic state (default: the nominal one)."""
     row = {"run": run, **params}
     overrides = dict(spec.base)
     overrides.update(params)
     start = time.perf_counter()
     try:
-        y0 = conserve(model, overrides, np.array(spec.y0, dtype=float))
+        warm = np.array(spec.y0 if start_state is None else start_state, dtype=float)
+        y0 = conserve(model, overrides, warm)
+        jac = spec.beat_model.at(overrides) if spec.beat_model is not None else None
         beat = model.periodic_steady_state(params=overrides, tol=spec.tol, rtol=spec.rtol,
-                                           atol=spec.atol, max_beats=spec.max_beats, y0=y0)
+                                           atol=spec.atol, max_beats=spec.max_beats, y0=y0,
+                                           monodromy=jac)
         for out in spec.outputs:
             row[out.name] = output_value(beat, out)
         row.update(status="ok", reason="", beats=int(beat.beats))
+        row[STATE] = np.array(beat.y[:, 0], dtype=float)
         if spec.keep:
             row[TRACE] = Trace.of(beat, dict(spec.keep))
     except (NetlistError, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
@@ -154,10 +163,33 @@ def run_one(model, spec: WorkerSpec, run: int, params: dict[str, float]) -> dict
     return row
 
 
-def run_batch(spec: WorkerSpec, batch: list[tuple[int, dict[str, float]]]) -> list[dict]:
-    """Run a batch of (run index, varied parameters); what every executor is handed."""
+Item = tuple  # (run, params) or (run, params, ancestors: ((run, params), ...), root first)
+
+
+def run_batch(spec: WorkerSpec, batch: list[Item]) -> list[dict]:
+    """Run a batch of (run index, varied parameters[, ancestors]); what every executor is
+    handed. A run with ancestors starts from its parent's periodic state; an ancestor not
+    run in this batch before is run first (its row is not returned: it is another batch's,
+    or recorded already), from its own parent's state, exactly as it ran the first time."""
     model = worker_model(spec)
-    return [run_one(model, spec, run, params) for run, params in batch]
+    states: dict[int, np.ndarray | None] = {}
+    rows = []
+
+    def start_of(ancestors) -> np.ndarray | None:
+        state = None  # the nominal state
+        for run, params in ancestors:
+            if run not in states:
+                states[run] = run_one(model, spec, run, params, state).get(STATE)
+            state = states[run]  # None for a failed parent: the nominal state
+        return state
+
+    for item in batch:
+        run, params = item[0], item[1]
+        ancestors = item[2] if len(item) > 2 else ()
+        row = run_one(model, spec, run, params, start_of(ancestors))
+        states[run] = row.pop(STATE, None)
+        rows.append(row)
+    return rows
 
 
 # --- executors -----------------------------------------------------------------------------
@@ -188,8 +220,12 @@ def process_pool(spec: WorkerSpec, workers: int) -> ProcessPoolExecutor:
                                initializer=start_worker, initargs=(spec,))
 
 
-def batch_size(remaining: int, workers: int) -> int:
-    return max(1, min(MAX_BATCH, math.ceil(remaining / (workers * BATCHES_PER_WORKER))))
+def batch_size(remaining: int, workers: int, group: int = 1) -> int:
+    """Runs a batch: enough for the submits to cost little, few enough for balance; a
+    whole number of the design's blocks (``group`` runs), so that a block's runs find
+    their parents' states in their own batch."""
+    size = max(1, min(MAX_BATCH, math.ceil(remaining / (workers * BATCHES_PER_WORKER))))
+    return group * math.ceil(size / group) if group > 1 else size
 
 
 def batches(runs: list[tuple[int, dict]], size: int) -> list[list[tuple[int, dict]]]:
@@ -235,12 +271,13 @@ def dispatch(executor: Executor, spec: WorkerSpec, work: Iterable[list[tuple[int
             executor = restart()
             failed = []
             for batch in lost:
-                for run, params in batch:
+                for item in batch:
+                    run, params = item[0], item[1]
                     strikes[run] = strikes.get(run, 0) + (1 if len(batch) == 1 else 0)
                     if strikes[run] > RETRIES:
                         failed.append(_died(spec, run, params))
                     else:
-                        queue.append([(run, params)])
+                        queue.append([item])
             if failed:
                 record(failed)
         fill()

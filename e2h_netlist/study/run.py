@@ -11,14 +11,15 @@ import os
 import sys
 import time
 from concurrent.futures import Executor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from ..errors import NetlistError
 from ..runs import Trace
-from . import analysis, engine, report, sampling
+from . import analysis, engine, predict, report, sampling
 from . import spec as specs
 from .table import Journal
 
@@ -82,10 +83,17 @@ def run_study(source, workers: int | None = None, client=None, *,
     False writes report.md without its figures (they take seconds for many outputs).
     """
     study = specs.load(source)
-    _, _, spec = engine.prepare(study, keep)
+    model, base, spec = engine.prepare(study, keep)
     design = sampling.design(study)
     journal = Journal(study, output_dir)
-    todo = [(i, design.params(i)) for i in range(len(design)) if i not in journal.done]
+    todo = [i for i in range(len(design)) if i not in journal.done]
+    if todo:  # the starts and the beat map's model (:mod:`.predict`): from the design alone
+        spec = replace(spec, beat_model=predict.beat_model(
+            model, design, base, np.asarray(spec.y0), len(design), study.solver))
+        parent = predict.parents(design, model.resolve(base)[0])
+        todo = [(i, design.params(i), tuple((j, design.params(j))
+                                            for j in predict.chain(parent, i)))
+                for i in todo]
     traces: dict[int, Trace] = {}
     started = time.perf_counter()
     try:
@@ -108,7 +116,7 @@ def run_study(source, workers: int | None = None, client=None, *,
                     if failed[0]:
                         bar.set_postfix(failed=failed[0], refresh=False)
 
-            size = engine.batch_size(len(todo), nworkers)
+            size = engine.batch_size(len(todo), nworkers, design.group)
             own = executor is None and client is None  # a pool of ours: shut it down
             try:
                 pool = engine.dispatch(pool, spec, engine.batches(todo, size), record, nworkers,

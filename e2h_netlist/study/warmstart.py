@@ -21,39 +21,7 @@ from typing import Any
 
 import numpy as np
 
-INVARIANT_RCOND = 1e-9  # singular values of the scaled right-hand sides below this: invariant
-SPREAD = 0.05  # the states the right-hand side is sampled at: the start +- this, relative
-
-
-def invariants(model: Any, c: np.ndarray, y: np.ndarray, period: float) -> np.ndarray:
-    """The circuit's linear invariants near ``y`` (columns w: w . f(t, y) = 0), in the
-    states' own units; an empty (n, 0) array for a circuit that conserves nothing.
-
-    The right-hand side at 2 n + 4 states scattered around ``y`` (and times across a period)
-    spans every direction but the invariant ones; a direction it never reaches at all
-    (a chamber between two valves that stay shut) is taken as invariant too, which only
-    makes the start a little worse, never the periodic state another one.
-    """
-    n = len(y)
-    scale = np.maximum(np.abs(y), 1e-3 * np.max(np.abs(y)) + 1e-12)
-    rng = np.random.default_rng(0)  # the same samples every time: evaluations repeat
-    cl = c.tolist()
-    samples = []
-    for _ in range(2 * n + 4):
-        ys = y + SPREAD * scale * rng.standard_normal(n)
-        with np.errstate(all="ignore"):
-            f = np.asarray(model.functions.rhs(float(rng.uniform(0, period)), ys, cl),
-                           dtype=float)
-        if np.all(np.isfinite(f)):
-            samples.append(f / scale)  # d(y / scale)/dt
-    if len(samples) < n:
-        return np.zeros((n, 0))
-    U, s, _ = np.linalg.svd(np.column_stack(samples), full_matrices=True)
-    top = s[0] if len(s) and s[0] > 0 else 1.0
-    s_full = np.zeros(n)
-    s_full[:len(s)] = s
-    null = U[:, s_full <= INVARIANT_RCOND * top]
-    return null / scale[:, None]  # w . f = (w_s / scale) . f
+from ..steady import run_invariants
 
 
 def conserve(model: Any, params: dict[str, float], y: np.ndarray) -> np.ndarray:
@@ -61,7 +29,7 @@ def conserve(model: Any, params: dict[str, float], y: np.ndarray) -> np.ndarray:
     ``params``: the periodic state found from it is then the cold start's own."""
     values, c = model.resolve(params)
     period = model.netlist.period_value(values) or 1.0
-    W = invariants(model, c, y, period)
+    W = run_invariants(model, c, y, period)
     if W.shape[1] == 0:
         return y
     cold = np.asarray(model.functions.initial(c.tolist()), dtype=float)

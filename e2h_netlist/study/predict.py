@@ -1,0 +1,148 @@
+"""What a run knows before its first beat: where to start it, and how its beat map behaves.
+
+Every run of a study iterates beats to its own periodic steady state; what it needs beats
+for is the distance from its start to that state and how well the search models the beat
+map. Both are helped by what the study computes once.
+
+**The beat map's model** (:class:`BeatModel`): the monodromy (the beat map's Jacobian) at
+the nominal periodic state, and, for a design with many runs, its derivative along each
+varied parameter (a secant over a quarter of the parameter's spread, in the logarithm for
+a positive one). A run's monodromy is predicted from its own parameters, and the search is
+a quasi-Newton one (``periodic_steady_state(monodromy=...)``): a few beats where Anderson's
+needs about a dozen. The prediction only steers: each run still converges to its own
+periodic state to the study's tolerance.
+
+**The start** (:func:`parents`): the sample points are known up front, and the designs
+with structure keep neighbours together: the runs of a Saltelli block differ from its
+first in one parameter each, a Morris trajectory's steps in one parameter each. Each run
+starts from the periodic state of the nearest earlier run of its block (in the unit
+hypercube of the design), or from the nominal state when that is nearer. The parent is a
+function of the design alone, and a run whose parent is not at hand (a resumed study, a
+batch sent again) computes the parent's chain first, from the nominal state, as it was
+computed the first time: every run's result is the same, bit for bit, whatever the
+executor, the batches or the interruptions. A warm start is moved onto the cold start's
+invariants (:func:`.warmstart.conserve`) whatever it comes from.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import NetlistError
+from ..steady import monodromy
+from .sampling import Design
+from .warmstart import conserve
+
+SECANT = 0.25  # a parameter's monodromy secant spans this many of its design's std
+MONODROMY_RTOL = 1e-9  # the beats of a monodromy: far below its finite-difference step
+
+
+@dataclass(frozen=True, eq=False)
+class BeatModel:
+    """The nominal monodromy and its secants along the varied parameters: ``at(params)``
+    predicts a run's monodromy. ``coords``: (name, logarithmic, nominal coordinate)."""
+
+    nominal: np.ndarray
+    coords: tuple[tuple[str, bool, float], ...] = ()
+    slopes: np.ndarray | None = None  # (parameters, n, n)
+
+    def at(self, params: dict[str, float]) -> np.ndarray:
+        if not self.coords:
+            return self.nominal
+        m = self.nominal.copy()
+        for k, (name, log, x0) in enumerate(self.coords):
+            value = params.get(name)
+            if value is None:
+                continue
+            x = np.log(value) if log else value
+            if np.isfinite(x):
+                m += self.slopes[k] * (x - x0)
+        return m
+
+
+def _coordinate(values: np.ndarray, nominal: float) -> bool:
+    """Whether a parameter's monodromy is interpolated in its logarithm."""
+    return bool(nominal > 0 and np.all(values > 0))
+
+
+def beat_model(model, design: Design, base: dict[str, float], y: np.ndarray, runs: int,
+               solver: dict) -> BeatModel | None:
+    """The study's :class:`BeatModel` at the nominal periodic state ``y``, or None where
+    it would cost more beats than it saves (``runs`` to compute) or cannot be computed.
+
+    The nominal monodromy costs n + 1 beats and saves several beats a run; each
+    parameter's secant costs a periodic state and a monodromy (about n + 7 beats) and
+    saves about a beat a run: computed only for designs with that many runs per parameter.
+    """
+    n = len(y)
+    if runs < (n + 1) // 2:
+        return None
+    try:
+        nominal = monodromy(model, y, base, rtol=MONODROMY_RTOL, atol=MONODROMY_RTOL)
+    except NetlistError:
+        return None
+    varied = design.names
+    if not varied or runs < len(varied) * (n + 7) or len(design) < 2:
+        return BeatModel(nominal)
+    values, _ = model.resolve(base)
+    coords, slopes = [], []
+    for j, name in enumerate(varied):
+        column = design.values[:, j]
+        x0 = float(values[name])
+        log = _coordinate(column, x0)
+        x = np.log(column) if log else column
+        h = SECANT * float(np.std(x))
+        if not h > 0:
+            continue
+        params = {**base, name: float(np.exp(np.log(x0) + h) if log else x0 + h)}
+        try:
+            start = conserve(model, params, y)
+            beat = model.periodic_steady_state(params=params, tol=solver["tol"],
+                                               rtol=solver["rtol"], atol=solver["atol"],
+                                               max_beats=solver["max_beats"], y0=start,
+                                               monodromy=nominal)
+            there = monodromy(model, beat.y[:, 0], params, rtol=MONODROMY_RTOL,
+                              atol=MONODROMY_RTOL)
+        except NetlistError:
+            continue  # no secant along this one: its runs are steered by the others
+        coords.append((name, log, float(np.log(x0) if log else x0)))
+        slopes.append((there - nominal) / h)
+    if not coords:
+        return BeatModel(nominal)
+    return BeatModel(nominal, tuple(coords), np.array(slopes))
+
+
+def parents(design: Design, nominal: dict[str, float]) -> np.ndarray:
+    """Each run's parent: the index of the earlier run of its block (``design.group``
+    consecutive runs) whose periodic state it starts from, or -1 for the nominal state.
+
+    Distances are taken in the design's unit hypercube; the nominal point's coordinates
+    there are its quantiles among the design's values (the fraction of runs below it).
+    """
+    runs = len(design)
+    parent = np.full(runs, -1, dtype=np.int64)
+    group = max(1, int(design.group))
+    if group == 1 or runs == 0:
+        return parent
+    unit = np.asarray(design.unit, dtype=float)
+    home = np.array([float(np.mean(design.values[:, j] < nominal[name]))
+                     if name in nominal else 0.5 for j, name in enumerate(design.names)])
+    for first in range(0, runs, group):
+        for i in range(first + 1, min(first + group, runs)):
+            best = float(np.sum((unit[i] - home) ** 2))
+            for j in range(first, i):
+                d = float(np.sum((unit[i] - unit[j]) ** 2))
+                if d < best:
+                    best, parent[i] = d, j
+    return parent
+
+
+def chain(parent: np.ndarray, run: int) -> list[int]:
+    """The ancestors of ``run``, its block's root first, its parent last."""
+    out = []
+    j = int(parent[run])
+    while j >= 0:
+        out.append(j)
+        j = int(parent[j])
+    return out[::-1]

@@ -422,8 +422,7 @@ def _accelerated(model, beat_map, y, tol, max_beats, progress):
 INVARIANT_RCOND = 1e-9  # singular values of the scaled right-hand sides below this: invariant
 SPREAD = 0.05  # the states the right-hand side is sampled at: the start +- this, relative
 FD_STEP = 1e-4  # finite-difference step of :func:`monodromy`, relative to each state's scale
-SHRINK = 4.0  # a rejected Newton step shrinks the reach by this; an accepted one grows it
-NEAR = 10  # a Newton step below this times tol: its beat may be the last, sampled
+NEAR = 100  # a Newton step below this times tol: its beat may well be the last, sampled
 
 
 def invariants(model: PeriodicModel, c: np.ndarray, y: np.ndarray, period: float
@@ -548,47 +547,35 @@ def _newton(model, beat_map, y, tol, max_beats, progress, jac):
     """Quasi-Newton shooting on the beat map, safeguarded as :func:`_accelerated` is.
 
     From the start, each beat's residual gives a Newton step through the model's Jacobian
-    (:class:`_Shooting`), held to ``reach`` times the beat's change (REACH at most). A
-    start whose beat does not change less than the one it came from is rejected: the
-    model, which misled, goes back to the monodromy given, the reach shrinks by
-    SHRINK, and a new step is taken from the last start kept; a second rejection in a row
-    takes a plain beat from it (from which brute force would have gone on). Tolerance
-    levels as in :func:`_accelerated`; secants only between beats of one level.
-    Converged: at the run's own tolerance the beat's change is below tol (1 - rho), rho
-    the slowest contraction the model shows, and the Newton step (the model's distance to
-    the periodic state) below tol.
+    (:class:`_Shooting`, corrected by each beat's secant), held to REACH times the beat's
+    change. A start whose beat does not change less than the one it came from means the
+    model misled: Anderson's search (:func:`_accelerated`, with its own start-up) takes
+    over from the last beat kept, as it does when the model shows no contracting periodic
+    state. The first beat is coarse (``beat_map.coarse[0]``) when it is far from the
+    periodic state, its step correcting all but its own error; every beat after it runs
+    at the run's own tolerance. Converged: the beat's change is below tol (1 - rho), rho
+    the slowest contraction the model shows, and the Newton step (the model's distance
+    to the periodic state) below tol.
     """
     shooting = _Shooting(model, beat_map, y, jac)
     if shooting.contraction() >= 1.0:  # no contracting periodic state in that model
         return _accelerated(model, beat_map, y, tol, max_beats, progress)
     scale = shooting.scale
-    base = None  # the last start kept: (z, beat end, residual, change, level)
+    final = len(beat_map.coarse)
+    level = 0  # index into beat_map.coarse; final: the run's own tolerance
+    base = None  # the last beat kept: (beat end, change)
     prev = None  # the last beat: (z, residual, level), for the secant
     z = np.zeros(shooting.Q.shape[1])  # y = y_start + scale * Q z
     y_start = y
-    stepped = False  # whether y came from a Newton step
-    rejected = 0  # rejections in a row
-    reach = REACH
-    coarse = beat_map.coarse
-    level = 0  # index into coarse; len(coarse): the run's own tolerance
     change = np.inf
-    near = False  # the last step was small: this beat may be the last
-
-    def take(z_from, r, change):
-        dz, size = shooting.step(r)
-        limit = reach * change
-        if size > limit:
-            dz, size = dz * (limit / size), limit
-        return z_from + dz, size
-
+    near = False  # the last step was small: this beat may well be the last
     while True:
         if beat_map.beats >= max_beats:
             raise _too_many(model, max_beats, change, tol)
-        final = level == len(coarse)
         try:
-            g, sol = beat_map(y, sampled=final and near, level=level)
+            g, sol = beat_map(y, sampled=level == final and near, level=level)
         except SimulationError:
-            if not stepped:
+            if base is None:
                 raise
             g, sol = None, None  # a start the solver cannot integrate: rejected below
         if g is not None:
@@ -596,36 +583,26 @@ def _newton(model, beat_map, y, tol, max_beats, progress, jac):
             if progress is not None:
                 progress(beat_map.beats, change)
             beat_map.watch.add(beat_map.beats, y, g)
-            r = shooting.residual(y, g)
-            if prev is not None and prev[2] == level:
-                shooting.update(z - prev[0], r - prev[1])
-            prev = (z, r, level)
-        if stepped and (g is None or change >= base[3]):
-            # the model misled: a shorter reach and a new step from the last start kept,
-            # the model corrected by this beat's secant; a second time, Anderson's search
-            # from the last beat kept on
-            rejected += 1
-            if rejected > 1:
-                return _accelerated(model, beat_map, base[1], tol, max_beats, progress)
-            reach = max(1.0, reach / SHRINK)
-            z, size = take(base[0], base[2], base[3])
-            y = y_start + scale * (shooting.Q @ z)
-            prev, near = None, size < NEAR * tol
+        if base is not None and (g is None or change >= base[1]):
+            # the model misled: a new search, with its own start-up, watched from its
+            # own first beat
+            beat_map.watch = _Progress(model, tol, max_beats)
+            return _accelerated(model, beat_map, base[0], tol, max_beats, progress)
+        r = shooting.residual(y, g)
+        if prev is not None and prev[2] == level:
+            shooting.update(z - prev[0], r - prev[1])
+        if level < final and change < TRUST * beat_map.coarse[level][0]:
+            level, prev = final, None  # within the coarse beat's own error: again, finer
             continue
-        finer = level
-        while finer < len(coarse) and change < coarse[finer][1]:
-            finer += 1
-        if finer > level and change < TRUST * coarse[level][0]:
-            level, prev = finer, None  # within the coarse beat's own error: again, finer
-            continue
-        if stepped:
-            rejected, reach = 0, min(REACH, reach * SHRINK)
-        base = (z, g, r, change, level)
-        z_next, size = take(z, r, change)
-        if (final and size < tol
+        prev = (z, r, level)
+        base = (g, change)
+        dz, size = shooting.step(r)
+        if size > REACH * change:
+            dz, size = dz * (REACH * change / size), REACH * change
+        if (level == final and size < tol
                 and change < tol * (1.0 - min(shooting.contraction(), RHO_MAX))):
             return y, _sampled(beat_map, y, sol, change, progress), change
-        level = finer
-        z = z_next
+        level = final
+        z = z + dz
         y = y_start + scale * (shooting.Q @ z)
-        stepped, near = True, size < NEAR * tol
+        near = size < NEAR * tol

@@ -6,7 +6,7 @@ import pytest
 from scipy.integrate import quad
 
 import e2h_netlist as e2h
-from e2h_netlist import NetlistError, SimulationError, metrics
+from e2h_netlist import NetlistError, SimulationError, metrics, steady
 from e2h_netlist.integrators import cvode
 from e2h_netlist.steady import relative_change
 from conftest import circuit
@@ -133,3 +133,61 @@ def test_a_netlist_without_a_period_has_no_periodic_state():
     model = e2h.compile(circuit("rc_ladder.yaml"))
     with pytest.raises(NetlistError, match="period"):
         model.periodic_steady_state()
+
+
+# --- quasi-Newton shooting from a given monodromy -------------------------------------------
+
+def test_monodromy_of_a_windkessel_is_its_decay_over_a_beat():
+    """One state, C dP/dt = Q_in(t) - P / Rd: the beat map is affine with slope
+    exp(-T / (Rd C)), whatever the inflow."""
+    model = e2h.compile(circuit("windkessel3.yaml"), backend="c")
+    needs_cvode(model)
+    p = model.parameters
+    beat = model.periodic_steady_state(tol=1e-9)
+    jac = steady.monodromy(model, beat.y[:, 0])
+    assert jac.shape == (1, 1)
+    assert jac[0, 0] == pytest.approx(np.exp(-60.0 / p["HR"] / (p["Rd"] * p["C"])), rel=1e-6)
+    # given its monodromy, the search is Newton's on an affine map, exact but for the
+    # integration error: a coarse beat, one at the run's tolerance to correct its error,
+    # the converged beat, and that beat again with its samples
+    newton = model.periodic_steady_state(tol=1e-9, monodromy=jac)
+    p0, _ = windkessel_exact(p)
+    assert newton.P["p"][0] == pytest.approx(p0, rel=1e-8)
+    assert newton.beats <= 4 < model.periodic_steady_state(tol=1e-9).beats
+
+
+@pytest.mark.parametrize("params", [{"IOP": 30.0, "HR": 90.0}, {"R_crv2b": 2.0e3, "C_ven": 2.5e-5}])
+def test_eye2heart_newton_from_the_nominal_monodromy_finds_the_periodic_state(eye, params):
+    """A study's run: from the nominal periodic state (moved onto the run's own blood
+    volume), steered by the nominal monodromy, to a point elsewhere (collapsing venules and
+    another heart rate; another venous compliance): the state found is the brute-force
+    one, the loop keeps the cold start's blood volume, and it takes fewer beats than
+    Anderson's search from the same start."""
+    from e2h_netlist.study.warmstart import conserve
+
+    nominal = eye.periodic_steady_state(tol=1e-8)
+    jac = steady.monodromy(eye, nominal.y[:, 0])
+    start = conserve(eye, params, nominal.y[:, 0])
+    beat = eye.periodic_steady_state(params=params, tol=TOL, monodromy=jac, y0=start)
+    assert relative_change(reference_state(eye, params), beat.y[:, 0]) < TOL
+    assert beat.change < TOL
+    total = metrics.total_volume(beat)
+    initial = metrics.total_volume(eye.simulate(t_end=1e-3, method="CVODE", params=params))[0]
+    assert np.max(np.abs(total - initial)) < 1e-7 * initial
+    anderson = eye.periodic_steady_state(params=params, tol=TOL, y0=start)
+    assert beat.beats < anderson.beats
+
+
+def test_a_misleading_monodromy_still_finds_the_periodic_state(eye):
+    """A model of the beat map with no contracting periodic state (every mode growing),
+    and one that is merely wrong (every mode neutral but one): the search falls back on
+    Anderson's and finds the brute-force state."""
+    n = len(eye.states)
+    for jac in (2.0 * np.eye(n), np.eye(n) * 0.999):
+        beat = eye.periodic_steady_state(tol=TOL, monodromy=jac)
+        assert relative_change(reference_state(eye), beat.y[:, 0]) < TOL
+
+
+def test_a_monodromy_of_the_wrong_shape_is_refused(eye):
+    with pytest.raises(NetlistError, match="monodromy must be a 23 x 23"):
+        eye.periodic_steady_state(tol=TOL, monodromy=np.eye(3))

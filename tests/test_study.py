@@ -291,3 +291,47 @@ def test_second_order_sobol_index_of_a_product(tmp_path, windkessel):
     # the interaction is what the first-order indices leave: 1 - S1(Q) - S1(R)
     expected = 1 - exact["Q"][0] - exact["R"][0]
     assert abs(s2["S2"].iloc[0] - expected) <= s2["S2_conf"].iloc[0]
+
+
+def test_kept_waveforms_are_written_to_dir_and_resumed(tmp_path):
+    """keep= waveforms go to DIR/traces/, one Parquet file a run, checked against the run's
+    own outputs and Ohm's law; a study cut short (its journal's last rows lost, their files
+    left behind, as a kill between the two writes would) resumes: it computes only those
+    runs and returns every run's waveforms, the earlier ones read back bit for bit."""
+    import pandas as pd
+
+    path = study_file(tmp_path, f"""\
+        study: kept
+        netlist: {circuit("windkessel3.yaml")}
+        parameters:
+          Rd: {{values: [0.8, 1.0, 1.25]}}
+          C: {{values: [1.0, 2.0]}}
+        outputs:
+          P_mean: {{mean: "P[p]"}}
+          P_max: {{max: "P[p]"}}
+        method: {{grid: {{}}}}
+        solver: {{tol: 1e-8}}
+        """)
+    out = tmp_path / "out"
+    keep = {"P": ("p",), "Q": ("Rd",)}
+    first = run_study(path, workers=1, output_dir=out, keep=keep, report_figures=False)
+    assert first.computed == 6 and set(first.traces) == set(range(6))
+    for row in first.table.to_dict("records"):
+        frame = pd.read_parquet(out / "traces" / f"run_{row['run']:06d}.parquet")
+        assert list(frame.columns) == ["t", "P[p]", "Q[Rd]"]
+        t, p = frame["t"].to_numpy(), frame["P[p]"].to_numpy()
+        assert t[0] == 0.0 and t[-1] == pytest.approx(60 / 75)
+        assert p.max() == row["P_max"]
+        assert np.trapezoid(p, t) / t[-1] == pytest.approx(row["P_mean"], rel=1e-6)
+        np.testing.assert_allclose(frame["Q[Rd]"], p / row["Rd"], rtol=1e-12)
+        np.testing.assert_array_equal(p, first.traces[row["run"]].P["p"])
+    journal = out / "runs.csv"
+    lines = journal.read_text().splitlines(keepends=True)
+    journal.write_text("".join(lines[:4]))  # the header and three runs
+    again = run_study(path, workers=1, output_dir=out, keep=keep, report_figures=False)
+    assert again.computed == 3 and set(again.traces) == set(range(6))
+    for run, trace in first.traces.items():
+        np.testing.assert_array_equal(again.traces[run].t, trace.t)
+        np.testing.assert_array_equal(again.traces[run].P["p"], trace.P["p"])
+        np.testing.assert_array_equal(again.traces[run].Q["Rd"], trace.Q["Rd"])
+        assert again.traces[run].period == trace.period

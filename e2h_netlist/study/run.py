@@ -46,6 +46,7 @@ class StudyResult:
     computed: int = 0  # runs computed by this call (the rest were resumed)
     seconds: float = 0.0  # wall time of the runs of this call
     traces: dict[int, Trace] = field(default_factory=dict)  # run -> waveforms, with keep=
+    # (in DIR/traces/ too, one Parquet file a run)
 
     @property
     def failed(self) -> pd.DataFrame:
@@ -78,8 +79,9 @@ def run_study(source, workers: int | None = None, client=None, *,
     ``output_dir``: where the table, the indices and the report go; a study run again on
     the same directory resumes, computing only what is not there. ``allow_incomplete``:
     analyse a design with failed or missing runs from its complete blocks. ``keep``: the
-    waveforms each run computed by this call sends back ({"P": nodes, "Q": elements, "V":
-    elements}), in ``.traces`` by run (in memory only: not in DIR). ``report_figures``:
+    waveforms each run sends back ({"P": nodes, "Q": elements, "V": elements}), in
+    ``.traces`` by run, and with ``output_dir`` in ``DIR/traces/`` (one Parquet file a run;
+    a resumed study reads those of the runs it does not compute again). ``report_figures``:
     False writes report.md without its figures (they take seconds for many outputs).
     """
     study = specs.load(source)
@@ -109,6 +111,7 @@ def run_study(source, workers: int | None = None, client=None, *,
                 for row in rows:
                     if engine.TRACE in row:
                         traces[row["run"]] = row.pop(engine.TRACE)
+                        journal.write_trace(row["run"], traces[row["run"]])  # before its row
                 journal.append(rows)
                 failed[0] += sum(r["status"] != "ok" for r in rows)
                 if bar is not None:
@@ -136,6 +139,8 @@ def run_study(source, workers: int | None = None, client=None, *,
         journal.write_table()
     seconds = time.perf_counter() - started
     table = journal.frame()
+    if keep:  # the waveforms of the runs an earlier call computed, from DIR
+        traces.update(journal.read_traces(r for r in table["run"] if r not in traces))
     done = analysis.completeness(design, table)
     indices, refused = None, None
     if study.method.sensitivity:

@@ -10,6 +10,11 @@ own). A resumed study skips every run the journal holds, and a run is never writ
 
 ``study.json`` beside it records the study's fingerprint: a directory holding another
 study (another design, other outputs, another netlist) is refused, not mixed.
+
+The waveforms a study keeps (``run_study(keep=...)``) go to ``traces/run_<index>.parquet``,
+one file per run (columns ``t``, from the beat's start, then ``P[node]``, ``Q[element]``,
+``V[element]`` as kept), written (atomically) before the run's row: a run in the journal
+has its file, and a resumed study reads the files of the runs it does not compute again.
 """
 from __future__ import annotations
 
@@ -20,14 +25,20 @@ import math
 import os
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from ..errors import Issue, NetlistError
+from ..runs import Trace
 from .spec import STATUS_COLUMNS, Study
 
 JOURNAL = "runs.csv"
 META = "study.json"
 TABLE = "table.parquet"
+TRACES = "traces"  # the directory of the kept waveforms, one Parquet file per run
+KINDS = ("P", "Q", "V")
 
 
 def columns(study: Study) -> list[str]:
@@ -133,6 +144,43 @@ class Journal:
                 writer.writerow([_cell(r.get(c)) for c in self.columns])
             self._fh.write(buffer.getvalue())  # one write: at most one partial line
             self._fh.flush()
+
+    def trace_path(self, run: int) -> Path:
+        return self.directory / TRACES / f"run_{run:06d}.parquet"
+
+    def write_trace(self, run: int, trace: Trace) -> None:
+        """A run's kept waveforms, as a file of their own (nothing without a directory)."""
+        if self.directory is None:
+            return
+        columns = {"t": np.asarray(trace.t, dtype=float)}
+        for kind in KINDS:
+            for name, values in getattr(trace, kind).items():
+                columns[f"{kind}[{name}]"] = np.asarray(values, dtype=float)
+        path = self.trace_path(run)
+        path.parent.mkdir(exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp")
+        pq.write_table(pa.table(columns), tmp)
+        os.replace(tmp, path)  # whole or not at all, as the journal's rows
+
+    def read_traces(self, runs) -> dict[int, Trace]:
+        """The kept waveforms of those of ``runs`` that have a file (a run computed by a
+        call without ``keep=`` has none)."""
+        out: dict[int, Trace] = {}
+        if self.directory is None:
+            return out
+        for run in runs:
+            path = self.trace_path(run)
+            if not path.exists():
+                continue
+            table = pq.read_table(path)
+            t = table.column("t").to_numpy()
+            tables: dict[str, dict[str, np.ndarray]] = {kind: {} for kind in KINDS}
+            for column in table.column_names:
+                if column != "t" and column[:2] in ("P[", "Q[", "V[") and column.endswith("]"):
+                    tables[column[0]][column[2:-1]] = table.column(column).to_numpy()
+            out[run] = Trace(t, tables["P"], tables["Q"], tables["V"],
+                             float(t[-1] - t[0]) if len(t) else 0.0)
+        return out
 
     def close(self) -> None:
         if self._fh is not None:

@@ -29,6 +29,15 @@ model, and as change / (1 - rho) for the slowest contraction rho the plain beats
 so the state found is the periodic one to ``tol``, closer than brute force's (which stops
 about rho / (1 - rho) * tol away). ``beat.beats`` counts every beat integrated, the
 returned one included. ``accelerate=False`` iterates F plainly (the brute-force reference).
+
+Given the monodromy (F's Jacobian) at a nearby periodic state (``monodromy=``: a study's
+nominal point, :func:`monodromy`), the search is a quasi-Newton shooting instead
+(:func:`_newton`): Anderson's secant model knows only what the last beats showed, and needs
+a few plain beats before it may extrapolate, while a Jacobian known up front steers from the
+first beat; Broyden's update corrects it beat by beat for the run's own parameters. Its steps
+keep the start's linear invariants exactly (they move only across them), and the first step
+that does not shrink the change hands the search to Anderson's. Eye2Heart from a nearby
+periodic state: about 5 beats where Anderson's search needs 11.
 """
 from __future__ import annotations
 
@@ -335,6 +344,23 @@ def _brute_force(model, beat_map, y, tol, max_beats, progress):
         y = y_next
 
 
+def _trial_beat(beat_map, y, sampled, level, progress, may_fail, change):
+    """(end, solution, change) of a beat from ``y``, counted and watched; a start that
+    ``may_fail`` (one the search proposed) and that the solver cannot integrate gives
+    (None, None, the last change): the search rejects it."""
+    try:
+        g, sol = beat_map(y, sampled=sampled, level=level)
+    except SimulationError:
+        if not may_fail:
+            raise
+        return None, None, change
+    change = relative_change(y, g)
+    if progress is not None:
+        progress(beat_map.beats, change)
+    beat_map.watch.add(beat_map.beats, y, g)
+    return g, sol, change
+
+
 def _ratios(changes, k):
     """The last k ratios of consecutive changes (fewer if there are fewer)."""
     c = np.asarray(changes[-k - 1:], dtype=float)
@@ -371,18 +397,8 @@ def _accelerated(model, beat_map, y, tol, max_beats, progress):
         if beat_map.beats >= max_beats:
             raise _too_many(model, max_beats, change, tol)
         final = level == len(coarse)
-        sampled = final and change < 100 * tol
-        try:
-            g, sol = beat_map(y, sampled=sampled, level=level)
-        except SimulationError:
-            if not extrapolated:
-                raise
-            g, sol = None, None  # a start the solver cannot integrate: rejected below
-        if g is not None:
-            change = relative_change(y, g)
-            if progress is not None:
-                progress(beat_map.beats, change)
-            beat_map.watch.add(beat_map.beats, y, g)
+        g, sol, change = _trial_beat(beat_map, y, final and change < 100 * tol, level,
+                                     progress, extrapolated, change)
         if extrapolated and (g is None or change >= base[2]):
             # the secant model misled: step plainly from the last start kept
             pairs.clear(), plain.clear()
@@ -572,17 +588,8 @@ def _newton(model, beat_map, y, tol, max_beats, progress, jac):
     while True:
         if beat_map.beats >= max_beats:
             raise _too_many(model, max_beats, change, tol)
-        try:
-            g, sol = beat_map(y, sampled=level == final and near, level=level)
-        except SimulationError:
-            if base is None:
-                raise
-            g, sol = None, None  # a start the solver cannot integrate: rejected below
-        if g is not None:
-            change = relative_change(y, g)
-            if progress is not None:
-                progress(beat_map.beats, change)
-            beat_map.watch.add(beat_map.beats, y, g)
+        g, sol, change = _trial_beat(beat_map, y, level == final and near, level, progress,
+                                     base is not None, change)
         if base is not None and (g is None or change >= base[1]):
             # the model misled: a new search, with its own start-up, watched from its
             # own first beat

@@ -4,16 +4,16 @@
 
 The study is the shipped Eye2Heart sensitivity study
 (e2h_netlist/studies/eye2heart/sensitivity.yaml) with eight of its inputs (C_art and C_crv2
-left at their values), first and total order: N (8 + 2) runs, 10,240 for N = 1024. Printed, all measured in this one process:
+left at their values), first and total order: N (8 + 2) runs, 10,240 for N = 1024. Printed:
 
 - a bare serial loop of ``model.periodic_steady_state`` (C backend, from the netlist's
   initial state), at the contract's default tolerance and at the study's, in runs/s;
-- the same loop started from the nominal periodic state (what each engine run does): the
-  work of a run without the engine;
+- the same loop started from the nominal periodic state, with Anderson's search: what each
+  engine run did before the engine predicted starts and monodromies (study/predict.py);
 - the engine with 1 worker (the first N1 Saltelli blocks) and with 2 workers (all N):
   wall time, runs/s, runs/s per core, and the parallel efficiency rate(2) / (2 rate(1));
-- the engine's per-run overhead: its 1-worker time per run against the warm bare loop's
-  (dispatch, batching, the journal, the outputs), as a fraction of a bare call;
+- the engine's per-run overhead: the wall time outside the runs' own calls (dispatch,
+  batching, the journal, the outputs, the predicted monodromy), as a fraction of the calls;
 - the CPU time per run of each (immune to the load of other processes): the engine's CPU
   overhead, and the rate 2 idle cores would reach;
 - how close the study's tolerance gets the outputs: the largest relative difference from

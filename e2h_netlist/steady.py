@@ -478,16 +478,26 @@ _last_invariants = threading.local()  # .key, .value: the last parameter set ask
 
 def run_invariants(model: PeriodicModel, c: np.ndarray, y: np.ndarray, period: float
                    ) -> np.ndarray:
-    """:func:`invariants` under the constants ``c``, found at the first state asked and
-    kept for the next calls with the same model and constants (a warm start is moved onto
-    them, then the search steps along them: one computation for both). Exact for linear
-    invariants (volumes of linear compliances and chambers), whatever the state."""
-    key = (np.asarray(c, dtype=float).tobytes(), float(period))
+    """:func:`invariants` under the constants ``c`` at ``y``, reused when the last ones
+    computed or kept in this thread (:func:`keep_invariants`) are for this very model,
+    constants and state: a warm start moved onto the invariants, then searched from along
+    them, costs one computation, and every result depends on its own arguments alone."""
+    key = (np.asarray(c, dtype=float).tobytes(), np.asarray(y, dtype=float).tobytes(),
+           float(period))
     memo = _last_invariants
     if getattr(memo, "functions", None) is not model.functions or memo.key != key:
-        memo.functions, memo.key = model.functions, key
-        memo.value = invariants(model, c, y, period)
+        keep_invariants(model, c, y, period, invariants(model, c, y, period))
     return memo.value
+
+
+def keep_invariants(model: PeriodicModel, c: np.ndarray, y: np.ndarray, period: float,
+                    value: np.ndarray) -> None:
+    """Keep ``value`` as the invariants under ``c`` at ``y`` (linear invariants found at
+    one state hold at every state: those of the state a start was moved from)."""
+    memo = _last_invariants
+    memo.functions, memo.value = model.functions, value
+    memo.key = (np.asarray(c, dtype=float).tobytes(), np.asarray(y, dtype=float).tobytes(),
+                float(period))
 
 
 def monodromy(model: PeriodicModel, y: np.ndarray, params: dict[str, float] | None = None,

@@ -366,3 +366,45 @@ def test_a_worker_that_dies_costs_nothing(pulsatile):
     assert (table["status"] == "ok").all()
     straight = run_study(study, workers=1).table
     pd.testing.assert_frame_equal(table[VALUE_COLUMNS], straight[VALUE_COLUMNS])
+
+
+SOBOL = STUDY.replace("method: {monte_carlo: {n: N_RUNS, seed: 11}}",
+                      "method: {sobol: {N: 16, seed: 5}}").replace("pulsatile_mc",
+                                                                   "pulsatile_sobol")
+
+
+def test_runs_started_from_their_block_neighbours_do_not_depend_on_the_batches(pulsatile):
+    """A Sobol' design: runs start from the periodic state of an earlier run of their
+    Saltelli block. One worker, a pool of two (other batches) and a study resumed from a
+    journal cut in the middle of a block (parents recomputed, not recorded) give the same
+    table, beats included, to the last bit."""
+    import numpy as np
+
+    from e2h_netlist.study import predict, sampling
+    from e2h_netlist.study import spec as specs
+
+    study = pulsatile / "sobol.yaml"
+    study.write_text(SOBOL)
+    design = sampling.design(specs.load(study))
+    parent = predict.parents(design, {"R": 1.0, "C": 1.5, "HR": 75.0})
+    group = design.group
+    assert group == 5 and len(design) == 80
+    runs = np.arange(len(design))
+    within = parent >= 0
+    assert within.sum() > len(design) // 2  # most runs start from a neighbour
+    assert np.all(parent[within] < runs[within])  # an earlier run ...
+    assert np.all(parent[within] // group == runs[within] // group)  # ... of its block
+    assert np.all(parent[runs % group == 0] == -1)  # a block's first: the nominal state
+    straight = run_study(study, workers=1).table
+    pool = run_study(study, workers=2).table
+    pd.testing.assert_frame_equal(pool[VALUE_COLUMNS], straight[VALUE_COLUMNS],
+                                  check_exact=True)
+    out = pulsatile / "cut"
+    run_study(study, workers=1, output_dir=out, report_figures=False)
+    journal = out / "runs.csv"
+    lines = journal.read_text().splitlines(keepends=True)
+    journal.write_text("".join(lines[:1 + 37]))  # 37 runs: the middle of the 8th block
+    resumed = run_study(study, workers=2, output_dir=out, report_figures=False)
+    assert resumed.computed == len(design) - 37
+    pd.testing.assert_frame_equal(resumed.table[VALUE_COLUMNS], straight[VALUE_COLUMNS],
+                                  check_exact=True)

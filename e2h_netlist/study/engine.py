@@ -11,10 +11,12 @@ process pool's initializer does it as the worker starts; a Dask worker at its fi
 and keeps the model for every batch after; parameters are run-time inputs, so nothing is
 recompiled between runs. Batches amortise what a submit costs (pickling, a round trip).
 
-Every run starts from the nominal periodic state (the fixed overrides alone, computed once
-here) and iterates beats until its own periodic steady state is reached to the study's
-tolerance (``periodic_steady_state``): never a fixed number of warm-up beats, never a state
-left over from another run. A run that fails keeps its row with the reason.
+Every run starts from a periodic state found before (the nominal one, the fixed overrides
+alone, computed once here; or its design parent's, :mod:`.predict`) and iterates beats
+until its own periodic steady state is reached to the study's tolerance
+(``periodic_steady_state``, steered by the study's predicted monodromy): never a fixed number
+of warm-up beats, never a state that depends on which runs a worker happened to run before.
+A run that fails keeps its row with the reason.
 
 Rows come back to this process, which writes them as they arrive (:mod:`.table`); a worker
 that dies takes only its batch with it: that batch is sent again one run at a time, and a

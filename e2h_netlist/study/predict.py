@@ -5,7 +5,7 @@ for is the distance from its start to that state and how well the search models 
 map. Both are helped by what the study computes once.
 
 **The beat map's model** (:class:`BeatModel`): the monodromy (the beat map's Jacobian) at
-the nominal periodic state, and, for a design with many runs, its derivative along each
+the nominal periodic state, and, for a design with many runs, its secant along each
 varied parameter (a secant over a quarter of the parameter's spread, in the logarithm for
 a positive one). A run's monodromy is predicted from its own parameters, and the search is
 a quasi-Newton one (``periodic_steady_state(monodromy=...)``): a few beats where Anderson's
@@ -35,6 +35,7 @@ from .sampling import Design
 from .warmstart import conserve
 
 SECANT = 0.25  # a parameter's monodromy secant spans this many of its design's std
+SECANT_RUNS = 4  # runs per beat a parameter's secant costs, for the secants to pay
 MONODROMY_RTOL = 1e-9  # the beats of a monodromy: far below its finite-difference step
 
 
@@ -72,8 +73,10 @@ def beat_model(model, design: Design, base: dict[str, float], y: np.ndarray, run
     it would cost more beats than it saves (``runs`` to compute) or cannot be computed.
 
     The nominal monodromy costs n + 1 beats and saves several beats a run; each
-    parameter's secant costs a periodic state and a monodromy (about n + 7 beats) and
-    saves about a beat a run: computed only for designs with that many runs per parameter.
+    parameter's secant costs a periodic state and a monodromy (about n + 7 beats, at a
+    tighter tolerance, before the workers start) and saves a fraction of a beat a run
+    (Eye2Heart: 6.9 -> 6.0 beats): computed only for designs of SECANT_RUNS times that
+    many runs per parameter.
     """
     n = len(y)
     if runs < (n + 1) // 2:
@@ -83,7 +86,7 @@ def beat_model(model, design: Design, base: dict[str, float], y: np.ndarray, run
     except NetlistError:
         return None
     varied = design.names
-    if not varied or runs < len(varied) * (n + 7) or len(design) < 2:
+    if not varied or runs < SECANT_RUNS * len(varied) * (n + 7) or len(design) < 2:
         return BeatModel(nominal)
     values, _ = model.resolve(base)
     coords, slopes = [], []

@@ -44,7 +44,7 @@ class StudyResult:
     directory: Path | None = None
     report: Path | None = None
     computed: int = 0  # runs computed by this call (the rest were resumed)
-    seconds: float = 0.0  # wall time of the runs of this call
+    seconds: float = 0.0  # wall time of the runs of this call (their predicted monodromy too)
     traces: dict[int, Trace] = field(default_factory=dict)  # run -> waveforms, with keep=
     # (in DIR/traces/ too, one Parquet file a run)
 
@@ -89,6 +89,7 @@ def run_study(source, workers: int | None = None, client=None, *,
     design = sampling.design(study)
     journal = Journal(study, output_dir)
     todo = [i for i in range(len(design)) if i not in journal.done]
+    started = time.perf_counter()  # the runs' wall time, what is computed for them included
     if todo:  # the starts and the beat map's model (:mod:`.predict`): from the design alone
         spec = replace(spec, beat_model=predict.beat_model(
             model, design, base, np.asarray(spec.y0), len(design), study.solver))
@@ -97,7 +98,6 @@ def run_study(source, workers: int | None = None, client=None, *,
                                             for j in predict.chain(parent, i)))
                 for i in todo]
     traces: dict[int, Trace] = {}
-    started = time.perf_counter()
     try:
         if todo:
             if executor is not None:

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from ..steady import run_invariants
+from ..steady import keep_invariants, run_invariants
 
 
 def conserve(model: Any, params: dict[str, float], y: np.ndarray) -> np.ndarray:
@@ -36,4 +36,6 @@ def conserve(model: Any, params: dict[str, float], y: np.ndarray) -> np.ndarray:
     scale2 = np.maximum(np.abs(y), 1e-3 * np.max(np.abs(y)) + 1e-12) ** 2
     gap = W.T @ cold - W.T @ y
     DW = scale2[:, None] * W
-    return y + DW @ np.linalg.solve(W.T @ DW, gap)
+    moved = y + DW @ np.linalg.solve(W.T @ DW, gap)
+    keep_invariants(model, c, moved, period, W)  # the search from it steps along them
+    return moved

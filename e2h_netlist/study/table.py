@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
+import pyarrow
+import pyarrow.parquet as parquet
 
 from ..errors import Issue, NetlistError
 from ..runs import Trace
@@ -159,7 +159,7 @@ class Journal:
         path = self.trace_path(run)
         path.parent.mkdir(exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")
-        pq.write_table(pa.table(columns), tmp)
+        parquet.write_table(pyarrow.table(columns), tmp)
         os.replace(tmp, path)  # whole or not at all, as the journal's rows
 
     def read_traces(self, runs) -> dict[int, Trace]:
@@ -172,7 +172,7 @@ class Journal:
             path = self.trace_path(run)
             if not path.exists():
                 continue
-            table = pq.read_table(path)
+            table = parquet.read_table(path)
             t = table.column("t").to_numpy()
             tables: dict[str, dict[str, np.ndarray]] = {kind: {} for kind in KINDS}
             for column in table.column_names:

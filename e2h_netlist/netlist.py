@@ -12,6 +12,7 @@ import math
 import os
 from collections.abc import Collection
 from dataclasses import dataclass, field
+from typing import Any
 
 from . import draw as drawing
 from . import expressions as ex
@@ -88,6 +89,9 @@ class Netlist:
     file: str | None = None
     period_line: int | None = None
     units: dict[str, str] | None = None  # the unit system, where the netlist uses units
+    # how another tool names this netlist's results, by tool ("svzerod"), set by an importer
+    # (e2h_netlist/importers/): each value has ``values(result, name)`` (Result.foreign)
+    result_names: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def nodes(self) -> list[str]:
@@ -334,15 +338,16 @@ def source_text(source: str | os.PathLike, file: str | None = None
                              code="cannot-read"))
 
 
-def parse(source: str | os.PathLike, *, file: str | None = None
+def parse(source: str | os.PathLike, *, file: str | None = None, files: set[str] | None = None
           ) -> tuple[Netlist | None, list[Issue], bool]:
     """What of a netlist loaded, the problems found, and whether its elements all loaded
     whole (every element built, every field parsed, every node known), so that its
     structure can be analysed even though it has other problems. Raises
-    :class:`NetlistError` only for a source that is no netlist at all."""
+    :class:`NetlistError` only for a source that is no netlist at all. ``files``, when
+    given, gets the real path of every file the netlist includes (:func:`flatten`)."""
     text, file = source_text(source, file)
     issues = IssueCollector(file)
-    root = flatten(read(text, file, issues.issues), file, issues.issues)
+    root = flatten(read(text, file, issues.issues), file, issues.issues, files)
     builder = _Builder(root, file, issues)
     net = builder.build()
     return net, issues.issues, builder.sound and net is not None

@@ -11,14 +11,15 @@ import os
 import sys
 import time
 from concurrent.futures import Executor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from ..errors import NetlistError
 from ..runs import Trace
-from . import analysis, engine, report, sampling
+from . import analysis, engine, predict, report, sampling
 from . import spec as specs
 from .table import Journal
 
@@ -43,8 +44,9 @@ class StudyResult:
     directory: Path | None = None
     report: Path | None = None
     computed: int = 0  # runs computed by this call (the rest were resumed)
-    seconds: float = 0.0  # wall time of the runs of this call
+    seconds: float = 0.0  # wall time of the runs of this call (their predicted monodromy too)
     traces: dict[int, Trace] = field(default_factory=dict)  # run -> waveforms, with keep=
+    # (in DIR/traces/ too, one Parquet file a run)
 
     @property
     def failed(self) -> pd.DataFrame:
@@ -77,17 +79,25 @@ def run_study(source, workers: int | None = None, client=None, *,
     ``output_dir``: where the table, the indices and the report go; a study run again on
     the same directory resumes, computing only what is not there. ``allow_incomplete``:
     analyse a design with failed or missing runs from its complete blocks. ``keep``: the
-    waveforms each run computed by this call sends back ({"P": nodes, "Q": elements, "V":
-    elements}), in ``.traces`` by run (in memory only: not in DIR). ``report_figures``:
+    waveforms each run sends back ({"P": nodes, "Q": elements, "V": elements}), in
+    ``.traces`` by run, and with ``output_dir`` in ``DIR/traces/`` (one Parquet file a run;
+    a resumed study reads those of the runs it does not compute again). ``report_figures``:
     False writes report.md without its figures (they take seconds for many outputs).
     """
     study = specs.load(source)
-    _, _, spec = engine.prepare(study, keep)
+    model, base, spec = engine.prepare(study, keep)
     design = sampling.design(study)
     journal = Journal(study, output_dir)
-    todo = [(i, design.params(i)) for i in range(len(design)) if i not in journal.done]
+    todo = [i for i in range(len(design)) if i not in journal.done]
+    started = time.perf_counter()  # the runs' wall time, what is computed for them included
+    if todo:  # the starts and the beat map's model (:mod:`.predict`): from the design alone
+        spec = replace(spec, beat_model=predict.beat_model(
+            model, design, base, np.asarray(spec.y0), len(design), study.solver))
+        parent = predict.parents(design, model.resolve(base)[0])
+        todo = [(i, design.params(i), tuple((j, design.params(j))
+                                            for j in predict.chain(parent, i)))
+                for i in todo]
     traces: dict[int, Trace] = {}
-    started = time.perf_counter()
     try:
         if todo:
             if executor is not None:
@@ -101,6 +111,7 @@ def run_study(source, workers: int | None = None, client=None, *,
                 for row in rows:
                     if engine.TRACE in row:
                         traces[row["run"]] = row.pop(engine.TRACE)
+                        journal.write_trace(row["run"], traces[row["run"]])  # before its row
                 journal.append(rows)
                 failed[0] += sum(r["status"] != "ok" for r in rows)
                 if bar is not None:
@@ -108,7 +119,7 @@ def run_study(source, workers: int | None = None, client=None, *,
                     if failed[0]:
                         bar.set_postfix(failed=failed[0], refresh=False)
 
-            size = engine.batch_size(len(todo), nworkers)
+            size = engine.batch_size(len(todo), nworkers, design.group)
             own = executor is None and client is None  # a pool of ours: shut it down
             try:
                 pool = engine.dispatch(pool, spec, engine.batches(todo, size), record, nworkers,
@@ -128,6 +139,8 @@ def run_study(source, workers: int | None = None, client=None, *,
         journal.write_table()
     seconds = time.perf_counter() - started
     table = journal.frame()
+    if keep:  # the waveforms of the runs an earlier call computed, from DIR
+        traces.update(journal.read_traces(r for r in table["run"] if r not in traces))
     done = analysis.completeness(design, table)
     indices, refused = None, None
     if study.method.sensitivity:

@@ -181,6 +181,7 @@ def _declare(driver: ctypes.CDLL) -> None:
             ("e2h_cvode_checks", [vp, vp, i, i, vp, i, vp, vp], i),
             ("e2h_cvode_start", [vp, vp, i, d, vp, d, d, d, lng, d, i, vp, vp, d], i),
             ("e2h_cvode_advance", [vp, d, i, vp, vp, vp, i, vp, vp, vp, vp, vp, vp], i),
+            ("e2h_cvode_set_max_order", [vp, i], i),
             ("e2h_cvode_state", [vp, vp], None),
             ("e2h_cvode_bad_point", [vp, vp, vp], i),
             ("e2h_cvode_stats", [vp, vp], None),
@@ -362,8 +363,9 @@ class Solver:
     def start(self, c: np.ndarray, t0: float, y0: np.ndarray, t_stop: float, rtol: float,
               atol: float, max_step: float | None, max_steps: int = MAX_STEPS,
               breaks: tuple[np.ndarray, np.ndarray] | None = None,
-              chatter_span: float | None = None) -> None:
-        """``breaks``: (times, jumps) of :meth:`events.Events.breakpoints`."""
+              chatter_span: float | None = None, max_order: int = 5) -> None:
+        """``breaks``: (times, jumps) of :meth:`events.Events.breakpoints`; ``max_order``:
+        the highest BDF order (:mod:`stability` says when a cap pays)."""
         c = np.ascontiguousarray(c, dtype=float)
         y0 = np.ascontiguousarray(y0, dtype=float)
         if c.shape != (self.n_constants,) or y0.shape != (self.n,):
@@ -380,6 +382,8 @@ class Solver:
                                             j.ctypes.data, float(chatter_span))
         if flag != 0:
             raise self._fail(flag, t0, y0)
+        if self._driver.e2h_cvode_set_max_order(self._h, int(max_order)) != 0:
+            raise ValueError(f"CVODE refuses the maximum order {max_order}")
         self.t0, self._y0 = float(t0), y0
 
     def advance(self, t_end: float, times: np.ndarray | None = None, steps: bool = False

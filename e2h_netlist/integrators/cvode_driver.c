@@ -112,6 +112,7 @@ int CVodeSetMaxStep(void *mem, sunrealtype hmax);
 int CVodeSetMaxNumSteps(void *mem, long mxsteps);
 int CVodeSetMaxHnilWarns(void *mem, int mxhnil);
 int CVodeSetStopTime(void *mem, sunrealtype tstop);
+int CVodeSetMaxOrd(void *mem, int maxord);
 int CVodeRootInit(void *mem, int nrtfn, CVRootFn g);
 int CVodeGetRootInfo(void *mem, int *rootsfound);
 int CVodeSetNoInactiveRootWarn(void *mem);
@@ -517,6 +518,13 @@ int e2h_cvode_start(e2h_cvode *h, const double *c, int nc, double t0, const doub
     if ((flag = CVodeSetMaxStep(h->mem, max_step > 0 ? max_step : 0.0)) != 0) return flag;
     if ((flag = CVodeSetMaxNumSteps(h->mem, max_steps)) != 0) return flag;
     return CVodeSetStopTime(h->mem, piece_end(h));
+}
+
+/* The highest BDF order (1 to 5) of the run just started (Solver.start sets it for every
+   run): see stability.py for why a run may cap it. */
+int e2h_cvode_set_max_order(e2h_cvode *h, int q)
+{
+    return CVodeSetMaxOrd(h->mem, q);
 }
 
 /* After a root return at t: count the switches found, mask the chattering ones. */

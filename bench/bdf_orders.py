@@ -65,14 +65,13 @@ def main(argv=None) -> int:
     values, c = model.resolve()
     y0 = model.start_vector(None, c)
     f = model.functions
-    jac = np.zeros((f.n, f.n))
-    jac[f.rows, f.cols] = f.jac_values(0.0, y0, c.tolist())
-    lam = stability.lightly_damped(np.linalg.eigvals(jac))
+    spectrum = stability.eigenvalues(f, 0.0, y0, c)
+    lam = stability.lightly_damped(spectrum)
     lam = lam[lam.imag > 0]
     print(f"{os.path.basename(args.config)}: {f.n} states; {len(lam)} lightly damped modes "
           f"(rad/s): " + ", ".join(f"{z.real:.3g}{z.imag:+.3g}j" for z in lam[:6])
           + (" ..." if len(lam) > 6 else ""))
-    for row in bands(np.linalg.eigvals(jac)):
+    for row in bands(spectrum):
         print("  " + row)
 
     def worst(vals):

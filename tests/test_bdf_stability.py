@@ -72,9 +72,7 @@ def test_order_two_cap_on_patient_model():
     values, c = model.resolve()
     y0 = model.start_vector(None, c)
     f = model.functions
-    jac = np.zeros((f.n, f.n))
-    jac[f.rows, f.cols] = f.jac_values(0.0, y0, c.tolist())
-    lam = stability.lightly_damped(np.linalg.eigvals(jac))
+    lam = stability.lightly_damped(stability.eigenvalues(f, 0.0, y0, c))
     assert np.min(np.abs(lam - MODE)) < 50.0  # the mode named above is the model's
     t1 = 2 * imp.period
     times = np.linspace(imp.period, t1, 200)

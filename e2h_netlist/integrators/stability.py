@@ -22,6 +22,7 @@ the default path leaves the order to CVODE. ``Solver.start(max_order=...)`` caps
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -65,3 +66,11 @@ def lightly_damped(eigenvalues: np.ndarray) -> np.ndarray:
     angle = np.abs(np.angle(-lam))
     return lam[decaying & (angle > ANGLES[5])]
 
+
+
+def eigenvalues(functions: Any, t: float, y: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """The eigenvalues of a compiled circuit's Jacobian (its ``jac_values`` at the entries
+    ``rows``, ``cols``) at (t, y) under the constants c, dense: for small circuits."""
+    jac = np.zeros((functions.n, functions.n))
+    jac[functions.rows, functions.cols] = functions.jac_values(t, y, list(c))
+    return np.linalg.eigvals(jac)

@@ -12,7 +12,6 @@ imported here where they are used, not with the module.
 from __future__ import annotations
 
 import os
-import re
 from typing import TYPE_CHECKING
 
 from . import c_runtime, cache
@@ -47,26 +46,17 @@ def load(source: str | os.PathLike, *, file: str | None = None,
     return net
 
 
-# Netlists of this many characters or more are kept in the compile cache once read: every
-# one, since checking even a small one builds sympy (``expressions.undefined_part``), which a
-# cached compile and run otherwise does without, and reading and checking a thousand-vessel
-# tree takes a second, loading what that made a twentieth of it. A refused netlist is never
-# kept; one that includes other files is kept with their sha256 and read again once one of
-# them changes (cache.parsed).
-CACHED_FROM = 0
-_INCLUDES = re.compile(r"^include\s*:", re.MULTILINE)
-
-
 def read(source: str | os.PathLike) -> Netlist:
-    """The netlist of a path or YAML text, as :func:`load` reads it; from the cache when read
-    before (:data:`CACHED_FROM`)."""
+    """The netlist of a path or YAML text, as :func:`load` reads it; from the compile cache
+    when read before. Every netlist is kept once read and checked: checking even a small one
+    builds sympy (``expressions.undefined_part``), which a cached compile and run otherwise
+    does without, and a thousand-vessel tree takes a second to check where loading the entry
+    takes a twentieth of it. A refused netlist is never kept; the files a netlist includes
+    (found by the reader itself, however the YAML spells its ``include`` key) are kept with
+    their sha256, and the netlist is read again once one of them changes (cache.parsed)."""
     text, file = source_text(source)
-    if len(text) < CACHED_FROM:
-        return load(source)
-    if _INCLUDES.search(text):
-        files: set[str] = set()
-        return cache.parsed(text, file, lambda: load(text, file=file, files=files), files)
-    return cache.parsed(text, file, lambda: load(text, file=file))
+    files: set[str] = set()
+    return cache.parsed(text, file, lambda: load(text, file=file, files=files), files)
 
 
 def program(net: Netlist, key: str | None = None) -> Program:

@@ -252,16 +252,13 @@ def test_a_big_netlist_is_read_once(tmp_path, monkeypatch):
     one that includes other files is kept too, and read again once one of them changes."""
     from e2h_netlist import compiler
 
-    monkeypatch.setattr(compiler, "CACHED_FROM", 20_000)  # a small tree stands for a big one
     text = vt.tree_netlist(vt.make_tree(127))
-    assert len(text) >= compiler.CACHED_FROM
     first = e2h.compile(text)
     monkeypatch.setattr(compiler, "load", lambda *a, **k: pytest.fail("parsed again"))
     second = e2h.compile(text)
     assert list(second.netlist.elements) == list(first.netlist.elements)
     assert second.parameters == first.parameters
     monkeypatch.undo()
-    monkeypatch.setattr(compiler, "CACHED_FROM", 20_000)
     monkeypatch.setenv("E2H_CACHE_DIR", str(tmp_path / "cache"))
     parsed, load = [], compiler.load
     monkeypatch.setattr(compiler, "load", lambda *a, **k: parsed.append(a) or load(*a, **k))
@@ -282,6 +279,24 @@ def test_a_big_netlist_is_read_once(tmp_path, monkeypatch):
     with pytest.raises(NetlistError):  # a part broken since: the error, never the old netlist
         compiler.read(including)
 
+
+
+@pytest.mark.parametrize("spelling", ['"include": [lib/part.yaml]\n', "'include' : [lib/part.yaml]\n"])
+def test_an_included_part_edited_since_is_read_again_however_the_key_is_written(
+        tmp_path, monkeypatch, spelling):
+    """The cached netlist follows its parts whatever the YAML spelling of ``include``: an
+    edited part's new value is the one compiled, never the cached one."""
+    monkeypatch.setenv("E2H_CACHE_DIR", str(tmp_path / "cache"))
+    part = tmp_path / "lib" / "part.yaml"
+    part.parent.mkdir()
+    part.write_text((Path(ROOT) / "circuits" / "lib" / "windkessel.yaml").read_text())
+    netlist = tmp_path / "wk.yaml"
+    netlist.write_text(spelling + "name: wk\nelements:\n"
+                       "  Qin: {type: flow_source, nodes: [ground, a], Q: 5}\n"
+                       "  left: {type: windkessel, nodes: [a]}\n")
+    assert e2h.compile(netlist).parameters["left.Rd"] == 1.0
+    part.write_text(part.read_text().replace("Rd: 1.0 ", "Rd: 1.5 "))
+    assert e2h.compile(netlist).parameters["left.Rd"] == 1.5
 
 def _implicit_cases():
     import test_implicit as ti

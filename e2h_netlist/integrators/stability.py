@@ -8,9 +8,9 @@ patient model 0104_0001 rings at up to 8.8e3 rad/s damped at 17 /s (0.2 %), and 
 are unstable for every step from 2.3e-5, 4.1e-5 and 8.3e-5 s up to 1e-3 s and beyond (the
 lower modes' bands reach 4e-2 s). CVODE's order selection looks at accuracy alone, so it
 keeps the high orders and its error test holds the step at their stability limit, whatever
-the tolerance: 176,000 steps at rtol 1e-4 as at 1e-8, and at 1e-4 the ringing, amplified
+the tolerance: 174,000 steps at rtol 1e-4, 195,000 at 1e-8, and at 1e-4 the ringing, amplified
 up to the error test's level, costs accuracy (1e-2 of the peaks) as well as time. Capped at
-order 2 (A-stable) the same run takes 45,000 steps to 4.6e-4.
+order 2 (A-stable) the same run takes 45,000 steps to 4.5e-4.
 
 Which order wins depends on the tolerance: at the default one (rtol 1e-8) order 2 needs
 1.3 million steps for the accuracy asked, and the high orders at their stability limit are

@@ -98,7 +98,15 @@ class CFunctions:
             failure = getattr(library, prefix + "implicit_failure")
             failure.argtypes, failure.restype = (vp,), ctypes.c_int
             self._failure = failure
+            self._forget = getattr(library, prefix + "forget")
+            self._forget.argtypes, self._forget.restype = (), None
             self.rhs, self.jac_values = self._rhs_implicit, self._jac_implicit
+
+    def forget(self) -> None:
+        """Start the next solve of the implicit clusters afresh on this thread (the start of
+        a run), so that a run's numbers depend on its own inputs alone."""
+        if self.blocks:
+            self._forget()
 
     @property
     def last_failure(self) -> tuple[int, float] | None:

@@ -168,6 +168,35 @@ def test_c_and_numpy_agree_along_a_run(tmp_path, monkeypatch):
         np.testing.assert_allclose(runs[0].Q[name], runs[1].Q[name], rtol=1e-10, atol=1e-10)
 
 
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_forget_makes_a_solve_independent_of_the_ones_before(backend, tmp_path, monkeypatch):
+    """Newton's method starts from the thread's last solution, so the last bits of a solve
+    depend on what was evaluated before it (measured: some of these random points differ);
+    ``forget`` (called at the start of every run) makes each solve after it give exactly
+    what it gives first in a fresh process."""
+    model = compiled(JUNCTION, backend, tmp_path, monkeypatch)
+    f = model.functions
+    _, c = model.resolve()
+    c = list(c)
+    y0 = np.array([model.initial_state()[s] for s in model.states])
+    rng = np.random.default_rng(0)
+    points = [y0 * (1 + 0.5 * rng.standard_normal(y0.size)) for _ in range(60)]
+    others = [y0 * (1 + 0.5 * rng.standard_normal(y0.size)) for _ in range(60)]
+    fresh = []
+    for y in points:
+        f.forget()
+        fresh.append(f.rhs(0.0, y, c))
+    stale = forgotten = 0
+    for y, other, expected in zip(points, others, fresh):
+        f.rhs(0.0, other, c)
+        stale += not np.array_equal(f.rhs(0.0, y, c), expected)
+        f.rhs(0.0, other, c)
+        f.forget()
+        forgotten += not np.array_equal(f.rhs(0.0, y, c), expected)
+    assert stale > 0  # the dependence forget removes is there
+    assert forgotten == 0
+
 TANK = """
 name: tank
 parameters: {C: 2.0, CQ: 0.3}

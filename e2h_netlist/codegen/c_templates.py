@@ -268,6 +268,14 @@ int e2h_{name}_solve(double t, const double *y, const double *c, double *z)
     return -1;
 }}
 
+/* Forget this thread's last solution: the next solve starts as the first one of a process
+   does, so that a run's numbers depend on its own inputs alone, not on what the thread
+   evaluated before (called at the start of every run). */
+void e2h_{name}_forget(void)
+{{
+    for (int i = 0; i < {nz}; ++i) e2h_last_z[i] = 0.0;
+}}
+
 /* The cluster whose Newton iteration failed last on this thread, with its time; -1 when the
    last solve succeeded. */
 int e2h_{name}_implicit_failure(double *t)
@@ -283,4 +291,5 @@ C_HEADER_IMPLICIT = """
 #define E2H_{NAME}_N_UNKNOWNS {nz}
 int e2h_{name}_solve(double t, const double *y, const double *c, double *z);
 int e2h_{name}_implicit_failure(double *t);
+void e2h_{name}_forget(void);
 """

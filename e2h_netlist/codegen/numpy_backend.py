@@ -220,6 +220,12 @@ class NumpyFunctions:
         return np.array(self._jac(t, y.tolist(), c), dtype=float)
 
     # --- with implicit clusters --------------------------------------------------------
+    def forget(self) -> None:
+        """Start the next solve of the implicit clusters afresh (the start of a run), as the
+        C library's ``forget`` does: a run's numbers depend on its own inputs alone."""
+        if self.nz and hasattr(self, "_z"):
+            self._z = [0.0] * self.nz
+
     def solve(self, t: float, y: Sequence[float], c: Sequence[float]) -> list[float]:
         """The unknowns of every implicit cluster at (t, y), by Newton's method from the last
         solution; :class:`ImplicitSolveError` names the cluster that has none. ``y`` and ``c``

@@ -290,6 +290,7 @@ class Solver:
         if kind == SPARSE:
             rt.load_sparse(threads)
         self._rt, self._driver = rt, rt.driver
+        self._forget = getattr(functions, "forget", None)
         self.n = n = int(functions.n)
         self.n_constants = int(functions.n_constants)
         self.kind = kind
@@ -377,6 +378,8 @@ class Solver:
         j = np.ascontiguousarray(jumps, dtype=np.intc)
         if chatter_span is None:
             chatter_span = CHATTER_SPAN * (float(t_stop) - float(t0))
+        if self._forget is not None:  # implicit clusters: Newton from this run's start alone
+            self._forget()
         flag = self._driver.e2h_cvode_start(self._h, c.ctypes.data, self.n_constants,
                                             float(t0), y0.ctypes.data, float(rtol),
                                             float(atol), float(max_step or 0.0), max_steps,

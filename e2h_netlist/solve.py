@@ -47,6 +47,7 @@ class Model:
         self.states = list(runtime.states)
         self.parameters = netlist.resolve_parameters()
         self._fields_checked: bytes | None = None  # the constants that passed the checks last
+        self._resolved: tuple | None = None  # (key, values, c) of the last set that passed
         self.resolve()  # the defaults must make a usable circuit: refused here, not at a run
 
     @property
@@ -90,7 +91,16 @@ class Model:
     # --- inputs ---------------------------------------------------------------------
     def resolve(self, params: dict[str, float] | None = None
                 ) -> tuple[dict[str, float], np.ndarray]:
-        """Parameter values for a run, derived ones following the overrides, checked."""
+        """Parameter values for a run, derived ones following the overrides, checked.
+
+        The last parameter set that passed is remembered: a run resolves its set more than
+        once (a warm start moved onto the set's invariants, then the run itself), and the
+        checks' verdict and the values depend on the set alone. A set that fails is
+        resolved, and refused, every time."""
+        key = _key(params)
+        last = self._resolved
+        if key is not None and last is not None and last[0] == key:
+            return dict(last[1]), last[2].copy()
         values = self.netlist.resolve_parameters(params)
         if params:
             self.netlist.check_values(values, params)
@@ -103,10 +113,12 @@ class Model:
             finite = False
         if not finite:
             raise failures.parameter_error(self.netlist, values, params)
-        key = c.tobytes()
-        if key != self._fields_checked:  # a parameter set that passed passes again
+        fields = c.tobytes()
+        if fields != self._fields_checked:  # a parameter set that passed passes again
             failures.check_constant_fields(self, c, params)
-            self._fields_checked = key
+            self._fields_checked = fields
+        if key is not None:
+            self._resolved = (key, dict(values), c.copy())
         return values, c
 
     def initial_state(self, params: dict[str, float] | None = None) -> dict[str, float]:
@@ -309,6 +321,18 @@ class Model:
     def _check(self, t, y, out, names):
         """No result is returned that has left the physical or numerical domain."""
         failures.check_run(self, t, y, out)
+
+
+def _key(params: dict[str, float] | None) -> tuple | None:
+    """A parameter set as a key that tells every two sets apart whose resolution may differ
+    (0.0 from -0.0, 1 from 1.0 from True, by value and type); None: no key (an override
+    that is not a number, resolved and refused as usual)."""
+    if not params:
+        return ()
+    try:
+        return tuple((name, type(v), float(v).hex()) for name, v in params.items())
+    except (TypeError, ValueError):
+        return None
 
 
 def parse_assignment(text: str) -> tuple[str, float]:

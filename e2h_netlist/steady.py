@@ -453,24 +453,45 @@ def invariants(model: PeriodicModel, c: np.ndarray, y: np.ndarray, period: float
     """
     n = len(y)
     scale = np.maximum(np.abs(y), 1e-3 * np.max(np.abs(y)) + 1e-12)
-    rng = np.random.default_rng(0)  # the same samples every time: evaluations repeat
+    normals, unit = _draws(n)
+    states = y + (SPREAD * scale) * normals
+    times = period * unit  # rng.uniform(0, period), to the bit
     cl = c.tolist()
-    samples = []
-    for _ in range(2 * n + 4):
-        ys = y + SPREAD * scale * rng.standard_normal(n)
-        with np.errstate(all="ignore"):
-            f = np.asarray(model.functions.rhs(float(rng.uniform(0, period)), ys, cl),
-                           dtype=float)
-        if np.all(np.isfinite(f)):
-            samples.append(f / scale)  # d(y / scale)/dt
+    with np.errstate(all="ignore"):
+        f = np.array([model.functions.rhs(float(t), ys, cl) for t, ys in zip(times, states)],
+                     dtype=float).reshape(len(unit), n)
+    samples = f[np.isfinite(f).all(axis=1)]
     if len(samples) < n:
         return np.zeros((n, 0))
-    U, s, _ = np.linalg.svd(np.column_stack(samples), full_matrices=True)
+    # d(y / scale)/dt, a column per sample
+    U, s, _ = np.linalg.svd(np.ascontiguousarray((samples / scale).T), full_matrices=True)
     top = s[0] if len(s) and s[0] > 0 else 1.0
     s_full = np.zeros(n)
     s_full[:len(s)] = s
     null = U[:, s_full <= INVARIANT_RCOND * top]
     return null / scale[:, None]  # w . f = (w_s / scale) . f
+
+
+_DRAWS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _draws(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The random numbers :func:`invariants` samples ``n`` states with, drawn once: the same
+    every time (seed 0), so evaluations repeat. Per sample, in the generator's order, n
+    normal deviates (the state's spread) and a uniform one in [0, 1) (the time, over a
+    period)."""
+    got = _DRAWS.get(n)
+    if got is None:
+        rng = np.random.default_rng(0)
+        m = 2 * n + 4
+        normals, unit = np.empty((m, n)), np.empty(m)
+        for i in range(m):
+            normals[i] = rng.standard_normal(n)
+            unit[i] = rng.uniform(0.0, 1.0)
+        normals.setflags(write=False)
+        unit.setflags(write=False)
+        got = _DRAWS[n] = (normals, unit)
+    return got
 
 
 _last_invariants = threading.local()  # .key, .value: the last parameter set asked, per thread

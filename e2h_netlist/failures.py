@@ -74,11 +74,28 @@ def _element_issue(net, name, message, field=None, *, code):
 
 
 def _bounded(model) -> list[tuple[str, object, int]]:
-    """(element, bound, output index) of every bound the elements' kinds declare."""
-    index_of = {name: i for i, name in enumerate(model.runtime.output_names)}
-    return [(name, bound, index_of[f"{bound.output}[{name}]"])
+    """(element, bound, output index) of every bound the elements' kinds declare (the
+    model's own: found once, at its first check)."""
+    found = model.__dict__.get("_bounded_outputs")
+    if found is None:
+        index_of = {name: i for i, name in enumerate(model.runtime.output_names)}
+        found = model._bounded_outputs = [
+            (name, bound, index_of[f"{bound.output}[{name}]"])
             for name, el in model.netlist.elements.items() for bound in el.kind.bounds
             if f"{bound.output}[{name}]" in index_of]
+    return found
+
+
+def _limits(model, bounded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(checked outputs, bounded outputs, their minima) as index and value arrays, for
+    :func:`_all_well`'s whole-array tests (the model's own: made once)."""
+    found = model.__dict__.get("_output_limits")
+    if found is None:
+        found = model._output_limits = (
+            np.array([idx for _, _, idx in model.runtime.checks], dtype=np.intp),
+            np.array([idx for _, _, idx in bounded], dtype=np.intp),
+            np.array([float(bound.minimum) for _, bound, _ in bounded], dtype=float))
+    return found
 
 
 def checked_outputs(model) -> tuple[list[int], list[tuple[int, float]]]:
@@ -100,11 +117,11 @@ def _pressures_used(net, ename, fname, out_at, index_of):
 def _all_well(model, y, out, bounded) -> bool:
     """True when nothing below would be found: every value finite, every checked field
     positive, every bounded output within its bound."""
-    checked = [idx for _, _, idx in model.runtime.checks]
+    checked, low, minimum = _limits(model, bounded)
     out = np.asarray(out)
+    minimum = minimum.reshape((-1,) + (1,) * (out.ndim - 1))  # each bound along its row
     return bool(np.isfinite(y).all() and np.isfinite(out).all()
-                and (out[checked] > 0).all()
-                and all((out[idx] >= bound.minimum).all() for _, bound, idx in bounded))
+                and (out[checked] > 0).all() and (out[low] >= minimum).all())
 
 
 def first_violation(model: Any, t: Any, y: np.ndarray, out: np.ndarray) -> Issue | None:

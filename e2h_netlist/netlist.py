@@ -280,6 +280,7 @@ def element_value_issues(file: str | None, ground: str, elements: dict[str, Elem
                             f"element '{el.name}'", el.name, fname, code))
 
     for el in elements.values():
+        kind = el.kind
         got = {}
         for fname, expr in el.fields.items():
             if expr.uses_time or not expr.names <= values.keys() or not expr.nodes <= {ground}:
@@ -290,10 +291,10 @@ def element_value_issues(file: str | None, ground: str, elements: dict[str, Elem
                 issue("cannot-evaluate", f"{fname} cannot be evaluated: {exc}", el, fname)
                 continue
             got[fname] = v
-            if el.kind.fields[fname].positive and not v > 0:
+            if kind.fields[fname].positive and not v > 0:
                 cause = value_cause(expr, values, overrides, parameters)
                 issue("not-positive", f"{fname} must be positive, got {v:g}{cause}", el, fname)
-        for problem in el.kind.value_problems(got):
+        for problem in kind.value_problems(got):
             expr = el.fields.get(problem.field)
             cause = value_cause(expr, values, overrides, parameters) if expr is not None else ""
             issue(problem.code, problem.message + cause, el, problem.field)

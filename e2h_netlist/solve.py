@@ -48,6 +48,7 @@ class Model:
         self.parameters = netlist.resolve_parameters()
         self._fields_checked: bytes | None = None  # the constants that passed the checks last
         self._resolved: tuple | None = None  # (key, values, c) of the last set that passed
+        self._output_keys: list[tuple[str, str]] | None = None  # see _split_names
         self.resolve()  # the defaults must make a usable circuit: refused here, not at a run
 
     @property
@@ -287,21 +288,27 @@ class Model:
                 self._check(t[a:b], y[:, a:b], out, names)
                 kept[:, a:b] = out[keep]
         P, Q, V = {}, {}, {}
+        by_kind = {"P": P, "Q": Q, "V": V}
+        split = self._split_names()
         for i, row in zip(keep, kept):
-            kind, _, rest = names[i].partition("[")
-            key = rest[:-1]
-            if kind == "P":
-                P[key] = row
-            elif kind == "Q":
-                Q[key] = row
-            elif kind == "V":
-                V[key] = row
+            kind, key = split[i]
+            if kind in by_kind:
+                by_kind[kind][key] = row
         stats = {"nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu, "message": sol.message}
         stats.update(getattr(sol, "stats", None) or {})  # CVODE's steps, switches, ...
         res = Result(sol.t, sol.y, self.states, P, Q, V, values, stats, model=self)
         if getattr(sol, "sol", None) is not None:
             res.dense = sol.sol
         return res
+
+    def _split_names(self) -> list[tuple[str, str]]:
+        """Each output's name as (kind, element or node): ``"P[a]"`` -> ``("P", "a")``
+        (split once: every run's result is keyed by them)."""
+        split = self._output_keys
+        if split is None:
+            split = self._output_keys = [(kind, rest[:-1]) for kind, _, rest in
+                                         (n.partition("[") for n in self.runtime.output_names)]
+        return split
 
     def _selected(self, outputs: list[str] | None) -> list[int]:
         """The indices of the outputs asked for (every one for None), in the program's order."""

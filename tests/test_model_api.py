@@ -150,3 +150,24 @@ def test_names_that_float_reads_are_names_too(compile_text):
     """)
     res = m.simulate(t_end=1.0, t_eval=[1.0], rtol=1e-11, atol=1e-11)
     assert res.P["a"][-1] == pytest.approx(np.exp(-1.0 / (2.0 * 0.5)), rel=1e-8)
+
+
+def test_a_resolved_set_is_remembered_and_a_refused_one_refused_every_time():
+    """Model.resolve remembers the last set that passed (a run resolves its set twice):
+    the values are those of a fresh model, a caller's edits do not reach the next call, and
+    a set that fails is checked, and refused, at every call, also between good ones."""
+    model = e2h.compile(e2h.load(WK))
+    fresh = e2h.compile(e2h.load(WK))
+    values, c = model.resolve({"Rd": 2.0, "HR": 60})
+    values["Rd"], c[:] = -5.0, np.nan  # the caller's copy
+    again, c_again = model.resolve({"Rd": 2.0, "HR": 60})
+    ref, c_ref = fresh.resolve({"Rd": 2.0, "HR": 60})
+    assert again == ref and again["Tc"] == pytest.approx(1.0)
+    np.testing.assert_array_equal(c_again, c_ref)
+    for _ in range(2):
+        with pytest.raises(e2h.NetlistError, match="R must be positive, got -1"):
+            model.resolve({"Rd": -1.0, "HR": 60})
+    # another set is resolved afresh; the same numbers as ints give the same values
+    assert model.resolve({"Rd": 3.0, "HR": 60})[0] == fresh.resolve({"Rd": 3.0, "HR": 60})[0]
+    assert model.resolve({"Rd": 2, "HR": 60})[0] == ref
+    assert model.resolve()[0] == fresh.resolve()[0] == fresh.parameters

@@ -191,3 +191,33 @@ def test_a_misleading_monodromy_still_finds_the_periodic_state(eye):
 def test_a_monodromy_of_the_wrong_shape_is_refused(eye):
     with pytest.raises(NetlistError, match="monodromy must be a 23 x 23"):
         eye.periodic_steady_state(tol=TOL, monodromy=np.eye(3))
+
+
+def test_invariants_are_the_circuits_conserved_quantities_from_the_same_samples():
+    """steady.invariants draws its random states and times once per state count: the same
+    numbers as the generator gives sample by sample (recomputed here that way, with the
+    SVD on them), and the invariants are conserved (w . f = 0 at a state and time not
+    among the samples)."""
+    model = e2h.compile(circuit("closed_loop_heart.yaml"), backend="numpy")
+    values, c = model.resolve({})
+    period = model.netlist.period_value(values)
+    y = model.start_vector(None, c)
+    W = steady.invariants(model, c, y, period)
+    n = len(y)
+    scale = np.maximum(np.abs(y), 1e-3 * np.max(np.abs(y)) + 1e-12)
+    rng = np.random.default_rng(0)
+    columns = []
+    for _ in range(2 * n + 4):
+        ys = y + steady.SPREAD * scale * rng.standard_normal(n)
+        f = np.asarray(model.functions.rhs(float(rng.uniform(0, period)), ys, c.tolist()))
+        if np.all(np.isfinite(f)):
+            columns.append(f / scale)
+    U, s, _ = np.linalg.svd(np.column_stack(columns), full_matrices=True)
+    s_full = np.zeros(n)
+    s_full[:len(s)] = s
+    ref = U[:, s_full <= steady.INVARIANT_RCOND * s[0]] / scale[:, None]
+    assert W.shape[1] >= 1  # a closed loop conserves its blood volume
+    np.testing.assert_array_equal(W, ref)
+    other = y * (1.0 + 0.03 * np.random.default_rng(7).standard_normal(n))
+    f = np.asarray(model.functions.rhs(0.37 * period, other, c.tolist()))
+    assert np.max(np.abs(W.T @ f)) <= 1e-9 * np.max(np.abs(W)) * np.max(np.abs(f))

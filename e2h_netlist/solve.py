@@ -47,6 +47,8 @@ class Model:
         self.states = list(runtime.states)
         self.parameters = netlist.resolve_parameters()
         self._fields_checked: bytes | None = None  # the constants that passed the checks last
+        self._resolved: tuple | None = None  # (key, values, c) of the last set that passed
+        self._output_keys: list[tuple[str, str]] | None = None  # see _split_names
         self.resolve()  # the defaults must make a usable circuit: refused here, not at a run
 
     @property
@@ -90,7 +92,16 @@ class Model:
     # --- inputs ---------------------------------------------------------------------
     def resolve(self, params: dict[str, float] | None = None
                 ) -> tuple[dict[str, float], np.ndarray]:
-        """Parameter values for a run, derived ones following the overrides, checked."""
+        """Parameter values for a run, derived ones following the overrides, checked.
+
+        The last parameter set that passed is remembered: a run resolves its set more than
+        once (a warm start moved onto the set's invariants, then the run itself), and the
+        checks' verdict and the values depend on the set alone. A set that fails is
+        resolved, and refused, every time."""
+        key = _key(params)
+        last = self._resolved
+        if key is not None and last is not None and last[0] == key:
+            return dict(last[1]), last[2].copy()
         values = self.netlist.resolve_parameters(params)
         if params:
             self.netlist.check_values(values, params)
@@ -103,10 +114,12 @@ class Model:
             finite = False
         if not finite:
             raise failures.parameter_error(self.netlist, values, params)
-        key = c.tobytes()
-        if key != self._fields_checked:  # a parameter set that passed passes again
+        fields = c.tobytes()
+        if fields != self._fields_checked:  # a parameter set that passed passes again
             failures.check_constant_fields(self, c, params)
-            self._fields_checked = key
+            self._fields_checked = fields
+        if key is not None:
+            self._resolved = (key, dict(values), c.copy())
         return values, c
 
     def initial_state(self, params: dict[str, float] | None = None) -> dict[str, float]:
@@ -275,21 +288,27 @@ class Model:
                 self._check(t[a:b], y[:, a:b], out, names)
                 kept[:, a:b] = out[keep]
         P, Q, V = {}, {}, {}
+        by_kind = {"P": P, "Q": Q, "V": V}
+        split = self._split_names()
         for i, row in zip(keep, kept):
-            kind, _, rest = names[i].partition("[")
-            key = rest[:-1]
-            if kind == "P":
-                P[key] = row
-            elif kind == "Q":
-                Q[key] = row
-            elif kind == "V":
-                V[key] = row
+            kind, key = split[i]
+            if kind in by_kind:
+                by_kind[kind][key] = row
         stats = {"nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu, "message": sol.message}
         stats.update(getattr(sol, "stats", None) or {})  # CVODE's steps, switches, ...
         res = Result(sol.t, sol.y, self.states, P, Q, V, values, stats, model=self)
         if getattr(sol, "sol", None) is not None:
             res.dense = sol.sol
         return res
+
+    def _split_names(self) -> list[tuple[str, str]]:
+        """Each output's name as (kind, element or node): ``"P[a]"`` -> ``("P", "a")``
+        (split once: every run's result is keyed by them)."""
+        split = self._output_keys
+        if split is None:
+            split = self._output_keys = [(kind, rest[:-1]) for kind, _, rest in
+                                         (n.partition("[") for n in self.runtime.output_names)]
+        return split
 
     def _selected(self, outputs: list[str] | None) -> list[int]:
         """The indices of the outputs asked for (every one for None), in the program's order."""
@@ -309,6 +328,18 @@ class Model:
     def _check(self, t, y, out, names):
         """No result is returned that has left the physical or numerical domain."""
         failures.check_run(self, t, y, out)
+
+
+def _key(params: dict[str, float] | None) -> tuple | None:
+    """A parameter set as a key that tells every two sets apart whose resolution may differ
+    (0.0 from -0.0, 1 from 1.0 from True, by value and type); None: no key (an override
+    that is not a number, resolved and refused as usual)."""
+    if not params:
+        return ()
+    try:
+        return tuple((name, type(v), float(v).hex()) for name, v in params.items())
+    except (TypeError, ValueError):
+        return None
 
 
 def parse_assignment(text: str) -> tuple[str, float]:

@@ -10,6 +10,7 @@ import pytest
 from scipy import stats
 
 import e2h_netlist as e2h
+from e2h_netlist.errors import NetlistError
 from e2h_netlist.metrics import ventricle_metrics
 from e2h_netlist.study.run import run_study
 
@@ -335,3 +336,7 @@ def test_kept_waveforms_are_written_to_dir_and_resumed(tmp_path):
         np.testing.assert_array_equal(again.traces[run].P["p"], trace.P["p"])
         np.testing.assert_array_equal(again.traces[run].Q["Rd"], trace.Q["Rd"])
         assert again.traces[run].period == trace.period
+    with pytest.raises(NetlistError) as err:  # other waveforms: never old files for new names
+        run_study(path, workers=1, output_dir=out, keep={"P": ("p",)}, report_figures=False)
+    assert err.value.issues[0].code == "study-other-traces"
+    assert "Q[Rd]" in str(err.value)

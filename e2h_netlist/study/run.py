@@ -88,6 +88,8 @@ def run_study(source, workers: int | None = None, client=None, *,
     model, base, spec = engine.prepare(study, keep)
     design = sampling.design(study)
     journal = Journal(study, output_dir)
+    if keep:  # the files of the runs done before must hold the waveforms asked for now
+        journal.check_traces(sorted(journal.done), keep)
     todo = [i for i in range(len(design)) if i not in journal.done]
     started = time.perf_counter()  # the runs' wall time, what is computed for them included
     if todo:  # the starts and the beat map's model (:mod:`.predict`): from the design alone

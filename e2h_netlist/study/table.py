@@ -162,6 +162,25 @@ class Journal:
         parquet.write_table(pyarrow.table(columns), tmp)
         os.replace(tmp, path)  # whole or not at all, as the journal's rows
 
+    def check_traces(self, runs, keep: dict[str, tuple[str, ...]]) -> None:
+        """Refuse to resume with other waveforms than the files of ``runs`` (the runs an
+        earlier call computed) hold: their traces would come back without what ``keep``
+        asks for. Raises :class:`NetlistError` (``study-other-traces``)."""
+        if self.directory is None:
+            return
+        wanted = sorted(f"{kind}[{name}]" for kind, names in keep.items() for name in names)
+        for run in runs:
+            path = self.trace_path(run)
+            if not path.exists():
+                continue
+            held = sorted(c for c in parquet.read_schema(path).names if c != "t")
+            if held != wanted:
+                raise NetlistError(Issue(
+                    f"{self.directory / TRACES} holds the waveforms {', '.join(held)} of the "
+                    f"runs computed before; this call keeps {', '.join(wanted)}: keep the "
+                    "same waveforms, or give another -o DIR", self.study.file,
+                    code="study-other-traces"))
+
     def read_traces(self, runs) -> dict[int, Trace]:
         """The kept waveforms of those of ``runs`` that have a file (a run computed by a
         call without ``keep=`` has none)."""

@@ -127,9 +127,11 @@ class Events:
         if f is None:
             return []
         key = tuple(c[s] for s in symbols)
-        if self._last is None or self._last[0] != key:  # one parameter set, many runs
-            self._last = (key, [float(v) for v in f(list(key))])
-        return self._last[1]
+        last = self._last  # read once: threads may share the events
+        if last is None or last[0] != key:  # one parameter set, many runs
+            last = (key, [float(v) for v in f(list(key))])
+            self._last = last
+        return last[1]
 
     def breakpoints(self, c_by_symbol: dict, t0: float, t1: float,
                     period: float | None = None) -> tuple[np.ndarray, np.ndarray]:

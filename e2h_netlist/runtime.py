@@ -68,9 +68,11 @@ class FrozenBreaks:
             exec(compile(self.source, "<e2h breakpoints>", "exec"), namespace)  # noqa: S102
             self._function = namespace[self.function]
         key = tuple(float(c[i]) for i in self.indices)
-        if self._last is None or self._last[0] != key:  # one parameter set, many runs
-            self._last = (key, [float(v) for v in self._function(list(key))])
-        return self._last[1]
+        last = self._last  # read once: threads may share the entry
+        if last is None or last[0] != key:  # one parameter set, many runs
+            last = (key, [float(v) for v in self._function(list(key))])
+            self._last = last
+        return last[1]
 
 
 # what sympy.lambdify(..., modules="math") puts into a generated function's namespace

@@ -151,36 +151,12 @@ class _Parser(study_spec._Parser):
     own sections on top."""
 
     def build_calibration(self) -> Calibration:
-        if not isinstance(self.root.value, dict):
-            raise NetlistError(Issue("a calibration file is a YAML mapping (calibration:, "
-                                     "netlist:, free:, targets:)", self.file, self.root.line,
-                                     code="calibration-not-a-mapping"))
-        top = self.root.value
         lines: dict[str, int] = {}
         self.lines = lines
-        for key, value in top.items():
-            if key not in TOP_LEVEL:
-                self.add("calibration-unknown-key", f"unknown top-level key {key!r} (known: "
-                         f"{', '.join(TOP_LEVEL)})", value.key_line or value.line)
-        name = "calibration"
-        if "calibration" not in top:
-            self.add("calibration-missing", "the calibration needs a name: "
-                     "'calibration: NAME'", self.root.line)
-        elif not isinstance(top["calibration"].value, str) or \
-                not study_spec.NAME_RE.match(top["calibration"].value):
-            self.add("calibration-bad-name", f"calibration name "
-                     f"{_shown(top['calibration'].value)} is not a valid name (letters, digits "
-                     "and _, starting with a letter)", top["calibration"].line)
-        else:
-            name = top["calibration"].value
-        netlist = self.netlist(top.get("netlist"))
-        variant = None
-        if "variant" in top:
-            variant, lines["variant"] = top["variant"].value, top["variant"].line
-            if not isinstance(variant, str):
-                self.add("calibration-bad-value", f"variant must be a name, got "
-                         f"{_shown(variant)}", top["variant"].line)
-                variant = None
+        top, name, netlist, variant = self.head(
+            "calibration", "calibration:, netlist:, free:, targets:", TOP_LEVEL, lines,
+            ("calibration-not-a-mapping", "calibration-unknown-key", "calibration-missing",
+             "calibration-bad-name", "calibration-bad-value"))
         fixed = self.conditions(top.get("set"), lines, "set")
         outputs = {}
         for oname, item in self.mapping("outputs").items():

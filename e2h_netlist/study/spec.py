@@ -282,35 +282,11 @@ class _Parser:
         return tuple(numbers)
 
     def build(self) -> Study:
-        if not isinstance(self.root.value, dict):
-            raise NetlistError(Issue("a study file is a YAML mapping (study:, netlist:, "
-                                     "parameters:, outputs:, method:)", self.file,
-                                     self.root.line, code="study-not-a-mapping"))
-        top = self.root.value
         lines = {}
-        for key, value in top.items():
-            if key not in TOP_LEVEL:
-                self.add("study-unknown-key",
-                         f"unknown top-level key {key!r} (known: {', '.join(TOP_LEVEL)})",
-                         value.key_line or value.line)
-        name = "study"
-        if "study" not in top:
-            self.add("study-missing", "the study needs a name: 'study: NAME'", self.root.line)
-        elif not isinstance(top["study"].value, str) or not NAME_RE.match(top["study"].value):
-            self.add("study-bad-name",
-                     f"study name {_shown(top['study'].value)} is not a valid name (letters, "
-                     "digits and _, starting with a letter)", top["study"].line)
-        else:
-            name = top["study"].value
-        netlist = self.netlist(top.get("netlist"))
-        variant = None
-        if "variant" in top:
-            variant = top["variant"].value
-            lines["variant"] = top["variant"].line
-            if not isinstance(variant, str):
-                self.add("study-bad-value",
-                         f"variant must be a name, got {_shown(variant)}", top["variant"].line)
-                variant = None
+        top, name, netlist, variant = self.head(
+            "study", "study:, netlist:, parameters:, outputs:, method:", TOP_LEVEL, lines,
+            ("study-not-a-mapping", "study-unknown-key", "study-missing", "study-bad-name",
+             "study-bad-value"))
         fixed = {}
         for pname, item in self.mapping("set").items():
             number = _number(item)
@@ -348,6 +324,44 @@ class _Parser:
         self.issues.raise_if_any()
         return Study(name, netlist, parameters, outputs, method, variant, fixed, solver,
                      description, self.file, lines)
+
+    def head(self, kind: str, shape: str, known: tuple[str, ...], lines: dict,
+             codes: tuple[str, str, str, str, str]
+             ) -> tuple[dict[str, Located], str, str, str | None]:
+        """What a study file and a calibration file begin alike: a mapping of the ``known``
+        keys, its name under the key ``kind``, the netlist and the variant (its line kept in
+        ``lines``): (top, name, netlist, variant). ``codes``: of a file that is not a
+        mapping, an unknown key, a missing name, a bad name and a bad variant."""
+        not_a_mapping, unknown, missing, bad_name, bad_value = codes
+        if not isinstance(self.root.value, dict):
+            raise NetlistError(Issue(f"a {kind} file is a YAML mapping ({shape})", self.file,
+                                     self.root.line, code=not_a_mapping))
+        top = self.root.value
+        for key, value in top.items():
+            if key not in known:
+                self.add(unknown,
+                         f"unknown top-level key {key!r} (known: {', '.join(known)})",
+                         value.key_line or value.line)
+        name = kind
+        if kind not in top:
+            self.add(missing, f"the {kind} needs a name: '{kind}: NAME'",
+                     self.root.line)
+        elif not isinstance(top[kind].value, str) or not NAME_RE.match(top[kind].value):
+            self.add(bad_name,
+                     f"{kind} name {_shown(top[kind].value)} is not a valid name (letters, "
+                     "digits and _, starting with a letter)", top[kind].line)
+        else:
+            name = top[kind].value
+        netlist = self.netlist(top.get("netlist"))
+        variant = None
+        if "variant" in top:
+            variant = top["variant"].value
+            lines["variant"] = top["variant"].line
+            if not isinstance(variant, str):
+                self.add(bad_value, f"variant must be a name, got {_shown(variant)}",
+                         top["variant"].line)
+                variant = None
+        return top, name, netlist, variant
 
     def netlist(self, item: Located | None) -> str:
         """A path relative to the study file, or ``{shipped: NAME}``: a netlist shipped with

@@ -243,19 +243,17 @@ def runtime(key: str, make: Callable[[], _T]) -> _T:
 
 
 def parsed(source: str, file: str | None, parse: Callable[[], Netlist],
-           files: set[str] | None = None) -> Netlist:
+           files: set[str]) -> Netlist:
     """The netlist read from the YAML ``source`` (named ``file``), parsed once.
 
-    ``files``: for a netlist that includes others, the set ``parse()`` fills with the real
-    path of every file it reads; the entry keeps their sha256 and is used only while each
-    file still has it (and the key holds the directory the includes are found from)."""
-    base = ""
-    if files is not None:
-        base = os.path.dirname(os.path.abspath(file)) if file else os.getcwd()
+    ``files``: the set ``parse()`` fills with the real path of every file the netlist
+    includes; the entry keeps their sha256 and is used only while each file still has it
+    (and the key holds the directory the includes are found from)."""
+    base = os.path.dirname(os.path.abspath(file)) if file else os.getcwd()
     key = _sha256(f"{package_digest()}\n{file}\n{base}\n{source}".encode())
 
     def dump(net: Netlist) -> bytes:
-        stamps = sorted((path, _file_sha256(path)) for path in files or ())
+        stamps = sorted((path, _file_sha256(path)) for path in files)
         return pickle.dumps((net, stamps), protocol=pickle.HIGHEST_PROTOCOL)
 
     def load(payload: bytes) -> Netlist:

@@ -290,7 +290,8 @@ class Solver:
         if kind == SPARSE:
             rt.load_sparse(threads)
         self._rt, self._driver = rt, rt.driver
-        self._forget = getattr(functions, "forget", None)
+        # implicit clusters: their Newton iteration forgets its last solution at each start
+        self._forget = functions.forget if getattr(functions, "blocks", None) else None
         self.n = n = int(functions.n)
         self.n_constants = int(functions.n_constants)
         self.kind = kind
@@ -378,7 +379,7 @@ class Solver:
         j = np.ascontiguousarray(jumps, dtype=np.intc)
         if chatter_span is None:
             chatter_span = CHATTER_SPAN * (float(t_stop) - float(t0))
-        if self._forget is not None:  # implicit clusters: Newton from this run's start alone
+        if self._forget is not None:  # Newton from this run's start alone
             self._forget()
         flag = self._driver.e2h_cvode_start(self._h, c.ctypes.data, self.n_constants,
                                             float(t0), y0.ctypes.data, float(rtol),

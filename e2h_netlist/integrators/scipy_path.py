@@ -95,9 +95,7 @@ def run(model: Any, c: np.ndarray, t0: float, t_end: float, y0: np.ndarray,
 
     Raises :class:`CheckFailed` (a step left the domain), :class:`Sliding` (a switch that
     chatters holds the solver) or :class:`StepFailed` (the solver stopped)."""
-    forget = getattr(model.functions, "forget", None)
-    if forget is not None:  # implicit clusters: Newton from this run's start alone
-        forget()
+    model.functions.forget()  # implicit clusters: Newton from this run's start alone
     ev = events.of(model)
     breaks, jumps = ev.breakpoints(model, c, t0, t_end, values)
     # a new solver where the right-hand side may jump; a kink (a table's knot, a period's

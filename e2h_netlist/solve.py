@@ -46,7 +46,6 @@ class Model:
         # sources) holds none
         self.states = list(runtime.states)
         self.parameters = netlist.resolve_parameters()
-        self._fields_checked: bytes | None = None  # the constants that passed the checks last
         self._resolved: tuple | None = None  # (key, values, c) of the last set that passed
         self._output_keys: list[tuple[str, str]] | None = None  # see _split_names
         self.resolve()  # the defaults must make a usable circuit: refused here, not at a run
@@ -114,10 +113,7 @@ class Model:
             finite = False
         if not finite:
             raise failures.parameter_error(self.netlist, values, params)
-        fields = c.tobytes()
-        if fields != self._fields_checked:  # a parameter set that passed passes again
-            failures.check_constant_fields(self, c, params)
-            self._fields_checked = fields
+        failures.check_constant_fields(self, c, params)
         if key is not None:
             self._resolved = (key, dict(values), c.copy())
         return values, c

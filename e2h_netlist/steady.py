@@ -503,10 +503,9 @@ def run_invariants(model: PeriodicModel, c: np.ndarray, y: np.ndarray, period: f
     computed or kept in this thread (:func:`keep_invariants`) are for this very model,
     constants and state: a warm start moved onto the invariants, then searched from along
     them, costs one computation, and every result depends on its own arguments alone."""
-    key = (np.asarray(c, dtype=float).tobytes(), np.asarray(y, dtype=float).tobytes(),
-           float(period))
     memo = _last_invariants
-    if getattr(memo, "functions", None) is not model.functions or memo.key != key:
+    if (getattr(memo, "functions", None) is not model.functions
+            or memo.key != _invariants_key(c, y, period)):
         keep_invariants(model, c, y, period, invariants(model, c, y, period))
     return memo.value
 
@@ -517,8 +516,13 @@ def keep_invariants(model: PeriodicModel, c: np.ndarray, y: np.ndarray, period: 
     one state hold at every state: those of the state a start was moved from)."""
     memo = _last_invariants
     memo.functions, memo.value = model.functions, value
-    memo.key = (np.asarray(c, dtype=float).tobytes(), np.asarray(y, dtype=float).tobytes(),
-                float(period))
+    memo.key = _invariants_key(c, y, period)
+
+
+def _invariants_key(c: np.ndarray, y: np.ndarray, period: float) -> tuple:
+    """The constants, state and period invariants were found for, exactly."""
+    return (np.asarray(c, dtype=float).tobytes(), np.asarray(y, dtype=float).tobytes(),
+            float(period))
 
 
 def monodromy(model: PeriodicModel, y: np.ndarray, params: dict[str, float] | None = None,

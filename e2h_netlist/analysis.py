@@ -222,6 +222,9 @@ def analyse(net: Netlist) -> Verdict:
     group_nodes: dict[str, list[str]] = {}
     for n in order:
         group_nodes.setdefault(root[n], []).append(n)
+    _pressure_reading_forest(net, role, parent, root, refuse)
+    if issues:
+        return verdict()
 
     referenced = {node for el in net.elements.values() for e in el.fields.values()
                   for node in e.nodes}
@@ -279,13 +282,51 @@ def analyse(net: Netlist) -> Verdict:
                              implicit, linking))
 
 
+def _pressure_reading_forest(net: Netlist, role: dict[str, Role], parent: dict, root: dict,
+                             refuse: Refuse) -> None:
+    """Pressure-fixing elements whose law reads node pressures (a pressure source that
+    follows a node, a chamber whose volume offset reads one): each pressure they read must be
+    fixed by the states before theirs, so they and the nodes they read must be in ground's
+    tree (elsewhere a pressure is an unknown of a cluster solved after the forest), and no
+    such pressure may depend, through the forest's path from ground, on the element itself."""
+    readers = {name: set().union(*(e.nodes for e in el.fields.values()))
+               for name, el in net.elements.items()
+               if role[name] is Role.PRESSURE and any(e.nodes for e in el.fields.values())}
+    if not readers:
+        return
+    ground_root = root[net.ground]
+    for name in sorted(readers):
+        outside = sorted(n for n in readers[name] | set(net.elements[name].nodes)
+                         if root[n] != ground_root)
+        if outside:
+            refuse("pressure-reads-free-node",
+                   f"its law reads node pressures, so it and the nodes it reads must be joined "
+                   f"to ground through capacitors, chambers and pressure sources alone; node "
+                   f"{outside[0]!r} is not", name)
+    needs = nx.DiGraph()  # element -> the forest's elements its law needs the pressures of
+    for name, nodes in readers.items():
+        for node in nodes:
+            while node in parent:
+                node, element = parent[node]
+                needs.add_edge(name, element)
+    for name in sorted(readers):
+        if name in needs and any(d == name or name in nx.descendants(needs, d)
+                                 for d in needs.successors(name)):
+            refuse("pressure-reads-itself",
+                   "its law reads a node pressure that depends on its own pressure across",
+                   name)
+
+
 def _across_sources(net: Netlist, role: dict[str, Role]) -> set[str]:
     """Capacitors (storage elements that can be driven) whose two nodes are joined by
     pressure sources alone: their pressure across is the sources'."""
     sources = _UnionFind()
     for name, el in net.elements.items():
-        if role[name] is Role.PRESSURE and not el.kind.state:
-            sources.union(*el.nodes)  # a loop of sources alone is refused with the forest
+        if role[name] is Role.PRESSURE and not el.kind.state \
+                and not any(e.nodes for e in el.fields.values()):
+            # a loop of sources alone is refused with the forest; a source that follows a
+            # node's pressure has no time derivative of its own to drive a capacitor with
+            sources.union(*el.nodes)
     return {name for name, el in net.elements.items()
             if role[name] is Role.PRESSURE and el.kind.state and el.kind.can_be_driven
             and sources.find(el.nodes[0]) == sources.find(el.nodes[1])}

@@ -198,20 +198,36 @@ class _Derivation:
         for name in net.elements:  # fields without pressures can be built right away
             self.fields[name] = self.element_fields(name, with_pressures=False)
 
-        # offsets of every node from the root of its pressure tree
+        # offsets of every node from the root of its pressure tree; below an element whose
+        # law reads node pressures (in ground's tree, the analyser checked) they wait for
+        # those pressures
         offset = {}
+        waits = []
         for node in s.order:
             if node not in s.parent:
                 offset[node] = ZERO
                 continue
             up, ename = s.parent[node]
-            el = net.elements[ename]
-            across = self.prog.assign(f"dP_{ename}", self.pressure_across(ename))
-            offset[node] = offset[up] + (across if node == el.nodes[0] else -across)
+            if up not in offset or any(e.nodes for e in net.elements[ename].fields.values()):
+                waits.append(node)
+                continue
+            offset[node] = offset[up] + self.forest_across(node)
         self.offset = offset
 
         for node in s.group_nodes[s.ground_root]:
-            self.P[node] = self.prog.assign(f"P_{node}", offset[node])
+            if node in offset:
+                self.P[node] = self.prog.assign(f"P_{node}", offset[node])
+        while waits:  # each pass settles those whose parent and read pressures are known
+            ready = [n for n in waits if s.parent[n][0] in self.P and
+                     all(m in self.P for e in net.elements[s.parent[n][1]].fields.values()
+                         for m in e.nodes)]
+            assert ready, "the analyser refuses a forest whose laws read in a cycle"
+            for node in ready:
+                ename = s.parent[node][1]
+                self.fields[ename] = self.element_fields(ename, with_pressures=True)
+                offset[node] = offset[s.parent[node][0]] + self.forest_across(node)
+                self.P[node] = self.prog.assign(f"P_{node}", offset[node])
+            waits = [n for n in waits if n not in offset]
 
         # flows that inductors and flow sources push into each group, in element order
         self.injected: dict[str, list[sp.Expr]] = {}
@@ -336,6 +352,12 @@ class _Derivation:
             bound_outputs=bound_outputs)
 
     # --- what pressure-fixing and flow-fixing elements fix ------------------------------
+    def forest_across(self, node) -> sp.Expr:
+        """P(node) - P(parent) along the element of the forest that joins them."""
+        ename = self.s.parent[node][1]
+        across = self.prog.assign(f"dP_{ename}", self.pressure_across(ename))
+        return across if node == self.net.elements[ename].nodes[0] else -across
+
     def pressure_across(self, name) -> sp.Expr:
         """The pressure across an element of the forest (a driven inductor's: L dQ/dt)."""
         if name in self.s.driven:

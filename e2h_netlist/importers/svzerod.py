@@ -49,6 +49,7 @@ _RESERVED = {"t", "pi", "e", "P", "sin", "cos", "tan", "exp", "log", "sqrt", "ab
 PRESSURE, VOLUME, TIME, FLOW = (1, 0, 0), (0, 1, 0), (0, 0, 1), (0, 1, -1)
 RESISTANCE, COMPLIANCE, INERTANCE = (1, -1, 1), (-1, 1, 0), (1, -1, 2)
 STENOSIS, ELASTANCE, PER_PRESSURE, NONE = (1, -2, 2), (1, -1, 0), (-1, 0, 0), (0, 0, 0)
+PER_VOLUME = (0, -1, 0)
 
 UNIT_SYSTEMS = {  # --units NAME: the netlist's unit system; svZeroDSolver models are CGS
     "cgs": ("dyn/cm**2", "cm**3", "s"),
@@ -70,11 +71,13 @@ class NameEntry:
     terms: dict[str, float]
     scale: float = 1.0
     offset: float = 0.0  # added to the sum, in our units (a volume measured from t = 0)
+    # terms of another kind: (kind, name, coefficient), e.g. a compliance's volume C P[node]
+    others: tuple[tuple[str, str, float], ...] = ()
 
     @property
     def netlist_name(self) -> str | None:
         """``P[node]``, ``Q[element]`` or ``V[element]`` when it is one of ours alone."""
-        if len(self.terms) == 1 and self.offset == 0.0:
+        if len(self.terms) == 1 and self.offset == 0.0 and not self.others:
             (name, sign), = self.terms.items()
             if sign == 1.0:
                 return f"{self.kind}[{name}]"
@@ -86,6 +89,8 @@ class NameEntry:
         for name, sign in sorted(self.terms.items(), key=lambda kv: kv[1] < 0):
             k = "" if abs(sign) == 1.0 else f"{abs(sign):.12g}*"
             parts.append(("- " if sign < 0 else "+ ") + f"{k}{self.kind}[{name}]")
+        for kind, name, c in self.others:
+            parts.append(("- " if c < 0 else "+ ") + f"{abs(c):.12g}*{kind}[{name}]")
         if self.offset:
             parts.append(("- " if self.offset < 0 else "+ ") + f"{abs(self.offset):.12g}")
         text = " ".join(parts)
@@ -131,6 +136,9 @@ class NameMap:
         total = 0.0
         for name, sign in e.terms.items():
             total = total + sign * np.asarray(table[name], dtype=float)
+        for kind, name, c in e.others:
+            other = {"P": result.P, "Q": result.Q, "V": result.V}[kind]
+            total = total + c * np.asarray(other[name], dtype=float)
         return (np.asarray(total, dtype=float) + e.offset) * e.scale
 
     def frame(self, result, names=None):
@@ -267,6 +275,8 @@ class _Translator:
         self.internal_names: dict[str, tuple] = {}
         self.has_chamber = False
         self.coronaries = []
+        self.closed_loop_coronaries = []  # (block, its intramyocardial pressure source)
+        self.heart_ventricles = {}  # side -> (node key, fraction of its pressure)
         self.chamber_blocks = []
         self.alias = {}
         self._factor_cache = {}
@@ -429,16 +439,6 @@ class _Translator:
                 continue
             if key not in known:
                 self.fail(f"unknown top-level key {key!r}")
-        if cfg.get("closed_loop_blocks"):
-            b = cfg["closed_loop_blocks"][0]
-            self.fail(f"closed-loop block '{b.get('name', '?')}' "
-                      f"({b.get('closed_loop_type', '?')}) is not supported: its equations "
-                      "(svZeroDSolver's ClosedLoopHeartPulmonary) do not conserve volume, "
-                      "the left atrium filling with the right ventricle's outflow while the "
-                      "pulmonary compliance drains through Rpd as well, so no circuit is its "
-                      "law; its valves are inertances held at zero flow while closed and its "
-                      "atria have an exponential passive pressure, which no element kind has "
-                      "either (docs/svzerod-import.md)")
         if cfg.get("external_solver_coupling_blocks"):
             self.fail("external_solver_coupling_blocks (coupled 3D-0D runs) are not supported")
         if "initial_condition_d" in cfg:
@@ -459,6 +459,7 @@ class _Translator:
                       f"the tables {self.period:g}")
         for b in self.chamber_blocks:
             self.chamber_law(b)
+        self.coronary_pressures()
         nodes = self.node_names()
         self.initial_state(sim, nodes)
         self.fuse_capacitors(nodes)
@@ -567,6 +568,51 @@ class _Translator:
             valve_links += [(up, v.get("name")), (v.get("name"), down)]
         for a, b in links + valve_links:  # in svZeroDSolver's order: junctions, valves
             self.connect(a, b, f"block '{a if b in self.blocks else b}'")
+        self.read_closed_loop(cfg)
+
+    def read_closed_loop(self, cfg):
+        """svZeroDSolver's ClosedLoopHeartAndPulmonary (``create_closed_loop``): one block
+        named CLH, a junction J_heart_inlet into it from every closed-loop outlet (a
+        ClosedLoopRCR with closed_loop_outlet, a ClosedLoopCoronaryLeft/Right) and a junction
+        J_heart_outlet from it into each of its outlet_blocks."""
+        blocks = cfg.get("closed_loop_blocks") or []
+        if not isinstance(blocks, list):
+            _fail(self.source, "closed_loop_blocks must be a list")
+        for i, c in enumerate(blocks):
+            where = f"closed_loop_blocks[{i}]"
+            if not isinstance(c, dict):
+                _fail(self.source, f"{where}: must be an object")
+            kind = c.get("closed_loop_type")
+            if kind != "ClosedLoopHeartAndPulmonary":
+                _fail(self.source, f"{where}: closed_loop_type {kind!r} is not supported (svZeroDSolver "
+                                   "knows only ClosedLoopHeartAndPulmonary)")
+            if "CLH" in self.blocks:
+                _fail(self.source, f"{where}: only one ClosedLoopHeartAndPulmonary can be "
+                                   "included (svZeroDSolver refuses a second too)")
+            for key in c:
+                if not key.startswith("_") and key not in ("closed_loop_type", "outlet_blocks",
+                                                           "cardiac_cycle_period",
+                                                           "parameters", "name"):
+                    _fail(self.source, f"{where}: unknown key {key!r}")
+            outs = c.get("outlet_blocks")
+            if not isinstance(outs, list) or not outs:
+                _fail(self.source, f"{where}: needs outlet_blocks, a list of block names")
+            period = c.get("cardiac_cycle_period")
+            if isinstance(period, bool) or not isinstance(period, (int, float)) or \
+                    not period > 0:
+                _fail(self.source, f"{where}: needs cardiac_cycle_period, a positive number")
+            self.add_block("CLH", kind, c.get("parameters") or {}, "closed_loop", where,
+                           {"period": float(period) * self.factor(TIME)})
+            self.add_block("J_heart_inlet", "NORMAL_JUNCTION", {}, "junction", where)
+            self.add_block("J_heart_outlet", "NORMAL_JUNCTION", {}, "junction", where)
+            self.connect("J_heart_inlet", "CLH", where)
+            for name, blk in self.blocks.items():
+                if blk.kind == "bc" and (blk.type in _CLOSED_LOOP_CORONARY or (
+                        blk.type == "ClosedLoopRCR" and blk.values.get("closed_loop_outlet"))):
+                    self.connect(name, "J_heart_inlet", where)
+            self.connect("CLH", "J_heart_outlet", where)
+            for name in outs:
+                self.connect("J_heart_outlet", name, where)
 
     def connect(self, a, b, where):
         for n in (a, b):
@@ -812,10 +858,10 @@ class _Translator:
         self.series(b, "Rv1", m, venous, Rv, rname="Rv1")
 
     def closed_loop_rcr(self, b: _Block):
+        if b.values.get("closed_loop_outlet") and "CLH" not in self.blocks:
+            self.fail("closed_loop_outlet leads into a ClosedLoopHeartAndPulmonary block, and "
+                      "the configuration has none", b)
         self.ports(b, 1, 1)
-        if b.values.get("closed_loop_outlet"):
-            self.fail("closed_loop_outlet (an outlet into a ClosedLoopHeartAndPulmonary "
-                      "block) is not supported", b)
         a, z = b.ins[0], b.outs[0]
         Rp = self.number(b, "Rp", RESISTANCE)
         C = self.number(b, "C", COMPLIANCE)
@@ -834,6 +880,133 @@ class _Translator:
         if el:
             self.carry(z, el)
         self.balances.append(([a], [z], {el_c: 1.0}))
+
+    def heart(self, b: _Block):
+        """ClosedLoopHeartAndPulmonary (docs/svzerod-import.md has its law beside this)."""
+        self.ports(b, 1, 1)
+        self.has_chamber = True  # its activation runs in a steady phase too: refused there
+        self.set_period(b.extra["period"], b)
+        inlet, outlet = b.ins[0], b.outs[0]
+        for key in b.values:
+            if not key.startswith("_") and key not in _HEART_VALUES:
+                self.fail(f"unknown value {key!r}", b)
+        v = {key: self.parameter(b, key, self.number(b, key, dim))
+             for key, dim in _HEART_VALUES.items()}
+        T = self.parameter(b, "T", b.extra["period"])
+        # the atria's activation A(t) and the ventricles' elastance e(t), a Fourier series
+        tc = f"(t % {T})"
+        tsa, tp = f"({v['Tsa']}*{T})", f"({T}/{v['tpwave']})"
+        act = self.pname(b, "A")
+        self.signals[act] = {"expr": (
+            f"where({tc} <= {tp}, 0.5*(1 - cos(2*pi*({tc} - {tp} + {tsa})/{tsa})), "
+            f"where({tc} >= {T} - {tsa} + {tp}, 0.5*(1 - cos(2*pi*({tc} - {tp} - ({T} - {tsa}))"
+            f"/{tsa})), 0))")}
+        terms = [_num(_HEART_ELASTANCE[0][0])]
+        for i, (a_i, b_i) in enumerate(_HEART_ELASTANCE[1:], start=1):
+            terms.append(f"{_num(a_i)}*cos(2*pi*{i}*t/{T})")
+            terms.append(f"{_num(-b_i)}*sin(2*pi*{i}*t/{T})")
+        elast = self.pname(b, "e")
+        self.signals[elast] = {"expr": " + ".join(terms).replace("+ -", "- ")}
+        rv, pul, la, lv = (f"{b.name}#{k}" for k in ("rv", "pul", "la", "lv"))
+        name = _ident(b.name)
+
+        def atrium(tag, node, volume_offset=None):
+            el = self.element(f"{name}_{tag}", "exponential_chamber", node, GROUND, b,
+                              E=f"{act}*{v['Emax_' + tag.lower()]}",
+                              Kp=f"(1 - {act})*{v['Kxp_' + tag.lower()]}",
+                              Kv=v["Kxv_" + tag.lower()], V0=v["Vaso_" + tag.lower()])
+            if volume_offset is not None:
+                self.templates[el] = {"V0": volume_offset}
+            return el
+
+        def ventricle(tag, node):
+            return self.element(f"{name}_{tag}", "chamber", node, GROUND, b,
+                                E=f"{v['E' + tag.lower() + '_s']}*{elast}",
+                                V0=v["V" + tag.lower() + "_u"])
+
+        def valve(tag, a, z, L, R):
+            return self.element(f"{name}_{tag}", "inertial_valve", a, z, b, L=v[L], R=v[R])
+
+        ra_el = atrium("RA", inlet)
+        tricuspid = valve("RA_v", inlet, rv, "Lra_v", "Rra_v")
+        rv_el = ventricle("RV", rv)
+        pulmonary = valve("RV_a", rv, pul, "Lrv_a", "Rrv_a")
+        cp = self.element(f"{name}_Cp", "capacitor", pul, GROUND, b, C=v["Cp"])
+        self.element(f"{name}_Rpd", "resistor", pul, la, b, R=v["Rpd"])
+        # svZeroDSolver fills its left atrium with the right ventricle's outflow: its V_LA is
+        # this chamber's volume plus the pulmonary compliance's, which its pressure law reads
+        la_el = atrium("LA", la, (f"{v['Vaso_la']} - {v['Cp']}*P({{0}})", (pul,)))
+        mitral = valve("LA_v", la, lv, "Lla_v", "Rla_v")
+        lv_el = ventricle("LV", lv)
+        aortic = valve("LV_ao", lv, outlet, "Llv_a", "Rlv_ao")
+        cpa = self.element(f"{name}_Cpa", "capacitor", outlet, GROUND, b, C=v["Cpa"])
+        self.heart_ventricles = {"left": (lv, v["iml"]), "right": (rv, v["imr"])}
+        cp_value = self.values[v["Cp"]]
+        for el, key, dim in ((ra_el, "V_RA", VOLUME), (rv_el, "V_RV", VOLUME),
+                             (lv_el, "V_LV", VOLUME), (tricuspid, "Q_RA", FLOW),
+                             (pulmonary, "Q_RV", FLOW), (mitral, "Q_LA", FLOW),
+                             (aortic, "Q_LV", FLOW), (cp, "P_pul", PRESSURE)):
+            field_name = {VOLUME: "v0", FLOW: "q0", PRESSURE: "p0"}[dim]
+            self.initial.append((el, field_name, "linear", ((f"{key}:{b.name}", dim, 1.0),)))
+        self.initial.append((la_el, "v0", "linear", ((f"V_LA:{b.name}", VOLUME, 1.0),
+                                                      (f"P_pul:{b.name}", PRESSURE, -cp_value))))
+        self.initial.append((cpa, "p0", "pressure", outlet))
+        for svz, el in (("V_RA", ra_el), ("V_RV", rv_el), ("V_LV", lv_el)):
+            self.internal_names[f"{svz}:{b.name}"] = ("V", el)
+        self.internal_names[f"V_LA:{b.name}"] = ("V+P", (la_el, pul, cp_value))
+        for svz, el in (("Q_RA", tricuspid), ("Q_RV", pulmonary), ("Q_LA", mitral),
+                        ("Q_LV", aortic)):
+            self.internal_names[f"{svz}:{b.name}"] = ("Q", el)
+        for svz, node in (("P_RV", rv), ("P_pul", pul), ("P_LA", la), ("P_LV", lv)):
+            self.internal_names[f"{svz}:{b.name}"] = ("P", node)
+        # its inflow fills the right atrium and passes its valve; its outflow is the aortic
+        # valve's less what the aortic compliance takes
+        self.balances.append(([inlet], [], {ra_el: 1.0, tricuspid: 1.0}))
+        self.balances.append(([], [outlet], {cpa: 1.0, aortic: -1.0}))
+
+    def closed_loop_coronary(self, b: _Block):
+        """ClosedLoopCoronaryLeft/Right: Kim's coronary bed between a vessel and the heart's
+        inlet, its intramyocardial pressure iml P_LV (imr P_RV) of the heart block."""
+        if "CLH" not in self.blocks:
+            self.fail("it reads a ventricle of a ClosedLoopHeartAndPulmonary block, and the "
+                      "configuration has none", b)
+        self.ports(b, 1, 1)
+        a_node, z = b.ins[0], b.outs[0]
+        Ra = self.number(b, "Ra", RESISTANCE)
+        Ram = self.number(b, "Ram", RESISTANCE)
+        Rv = self.number(b, "Rv", RESISTANCE)
+        Ca = self.number(b, "Ca", COMPLIANCE)
+        Cim = self.number(b, "Cim", COMPLIANCE)
+        if Ca <= 0 or Cim <= 0:
+            self.fail("Ca and Cim must be positive", b)
+        a, m, pim = f"{b.name}#a", f"{b.name}#m", f"{b.name}#pim"
+        el = self.series(b, "Ra", a_node, a, Ra, rname="Ra")
+        if el:
+            self.carry(a_node, el)
+        el_ca = self.element(_ident(f"{b.name}_Ca"), "capacitor", a, GROUND, b,
+                             C=self.parameter(b, "Ca", Ca))
+        self.initial.append((el_ca, "p0", "vessel_c", (a_node, Ra, 0.0)))
+        self.series(b, "Ram", a, m, Ram, rname="Ram")
+        el_cim = self.element(_ident(f"{b.name}_Cim"), "capacitor", m, pim, b,
+                              C=self.parameter(b, "Cim", Cim))
+        self.initial.append((el_cim, "p0", "linear", ((f"volume_im:{b.name}", VOLUME,
+                                                       1.0 / Cim),)))
+        self.internal_names[f"volume_im:{b.name}"] = ("V", el_cim)
+        el_pim = self.element(_ident(f"{b.name}_Pim"), "pressure_source", pim, GROUND, b)
+        self.closed_loop_coronaries.append((b, el_pim))
+        el = self.series(b, "Rv", m, z, Rv, rname="Rv")
+        if el:
+            self.carry(z, el)
+        if Rv <= 0:
+            self.fail("Rv must be positive", b)
+
+    def coronary_pressures(self):
+        """Each closed-loop coronary's intramyocardial pressure, a fraction of its
+        ventricle's, once the heart block has made its ventricles' nodes."""
+        for b, el in self.closed_loop_coronaries:
+            node, fraction = self.heart_ventricles[
+                "left" if b.type == "ClosedLoopCoronaryLeft" else "right"]
+            self.templates[el] = {"P": (f"{fraction}*P({{0}})", (node,))}
 
     def chamber(self, b: _Block):
         if not b.ins or not b.outs:
@@ -1063,6 +1236,8 @@ class _Translator:
                 node, R, S = data
                 q = get(f"flow:{node}") * fq
                 value = get(f"pressure:{node}") * fp - (R + S * abs(q)) * q
+            elif kind == "linear":  # sum of coefficient * variable, in our units
+                value = sum(c * get(svz) * self.factor(dim) for svz, dim, c in data)
             elif kind == "coronary":  # only with steady_initial, which starts from it open
                 value = 0.0
             else:  # an internal variable: pressure or volume
@@ -1289,6 +1464,12 @@ class _Translator:
         for svz, (kind, key) in self.internal_names.items():
             if kind == "P":
                 names.entries[svz] = NameEntry("P", {nodes[key]: 1.0}, 1.0 / fp)
+            elif kind == "Q":
+                names.entries[svz] = NameEntry("Q", {key: 1.0}, 1.0 / fq)
+            elif kind == "V+P":  # a chamber's volume plus C times a node's pressure
+                el, node, c = key
+                names.entries[svz] = NameEntry("V", {el: 1.0}, 1.0 / fv,
+                                               others=(("P", nodes[node], c),))
             elif kind == "dV":  # the volume's change since t = 0
                 el = self.elements[key]
                 names.entries[svz] = NameEntry("V", {key: 1.0}, 1.0 / fv,
@@ -1334,14 +1515,33 @@ class _Translator:
         return flows
 
 
-_REFUSED = {  # known to svZeroDSolver, refused with the reason
-    "ClosedLoopCoronaryLeft": "its intramyocardial pressure is iml times the left ventricle's "
-                              "pressure of a ClosedLoopHeartAndPulmonary block, which is not "
-                              "supported",
-    "ClosedLoopCoronaryRight": "its intramyocardial pressure is imr times the right ventricle's "
-                               "pressure of a ClosedLoopHeartAndPulmonary block, which is not "
-                               "supported",
-}
+_REFUSED: dict[str, str] = {}  # known to svZeroDSolver, refused with the reason
+
+_CLOSED_LOOP_CORONARY = {"ClosedLoopCoronaryLeft", "ClosedLoopCoronaryRight"}
+
+# ClosedLoopHeartAndPulmonary's values and their dimensions
+_HEART_VALUES = {
+    "Tsa": NONE, "tpwave": NONE, "Erv_s": ELASTANCE, "Elv_s": ELASTANCE, "iml": NONE,
+    "imr": NONE, "Lra_v": INERTANCE, "Rra_v": RESISTANCE, "Lrv_a": INERTANCE,
+    "Rrv_a": RESISTANCE, "Lla_v": INERTANCE, "Rla_v": RESISTANCE, "Llv_a": INERTANCE,
+    "Rlv_ao": RESISTANCE, "Vrv_u": VOLUME, "Vlv_u": VOLUME, "Rpd": RESISTANCE,
+    "Cp": COMPLIANCE, "Cpa": COMPLIANCE, "Kxp_ra": PRESSURE, "Kxv_ra": PER_VOLUME,
+    "Kxp_la": PRESSURE, "Kxv_la": PER_VOLUME, "Emax_ra": ELASTANCE, "Emax_la": ELASTANCE,
+    "Vaso_ra": VOLUME, "Vaso_la": VOLUME}
+
+# its ventricles' normalised elastance e(t) = sum_i a_i cos(2 pi i t/T) - b_i sin(2 pi i t/T):
+# the 25 (a_i, b_i) of svZeroDSolver 3.2's ClosedLoopHeartPulmonary.cpp (which has them from
+# J. Tran's tuning framework), data of its model
+_HEART_ELASTANCE = (
+    (0.283748803, 0.0), (0.031830626, -0.374299825), (-0.2094724, -0.01812777),
+    (0.020520047, 0.073971113), (0.008316883, -0.047249597), (-0.04167766, 0.003212163),
+    (0.000867323, 0.019441411), (-0.001675379, -0.005565534), (-0.011252277, 0.003401432),
+    (-0.000414677, 0.008376795), (0.000253749, -7.188e-05), (-0.002584966, 0.001566861),
+    (0.000584752, 0.003143555), (2.8502e-05, -2.4787e-05), (2.2961e-05, -7.476e-06),
+    (1.8735e-05, -1.281e-06), (1.5573e-05, 1.781e-06), (1.3133e-05, 3.494e-06),
+    (1.1199e-05, 4.507e-06), (9.634e-06, 5.117e-06), (8.343e-06, 5.481e-06),
+    (7.265e-06, 5.687e-06), (6.354e-06, 5.789e-06), (5.575e-06, 5.821e-06),
+    (4.903e-06, 5.805e-06))
 
 # simulation parameters that svZeroDSolver's own exports carry (the Vascular Model
 # Repository's models: the fluid's properties its 0D values were computed from, the model's
@@ -1364,6 +1564,9 @@ _HANDLERS = {
     ("bc", "RCR"): _Translator.rcr_bc,
     ("bc", "CORONARY"): _Translator.coronary_bc,
     ("bc", "ClosedLoopRCR"): _Translator.closed_loop_rcr,
+    ("bc", "ClosedLoopCoronaryLeft"): _Translator.closed_loop_coronary,
+    ("bc", "ClosedLoopCoronaryRight"): _Translator.closed_loop_coronary,
+    ("closed_loop", "ClosedLoopHeartAndPulmonary"): _Translator.heart,
     ("chamber", "LinearElastanceChamber"): _Translator.chamber,
     ("chamber", "ChamberElastanceInductor"): _Translator.chamber,
     ("valve", "PiecewiseValve"): _Translator.piecewise_valve,
@@ -1382,6 +1585,8 @@ _ALLOWED = {
     "RCR": {"Rp", "C", "Rd", "Pd"},
     "CORONARY": {"Ra1", "Ra2", "Rv1", "Ca", "Cc", "Pim", "P_v", "t"},
     "ClosedLoopRCR": {"Rp", "C", "Rd", "closed_loop_outlet"},
+    "ClosedLoopCoronaryLeft": {"Ra", "Ram", "Rv", "Ca", "Cim"},
+    "ClosedLoopCoronaryRight": {"Ra", "Ram", "Rv", "Ca", "Cim"},
     "LinearElastanceChamber": {"Emax", "Epass", "Vrest"},
     "ChamberElastanceInductor": {"Emax", "Emin", "Vrd", "Vrs", "Impedance"},
     "PiecewiseValve": {"Rmin", "Rmax"},

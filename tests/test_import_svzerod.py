@@ -49,8 +49,26 @@ def table_knots(imp):
     return np.concatenate(out)
 
 
+# the heart block's valves: svZeroDSolver's flow variable, the pressures up and down
+HEART_VALVES = {"Q_RA:CLH": ("pressure:J_heart_inlet:CLH", "P_RV:CLH"),
+                "Q_RV:CLH": ("P_RV:CLH", "P_pul:CLH"),
+                "Q_LA:CLH": ("P_LA:CLH", "P_LV:CLH"),
+                "Q_LV:CLH": ("P_LV:CLH", "pressure:CLH:J_heart_outlet")}
+
+
+def passed_flows(run, valves):
+    """The flow each of svZeroDSolver's inertial valves passes, v Q with its own rule (v = 0
+    where P_up <= P_down and Q <= 0, ClosedLoopHeartPulmonary::get_valve_positions): while
+    closed its output holds whatever its last Newton update left in Q (measured: about -0.83
+    over a whole closed phase at one step, 3e-12 at a quarter of it, 4e-4 at an eighth),
+    which no equation of its reads (every one takes v Q)."""
+    for q, (up, down) in valves.items():
+        closed = (run.values[up] <= run.values[down]) & (run.values[q] <= 0)
+        run.values[q] = np.where(closed, 0.0, run.values[q])
+
+
 def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max", fast=True, knots=False,
-                 restart=0):
+                 restart=0, valves=None, skip=0):
     """Our run against svZeroDSolver's finest of ``levels`` (step divisors).
 
     ``knots``: leave out the samples at a table's knots. A driven element (a capacitor across
@@ -69,6 +87,8 @@ def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max", fast=True, knot
     if restart:  # its state at the restart is needed: every cycle's output
         cfg["simulation_parameters"]["output_all_cycles"] = True
     runs = [run_svzerod(cfg, imp, k) for k in levels]
+    for run in runs if valves else ():
+        passed_flows(run, valves)
     ref = runs[-1]
     start = restart * (imp.simulation["points_per_cycle"] - 1)
     ours_imp = import_svzerod(restart_config(cfg, ref, start)) if restart else imp
@@ -78,6 +98,7 @@ def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max", fast=True, knot
     t = ref.t[start:] - (ref.t[start] if restart else 0.0)  # ours starts at 0
     ours, _, _, _ = run_ours(ours_imp, t, rtol=RTOL, atol=atol, **options)
     last = ref.t[start:] >= imp.t_end - imp.period - 1e-9
+    last[np.flatnonzero(last)[:skip]] = False
     if knots:
         last &= ~np.isclose(ref.t[start:, None], table_knots(imp)[None, :], rtol=0,
                             atol=1e-9).any(axis=1)
@@ -340,9 +361,11 @@ def test_units_mmhg_converts_and_maps_back():
      "block 'v0' (BloodVesselRC): block type 'BloodVesselRC' is not supported"),
     (lambda c: c["boundary_conditions"][1].update(bc_type="SimplifiedRCR"),
      "block 'OUT' (SimplifiedRCR): block type 'SimplifiedRCR' is not supported"),
-    (lambda c: c["boundary_conditions"][1].update(bc_type="ClosedLoopCoronaryLeft"),
-     "block 'OUT' (ClosedLoopCoronaryLeft): block type 'ClosedLoopCoronaryLeft' is not "
-     "supported: its intramyocardial pressure is iml times the left ventricle's"),
+    (lambda c: c["boundary_conditions"][1].update(
+        bc_type="ClosedLoopCoronaryLeft",
+        bc_values={"Ra": 1.0, "Ram": 1.0, "Rv": 1.0, "Ca": 1.0, "Cim": 1.0}),
+     "block 'OUT' (ClosedLoopCoronaryLeft): it reads a ventricle of a "
+     "ClosedLoopHeartAndPulmonary block, and the configuration has none"),
     (lambda c: c["vessels"][0]["zero_d_element_values"].update(R_poiseuille=[1.0, 2.0]),
      "block 'v0' (BloodVessel): 'R_poiseuille' varies in time"),
     (lambda c: c["vessels"][0]["zero_d_element_values"].update(foo=1.0),
@@ -351,8 +374,9 @@ def test_units_mmhg_converts_and_maps_back():
      "simulation parameter 'use_cycle_to_cycle_error' is not supported"),
     (lambda c: c.update(closed_loop_blocks=[{"name": "CLH",
                                              "closed_loop_type": "ClosedLoopHeartAndPulmonary"}]),
-     "closed-loop block 'CLH' (ClosedLoopHeartAndPulmonary) is not supported: its "
-     "equations (svZeroDSolver's ClosedLoopHeartPulmonary) do not conserve volume"),
+     "closed_loop_blocks[0]: needs outlet_blocks, a list of block names"),
+    (lambda c: c.update(closed_loop_blocks=[{"closed_loop_type": "ClosedLoopHeart"}]),
+     "closed_loop_blocks[0]: closed_loop_type 'ClosedLoopHeart' is not supported"),
     (lambda c: c["vessels"][0]["boundary_conditions"].update(outlet="NOPE"),
      "connected to 'NOPE', which no block is named"),
 ])
@@ -365,13 +389,15 @@ def test_unsupported_is_one_clear_error(mutate, expected):
     assert expected in str(info.value)
 
 
-def test_heart_block_is_refused_because_svzerodsolvers_law_loses_volume():
+def test_heart_block_loses_volume_as_svzerodsolvers_law_does():
     """ClosedLoopHeartAndPulmonary (svZeroDSolver's closedLoopHeart_singleVessel): its
     equations, read from ClosedLoopHeartPulmonary.cpp, fill the left atrium with the right
     ventricle's outflow Q_RV while the pulmonary compliance drains through Rpd: the total
     volume of its compartments changes. Checked on svZeroDSolver's own run (the atrium's
     volume rate is Q_RV - Q_LA, not the pulmonary flow (P_pul - P_LA)/Rpd - Q_LA; the total
-    moves by tens of ml), and the import refuses the block saying so."""
+    moves by tens of ml), and on the import's: its netlist's own compartments conserve the
+    blood (it is a circuit), the volume it reports as V_LA:CLH (its left atrium's plus the
+    pulmonary compliance's) gives svZeroDSolver's moving total, to 1e-6 of it."""
     with open(case("closedLoopHeart_singleVessel")) as fh:
         cfg = json.load(fh)
     sp = cfg["simulation_parameters"]
@@ -386,16 +412,50 @@ def test_heart_block_is_refused_because_svzerodsolvers_law_loses_volume():
 
     p = cfg["closed_loop_blocks"][0]["parameters"]
     rcr = cfg["boundary_conditions"][0]["bc_values"]
-    total = (get("V_RA:CLH") + get("V_RV:CLH") + get("V_LA:CLH") + get("V_LV:CLH")
-             + p["Cp"] * get("P_pul:CLH") + p["Cpa"] * get("pressure:CLH:J_heart_outlet")
-             + rcr["C"] * get("P_c:RCR_aorta"))
+
+    def svz_total(value):
+        return (value("V_RA:CLH") + value("V_RV:CLH") + value("V_LA:CLH") + value("V_LV:CLH")
+                + p["Cp"] * value("P_pul:CLH") + p["Cpa"] * value("pressure:CLH:J_heart_outlet")
+                + rcr["C"] * value("P_c:RCR_aorta"))
+
+    total = svz_total(get)
     assert np.ptp(total) > 20.0  # ml, in a model holding about 280
     rate = np.gradient(get("V_LA:CLH"), t)[100:-100]
     q_rv = (get("Q_RV:CLH") - get("Q_LA:CLH"))[100:-100]
     q_pul = ((get("P_pul:CLH") - get("P_LA:CLH")) / p["Rpd"] - get("Q_LA:CLH"))[100:-100]
     assert np.max(np.abs(rate - q_rv)) < 0.02 * np.max(np.abs(rate)) < np.max(np.abs(rate - q_pul))
-    with pytest.raises(NetlistError, match="do not conserve volume"):
-        import_svzerod(case("closedLoopHeart_singleVessel"))
+
+    imp = import_svzerod(cfg)
+    res = e2h.compile(imp.netlist).simulate(t_end=imp.t_end, t_eval=t, rtol=1e-10, atol=1e-12)
+    ours = svz_total(lambda n: imp.names.values(res, n))
+    assert np.max(np.abs(ours - total)) < 1e-3 * np.ptp(total)  # svZeroDSolver's own step
+    held = sum(res.V[n] for n in res.V)  # every chamber's and capacitor's volume
+    assert np.ptp(held) < 1e-6 * np.max(held)
+    assert np.allclose(ours - held, p["Cp"] * res.P["CLH__pul"], rtol=1e-9)
+
+
+def test_closed_loop_heart_single_vessel_matches_svzerodsolver():
+    """svZeroDSolver's closedLoopHeart_singleVessel (10 cycles): every result, its valve
+    flows as the flows they pass. At its own step and twice and four times finer its runs
+    are not yet in their asymptotic range (the aortic pressure's differences fall 3.5-fold
+    and ours lies 1.5 times beyond its estimate); at 4, 8, 16 times finer they are."""
+    compare_live("closedLoopHeart_singleVessel", (4, 8, 16), valves=HEART_VALVES)
+
+
+def test_closed_loop_heart_with_coronaries_matches_svzerodsolver():
+    """svZeroDSolver's closedLoopHeart_withCoronaries: the heart block, two ClosedLoopRCRs and
+    a left and a right ClosedLoopCoronary whose intramyocardial pressures follow the
+    ventricles' (iml P_LV, imr P_RV), one cycle from its given state. That state gives the
+    volumes, P_pul and (as 0) the flows, and leaves the algebraic unknowns at 0, which
+    svZeroDSolver outputs at t = 0 (P_LV = 0 where its ventricle's law gives 22.4) and then
+    relaxes by -(1 - alpha_f)/alpha_f = -0.5 a step (docs/svzerod-import.md,
+    "svZeroDSolver's start-up"): the comparison starts at its 8th output sample, 32 steps
+    into its coarsest run (0.5**32 = 2e-10 of that start left)."""
+    imp, ours, ref = compare_live("closedLoopHeart_withCoronaries", (4, 8, 16),
+                                  valves=HEART_VALVES, skip=8)
+    assert imp.mapping["elements"]["LCA_Pim"]["P"] == "CLH_iml*P(CLH__lv)"
+    assert imp.mapping["elements"]["RCA_Pim"]["P"] == "CLH_imr*P(CLH__rv)"
+    assert len(ref.values) == 44
 
 
 def test_steady_initial_with_a_chamber_is_refused():

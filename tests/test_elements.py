@@ -26,7 +26,8 @@ ROLES = {
     "capacitor": Role.PRESSURE, "chamber": Role.PRESSURE, "pressure_source": Role.PRESSURE,
     "inductor": Role.FLOW, "flow_source": Role.FLOW,
     "resistor": Role.RESISTIVE, "valve": Role.SWITCHING, "orifice": Role.FLOW_LAW,
-    "stenosis": Role.FLOW_LAW,
+    "stenosis": Role.FLOW_LAW, "inertial_valve": Role.FLOW,
+    "exponential_chamber": Role.PRESSURE,
 }
 
 
@@ -64,7 +65,7 @@ def test_role_fields_and_example(name):
 
 def test_each_kind_answers_only_the_methods_of_its_role():
     f = {"R": R, "C": C, "L": L, "E": E, "U": U, "V0": V0, "P": P, "Q": Q, "CQ": CQ,
-         "S": sp.Symbol("S", real=True)}
+         "S": sp.Symbol("S", real=True), "Kp": sp.Symbol("Kp"), "Kv": sp.Symbol("Kv")}
     calls = {
         Role.PRESSURE: lambda k: k.pressure_across(f, x),
         Role.FLOW: lambda k: k.flow(f, x),
@@ -147,7 +148,8 @@ def test_inductor():
 def test_sources():
     ps, fs = ELEMENT_KINDS["pressure_source"], ELEMENT_KINDS["flow_source"]
     assert ps.state is None and fs.state is None
-    assert ps.fields["P"].depends == TIME and fs.fields["Q"].depends == TIME
+    # a pressure source may follow node pressures (those the states fix: the analyser checks)
+    assert ps.fields["P"].depends == STATE and fs.fields["Q"].depends == TIME
     assert same(ps.pressure_across({"P": P}, None), P)
     assert same(fs.flow({"Q": Q}, None), Q)
 

@@ -53,7 +53,8 @@ from .netlist import Netlist
 
 # the stable codes of the analyser's issues (see the module docstring)
 CODES = ("dangling-node", "floating-part", "pressure-loop", "flow-cut-set",
-         "ideal-valves-in-series", "valve-only-node", "piecewise-cluster", "implicit-algebra")
+         "ideal-valves-in-series", "valve-only-node", "piecewise-cluster", "implicit-algebra",
+         "pressure-reads-free-node", "pressure-reads-itself")
 
 
 @dataclass

@@ -18,6 +18,22 @@ from e2h_netlist.elements import ELEMENT_KINDS, ElementKind, Field, Role
 ROOT = Path(__file__).resolve().parent.parent
 
 BAD = {
+    "pressure-reads-free-node": ("""
+        name: f
+        elements:
+          S: {type: pressure_source, nodes: [s, ground], P: 10}
+          R1: {type: resistor, nodes: [s, m], R: 1}
+          R2: {type: resistor, nodes: [m, ground], R: 1}
+          F: {type: pressure_source, nodes: [f, ground], P: "2*P(m)"}
+          R3: {type: resistor, nodes: [f, ground], R: 1}
+        """, "F"),
+    "pressure-reads-itself": ("""
+        name: f
+        elements:
+          S: {type: pressure_source, nodes: [s, ground], P: "P(f) + 1"}
+          F: {type: capacitor, nodes: [f, s], C: 1}
+          R3: {type: resistor, nodes: [f, ground], R: 1}
+        """, "S"),
     "dangling-node": ("""
         name: d
         elements:

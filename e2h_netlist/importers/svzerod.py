@@ -22,7 +22,12 @@ mean of its samples and the outlets' capacitances removed.
 
 A stenosis coefficient gives a ``stenosis`` element, a tanh valve a resistor whose R depends
 on the pressures at its ends (docs/netlist-format.md; where they meet at compliance-free
-nodes the core solves the implicit algebra). The netlist the import loads carries the name
+nodes the core solves the implicit algebra). The closed-loop heart (ClosedLoopHeartPulmonary)
+gives inertial valves, exponential chambers for its atria and, for the coronaries that read
+its ventricles, pressure sources that follow a node; its left atrium, which svZeroDSolver
+fills with the right ventricle's outflow, is a chamber whose law reads the pulmonary
+compliance's pressure, so that the import reproduces svZeroDSolver's equations, volume
+they do not conserve included (docs/svzerod-import.md). The netlist the import loads carries the name
 map (``Netlist.result_names``), so that every result of a model compiled from it answers
 ``res.svzerod("flow:A:B")``.
 """

@@ -12,21 +12,20 @@ pulmonary compliance's as well (docs/svzerod-import.md).
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
-from .base import PARAMETERS, STATE, TIME, Bound, ElementKind, Field, FieldProblem, Role, Values
+from .base import PARAMETERS, STATE, TIME, Field, Values
+from .chamber import Chamber
 
 if TYPE_CHECKING:  # annotations only: the laws build sympy, the module needs none
     import sympy as sp
 
 
-class ExponentialChamber(ElementKind):
-    """P(a) - P(b) = E (V - V0) + Kp (exp(Kv (V - V0)) - 1), dV/dt = Q. The state is V."""
+class ExponentialChamber(Chamber):
+    """P(a) - P(b) = E (V - V0) + Kp (exp(Kv (V - V0)) - 1), dV/dt = Q. The state is V; its
+    checks, bounds, derivative and volume are the chamber's."""
 
     type = "exponential_chamber"
-    role = Role.PRESSURE
-    state = "volume"
     fields = {
         "E": Field(depends=TIME, dimension="pressure/volume"),
         "Kp": Field(required=False, default=0.0, depends=TIME, dimension="pressure"),
@@ -34,26 +33,11 @@ class ExponentialChamber(ElementKind):
         "V0": Field(required=False, default=0.0, depends=STATE, dimension="volume"),
         "v0": Field(dimension="volume"),
     }
-    initial_field = "v0"
-    bounds = (Bound("V", 0.0, "negative-volume",
-                    "the chamber volume became negative ({value:.6g}) at t = {t:.6g}"),)
     example = ("atrium: {type: exponential_chamber, nodes: [la, ground], E: act*Emax, "
                "Kp: (1 - act)*Kxp, Kv: Kxv, V0: Vaso, v0: 40}")
-
-    def value_problems(self, values: Mapping[str, float]) -> list[FieldProblem]:
-        if values.get("v0", 0) < 0:
-            return [FieldProblem("v0", "negative-initial-volume", "v0 (the initial volume) must "
-                                 f"not be negative, got {values['v0']:g}")]
-        return []
 
     def pressure_across(self, f: Values, x: sp.Expr | None) -> sp.Expr:
         import sympy as sp
 
         stretch = x - f["V0"]
         return f["E"] * stretch + f["Kp"] * (sp.exp(f["Kv"] * stretch) - 1)
-
-    def derivative(self, f: Values, x: sp.Expr, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
-        return flow
-
-    def volume(self, f: Values, x: sp.Expr | None) -> sp.Expr:
-        return x

@@ -831,6 +831,24 @@ class _Translator:
             self.fail(f"Rd must be positive, got {Rd:g}", b)
         self.series(b, "Rd", c, pd, Rd, rname="Rd")
 
+    def kim_bed(self, b: _Block, node, keys, values, pim):
+        """Kim's coronary bed from ``node``: ``Ra`` to a node ``a`` with ``Ca`` to ground,
+        ``Ram`` on to a node ``m`` with ``Cim`` to the intramyocardial node that ``pim()``
+        makes. ``keys`` name Ra, Ram and Cim as the block does; returns (a, m, Cim's
+        element)."""
+        (k_ra, k_ram, k_cim), (Ra, Ram, Ca, Cim) = keys, values
+        a, m = f"{b.name}#a", f"{b.name}#m"
+        el = self.series(b, k_ra, node, a, Ra, rname=k_ra)
+        if el:
+            self.carry(node, el)
+        el_ca = self.element(_ident(f"{b.name}_Ca"), "capacitor", a, GROUND, b,
+                             C=self.parameter(b, "Ca", Ca))
+        self.initial.append((el_ca, "p0", "vessel_c", (node, Ra, 0.0)))
+        self.series(b, k_ram, a, m, Ram, rname=k_ram)
+        el_cim = self.element(_ident(f"{b.name}_{k_cim}"), "capacitor", m, pim(), b,
+                              C=self.parameter(b, k_cim, Cim))
+        return a, m, el_cim
+
     def coronary_bc(self, b: _Block):
         _, node = self.bc_side(b, ("outlet",))
         Ra = self.number(b, "Ra1", RESISTANCE)
@@ -840,17 +858,8 @@ class _Translator:
         Cim = self.number(b, "Cc", COMPLIANCE)
         if Ca <= 0 or Cim <= 0 or Rv <= 0:
             self.fail("Ca, Cc and Rv1 must be positive", b)
-        a, m = f"{b.name}#a", f"{b.name}#m"
-        el = self.series(b, "Ra1", node, a, Ra, rname="Ra1")
-        if el:
-            self.carry(node, el)
-        el_ca = self.element(_ident(f"{b.name}_Ca"), "capacitor", a, GROUND, b,
-                             C=self.parameter(b, "Ca", Ca))
-        self.initial.append((el_ca, "p0", "vessel_c", (node, Ra, 0.0)))
-        self.series(b, "Ra2", a, m, Ram, rname="Ra2")
-        pim = self.pd_node(b, "Pim")
-        el_cim = self.element(_ident(f"{b.name}_Cc"), "capacitor", m, pim, b,
-                              C=self.parameter(b, "Cc", Cim))
+        a, m, el_cim = self.kim_bed(b, node, ("Ra1", "Ra2", "Cc"), (Ra, Ram, Ca, Cim),
+                                    lambda: self.pd_node(b, "Pim"))
         # svZeroDSolver's volume_im: this capacitor's volume less its volume at t = 0
         # (OpenLoopCoronaryBC.cpp offsets its intramyocardial pressure by the initial
         # state's, P_Cim_0 - Pim_0, so that volume_im starts at 0)
@@ -984,21 +993,18 @@ class _Translator:
         Cim = self.number(b, "Cim", COMPLIANCE)
         if Ca <= 0 or Cim <= 0:
             self.fail("Ca and Cim must be positive", b)
-        a, m, pim = f"{b.name}#a", f"{b.name}#m", f"{b.name}#pim"
-        el = self.series(b, "Ra", a_node, a, Ra, rname="Ra")
-        if el:
-            self.carry(a_node, el)
-        el_ca = self.element(_ident(f"{b.name}_Ca"), "capacitor", a, GROUND, b,
-                             C=self.parameter(b, "Ca", Ca))
-        self.initial.append((el_ca, "p0", "vessel_c", (a_node, Ra, 0.0)))
-        self.series(b, "Ram", a, m, Ram, rname="Ram")
-        el_cim = self.element(_ident(f"{b.name}_Cim"), "capacitor", m, pim, b,
-                              C=self.parameter(b, "Cim", Cim))
+        pim = f"{b.name}#pim"
+
+        def pim_node():  # held at its ventricle's pressure times iml (imr), once known
+            el_pim = self.element(_ident(f"{b.name}_Pim"), "pressure_source", pim, GROUND, b)
+            self.closed_loop_coronaries.append((b, el_pim))
+            return pim
+
+        a, m, el_cim = self.kim_bed(b, a_node, ("Ra", "Ram", "Cim"), (Ra, Ram, Ca, Cim),
+                                    pim_node)
         self.initial.append((el_cim, "p0", "linear", ((f"volume_im:{b.name}", VOLUME,
                                                        1.0 / Cim),)))
         self.internal_names[f"volume_im:{b.name}"] = ("V", el_cim)
-        el_pim = self.element(_ident(f"{b.name}_Pim"), "pressure_source", pim, GROUND, b)
-        self.closed_loop_coronaries.append((b, el_pim))
         el = self.series(b, "Rv", m, z, Rv, rname="Rv")
         if el:
             self.carry(z, el)

@@ -111,6 +111,8 @@ LIVE = [
     ("chamber_tanh_implicit", (1, 2, 4)),        # a tanh valve into a compliance-free node
     ("pulsatileFlow_CStenosis_steadyPressure", (1, 2, 4)),  # a stenosis with R = 0
     ("pressure_crl", (1, 2, 4)),                 # a capacitor across a pressure source
+    ("vessel_rc", (4, 8, 16)),                   # BloodVesselRC, flow-law resistors; its
+    # vessel's L-C ringing after the table's knots puts svZeroDSolver's asymptotic range finer
     ("flow_inductor", (8, 16, 32)),              # an inductor in series with a flow source:
     # after a knot of its table, svZeroDSolver's generalised-alpha step carries the jump of
     # the flow's slope on for some steps: its asymptotic range starts finer
@@ -337,9 +339,10 @@ def test_units_mmhg_converts_and_maps_back():
 
 @pytest.mark.parametrize("mutate,expected", [
     (lambda c: c["vessels"][0].update(zero_d_element_type="BloodVesselRC"),
-     "block 'v0' (BloodVesselRC): block type 'BloodVesselRC' is not supported"),
+     "block 'v0' (BloodVesselRC): unknown or unsupported value 'R_poiseuille'"),
     (lambda c: c["boundary_conditions"][1].update(bc_type="SimplifiedRCR"),
-     "block 'OUT' (SimplifiedRCR): block type 'SimplifiedRCR' is not supported"),
+     "block 'OUT' (SimplifiedRCR): block type 'SimplifiedRCR' is not supported: "
+     "svZeroDSolver 3.2 names it"),
     (lambda c: c["boundary_conditions"][1].update(bc_type="ClosedLoopCoronaryLeft"),
      "block 'OUT' (ClosedLoopCoronaryLeft): block type 'ClosedLoopCoronaryLeft' is not "
      "supported: its intramyocardial pressure is iml times the left ventricle's"),
@@ -463,3 +466,46 @@ def test_steady_initial_state_matches_svzerodsolvers_own():
               "flow:J0:v1": els["J0_L0"]["q0"], "flow:J0:v2": els["J0_L1"]["q0"]}
     for name, ours in checks.items():
         assert run.values[name][0] == pytest.approx(ours, rel=1e-9), name
+
+
+def test_simplified_rcr_is_refused_as_svzerodsolver_refuses_it():
+    """SimplifiedRCR appears in svZeroDSolver 3.2 only as a name an external coupling may
+    connect to: svZeroDSolver itself stops on it, so there is no law to translate."""
+    with open(case("vessel_rcl_rcr")) as fh:
+        cfg = json.load(fh)
+    cfg.pop("_origin")
+    cfg["boundary_conditions"][1]["bc_type"] = "SimplifiedRCR"
+    with pytest.raises(Exception, match="Invalid block type SimplifiedRCR"):
+        svzerod.Solver(cfg)
+    with pytest.raises(NetlistError, match="no law of its to translate"):
+        import_svzerod(cfg)
+
+
+def test_vessel_rc_keeps_the_flow_and_its_law():
+    """BloodVesselRC: Q_in = Q_out exactly, and Cp dP_in/dt + (P_in - P_out)/Rpd = Q_in on
+    our own run (its capacitor's flow is Cp dP_in/dt: the capacitor holds the inlet's
+    pressure), with the flow Cp dP_in/dt given back at the outlet."""
+    imp = import_svzerod(case("vessel_rc"))
+    res = e2h.compile(imp.netlist).simulate(t_end=2.0, t_eval=np.linspace(1.0, 2.0, 201),
+                                            rtol=1e-10, atol=1e-12)
+    n = imp.names
+    q_in, q_out = n.values(res, "flow:J0:pul"), n.values(res, "flow:pul:OUT")
+    p_in, p_out = n.values(res, "pressure:J0:pul"), n.values(res, "pressure:pul:OUT")
+    assert np.allclose(q_in, q_out, rtol=0, atol=1e-9 * np.max(np.abs(q_in)))
+    assert np.allclose(res.P["pul__m"], p_in, rtol=1e-9)
+    rpd = imp.mapping["parameters"]["pul_Rpd"]
+    assert np.allclose(res.Q["pul_C"] + (p_in - p_out) / rpd, q_in, rtol=0,
+                       atol=1e-7 * np.max(np.abs(q_in)))
+
+
+def test_vessel_rc_behind_a_pressure_inlet_is_refused():
+    with open(case("vessel_rc")) as fh:
+        cfg = json.load(fh)
+    cfg["boundary_conditions"][0] = {"bc_name": "INFLOW", "bc_type": "PRESSURE",
+                                     "bc_values": {"P": [1000.0, 1000.0], "t": [0.0, 1.0]}}
+    cfg["vessels"] = cfg["vessels"][1:]
+    cfg["vessels"][0]["boundary_conditions"]["inlet"] = "INFLOW"
+    cfg.pop("junctions")
+    with pytest.raises(NetlistError, match=r"block 'pul' \(BloodVesselRC\): its inlet is a "
+                                           "PRESSURE boundary condition"):
+        import_svzerod(cfg)

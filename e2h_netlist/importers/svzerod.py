@@ -271,6 +271,7 @@ class _Translator:
         self.alias = {}
         self._factor_cache = {}
         self.period = None
+        self.rc_vessels = []
 
     # ---- helpers ----
     def fail(self, message, block: _Block | None = None):
@@ -452,6 +453,7 @@ class _Translator:
             self.blocks[b].ins.append(node)
         for blk in self.blocks.values():
             self.translate(blk)
+        self.check_vessels_rc()
         if self.period is None:
             self.period = sim["cardiac_period"] or 1.0
         elif sim["cardiac_period"] and abs(sim["cardiac_period"] - self.period) > 1e-12:
@@ -653,6 +655,61 @@ class _Translator:
             self.carry(z, el_r)
         self.inductor(b, "L", mid, z, L, "L")
         self.balances.append(([a], [z], extra))
+
+    def vessel_rc(self, b: _Block):
+        """BloodVesselRC: ``Cp·dP_in/dt + (P_in − P_out)/Rpd − Q_in = 0`` and ``Q_in = Q_out``
+        (svZeroDSolver's flow-through windkessel: its capacitance holds pressure, not
+        volume). No two-terminal circuit is that law: the flow ``Cp·dP_in/dt`` leaves through
+        the capacitance and comes back at the outlet. Written exactly with flow-law resistors
+        (a flow given by node pressures): the inflow passes ``Rs`` (resistance Rpd) a → s and
+        the flow law ``(P(m) − P(s))/Rpd`` s → z, so that s's balance makes ``P(a) = P(m)``
+        and the outflow the inflow; the capacitor ``Cp`` at m is charged by the flow law
+        ``(P(z) − P(s))/Rpd`` (= Q_in − (P(m) − P(z))/Rpd) from ground. docs/svzerod-import.md
+        has the derivation."""
+        self.ports(b, 1, 1)
+        a, z = b.ins[0], b.outs[0]
+        Rpd = self.number(b, "Rpd", RESISTANCE)
+        Cp = self.number(b, "Cp", COMPLIANCE)
+        if not Rpd > 0 or Cp < 0:
+            self.fail(f"needs Rpd > 0 and Cp >= 0, got Rpd = {Rpd:g}, Cp = {Cp:g}", b)
+        if Cp == 0:  # the law is a resistance
+            el = self.series(b, "R", a, z, Rpd, rname="Rpd")
+            self.carry(a, el)
+            self.carry(z, el)
+            return
+        upstream = self.blocks[a.split(":", 1)[0]]
+        if upstream.type == "PRESSURE":
+            self.fail("its inlet is a PRESSURE boundary condition: its capacitance would hold "
+                      "a given pressure, which the translation (a capacitance that follows "
+                      "the inlet's pressure through a compliance-free node) cannot take",
+                      b)
+        s, m = f"{b.name}#s", f"{b.name}#m"
+        rpd = self.parameter(b, "Rpd", Rpd)
+        el_s = self.element(_ident(f"{b.name}_Rs"), "resistor", a, s, b, R=rpd)
+        el_q = self.element(_ident(f"{b.name}_Q"), "resistor", s, z, b)
+        self.templates[el_q] = {"Q": (f"(P({{0}}) - P({{1}}))/{rpd}", (m, s))}
+        el_c = self.element(_ident(f"{b.name}_C"), "capacitor", m, GROUND, b,
+                            C=self.parameter(b, "Cp", Cp))
+        el_f = self.element(_ident(f"{b.name}_Cq"), "resistor", GROUND, m, b)
+        self.templates[el_f] = {"Q": (f"(P({{0}}) - P({{1}}))/{rpd}", (z, s))}
+        self.initial.append((el_c, "p0", "rc", a))
+        self.dc.append(("RC", el_s, a, z, Rpd, Cp))  # svZeroDSolver's own two equations
+        self.carry(a, el_s)
+        self.carry(z, el_q)
+        self.rc_vessels.append((b, a))
+
+    def check_vessels_rc(self):
+        """A BloodVesselRC's inlet node must be compliance-free for its translation: its
+        pressure is made equal to the capacitor's through the balance of a node without
+        compliance, which a capacitor or a chamber at the inlet would contradict."""
+        for b, a in self.rc_vessels:
+            root = self.find(a)
+            for name, el in self.elements.items():
+                if el["type"] in ("capacitor", "chamber", "pressure_source") and \
+                        root in (self.find(k) for k in self.el_nodes[name]):
+                    self.fail(f"its inlet node also has {el['type'].replace('_', ' ')} "
+                              f"'{name}': the translation needs a compliance-free inlet "
+                              "(docs/svzerod-import.md, BloodVesselRC)", b)
 
     def normal_junction(self, b: _Block):
         if not b.ins or not b.outs:
@@ -1063,6 +1120,8 @@ class _Translator:
                 node, R, S = data
                 q = get(f"flow:{node}") * fq
                 value = get(f"pressure:{node}") * fp - (R + S * abs(q)) * q
+            elif kind == "rc":  # BloodVesselRC: its capacitor holds the inlet's pressure
+                value = get(f"pressure:{data}") * fp
             elif kind == "coronary":  # only with steady_initial, which starts from it open
                 value = 0.0
             else:  # an internal variable: pressure or volume
@@ -1083,7 +1142,7 @@ class _Translator:
 
         names = sorted({nodes[k] for e in self.dc for k in e[2:4]} - {GROUND})
         idx = {n: i for i, n in enumerate(names)}
-        flow_vars = [e[1] for e in self.dc if e[0] in ("PS", "L", "ST")]
+        flow_vars = [e[1] for e in self.dc if e[0] in ("PS", "L", "ST", "RC")]
         xi = {el: len(names) + i for i, el in enumerate(flow_vars)}
         n = len(names) + len(flow_vars)
 
@@ -1133,6 +1192,13 @@ class _Translator:
                 else:
                     i = xi[el]
                     kcl(ia, ib, y[i], [(i, 1.0)])
+                    if kind == "RC":  # BloodVesselRC: Cp dP_in/dt + (P_in - P_out)/Rpd = Q
+                        r[i] = e[5] * (0.0 if ia is None else yd[ia]) + dp / e[4] - y[i]
+                        jy.extend((i, c, v / e[4]) for c, v in ddp)
+                        jy.append((i, i, -1.0))
+                        if ia is not None:
+                            jd.append((i, ia, e[5]))
+                        continue
                     jy.extend((i, c, v) for c, v in ddp)
                     if kind == "PS":
                         r[i] = dp - e[4]
@@ -1203,6 +1269,8 @@ class _Translator:
         for el, fname, kind, data in self.initial:
             if fname == "q0":
                 state[el] = float(y[xi[el]])
+            elif kind == "rc":  # the inlet's pressure (vessel_rc)
+                state[el] = float(y[node(data)])
             elif kind == "coronary":  # svZeroDSolver's P_Cim_0 - Pim_0 (coronary_bc)
                 a, b = self.el_nodes[el]
                 state[el] = float(y[node(a)] - (0.0 if node(b) is None else y[node(b)])
@@ -1335,6 +1403,9 @@ class _Translator:
 
 
 _REFUSED = {  # known to svZeroDSolver, refused with the reason
+    "SimplifiedRCR": "svZeroDSolver 3.2 names it among the blocks an external coupling may "
+                     "connect to but has no such block (it stops with \"Invalid block type "
+                     "SimplifiedRCR\"): there is no law of its to translate",
     "ClosedLoopCoronaryLeft": "its intramyocardial pressure is iml times the left ventricle's "
                               "pressure of a ClosedLoopHeartAndPulmonary block, which is not "
                               "supported",
@@ -1355,6 +1426,7 @@ _NAMES_OUTLET_NODE = {"NORMAL_JUNCTION", "LinearElastanceChamber"}
 _HANDLERS = {
     ("vessel", "BloodVessel"): _Translator.vessel,
     ("vessel", "BloodVesselCRL"): _Translator.vessel_crl,
+    ("vessel", "BloodVesselRC"): _Translator.vessel_rc,
     ("junction", "NORMAL_JUNCTION"): _Translator.normal_junction,
     ("junction", "BloodVesselJunction"): _Translator.vessel_junction,
     ("junction", "resistive_junction"): _Translator.resistive_junction,
@@ -1373,6 +1445,7 @@ _HANDLERS = {
 _ALLOWED = {
     "BloodVessel": {"R_poiseuille", "C", "L", "stenosis_coefficient"},
     "BloodVesselCRL": {"R_poiseuille", "C", "L", "stenosis_coefficient"},
+    "BloodVesselRC": {"Rpd", "Cp"},
     "NORMAL_JUNCTION": set(),
     "BloodVesselJunction": {"R_poiseuille", "L", "stenosis_coefficient"},
     "resistive_junction": {"R"},

@@ -350,8 +350,8 @@ def test_units_mmhg_converts_and_maps_back():
      "block 'v0' (BloodVessel): 'R_poiseuille' varies in time"),
     (lambda c: c["vessels"][0]["zero_d_element_values"].update(foo=1.0),
      "block 'v0' (BloodVessel): unknown or unsupported value 'foo'"),
-    (lambda c: c["simulation_parameters"].update(use_cycle_to_cycle_error=True),
-     "simulation parameter 'use_cycle_to_cycle_error' is not supported"),
+    (lambda c: c["simulation_parameters"].update(coupled_simulation=True),
+     "simulation parameter 'coupled_simulation' is not supported"),
     (lambda c: c.update(closed_loop_blocks=[{"name": "CLH",
                                              "closed_loop_type": "ClosedLoopHeartAndPulmonary"}]),
      "closed-loop block 'CLH' (ClosedLoopHeartAndPulmonary) is not supported: its "
@@ -508,4 +508,83 @@ def test_vessel_rc_behind_a_pressure_inlet_is_refused():
     cfg.pop("junctions")
     with pytest.raises(NetlistError, match=r"block 'pul' \(BloodVesselRC\): its inlet is a "
                                            "PRESSURE boundary condition"):
+        import_svzerod(cfg)
+
+
+def test_cycle_error_with_rcr_outlets_runs_svzerodsolvers_number_of_cycles():
+    """svZeroDSolver's pulsatileFlow_bifurcationR_RCR_cycle_error: with an RCR outlet its
+    cycle-to-cycle error option decides the number of cycles before the run, ceil(-max(Rd C)
+    / T ln(1 %)) = 33 (the case's own description says so), instead of the 3 it asks for;
+    the import runs as many, and the whole comparison holds over the last of them."""
+    imp = import_svzerod(case("pulsatileFlow_bifurcationR_RCR_cycle_error"))
+    assert imp.simulation["cycles"] == 33 and imp.t_end == pytest.approx(33.0)
+    imp, ours, ref = compare_live("pulsatileFlow_bifurcationR_RCR_cycle_error", (16, 32, 64))
+    assert len(ref.t) == 33 * 4 + 1 and ref.t[-1] == pytest.approx(33.0)
+
+
+def compare_cycles(name, levels=(1, 2, 4), cfg=None):
+    """svZeroDSolver's stopping rule without an RCR outlet, ours (``run_cycles``) against its
+    own at three step sizes: the same number of cycles in every run, and the last cycle
+    compared as in ``compare_live``."""
+    if cfg is None:
+        with open(case(name)) as fh:
+            cfg = json.load(fh)
+    imp = import_svzerod(cfg)
+    assert imp.simulation["cycle_rule"] == "caps"
+    runs = [run_svzerod(cfg, imp, k) for k in levels]
+    model = e2h.compile(imp.netlist, backend="c")
+    ours = imp.run_cycles(model, rtol=RTOL, atol=1e-12, method="CVODE")
+    pts = imp.simulation["points_per_cycle"]
+    for r in runs:  # its extra cycles' times restart at each cycle: the same times mod T
+        assert len(r.t) == len(ours.t) == ours.cycles * (pts - 1) + 1
+        shift = (ours.t - r.t) / imp.period
+        assert np.allclose(shift, np.round(shift), rtol=0, atol=1e-9)
+    assert max(ours.errors.values()) <= imp.simulation["cycle_error"]
+    checked = 0
+    for n in runs[-1].values:
+        a, b, c = (r.values[n][-pts:] for r in runs)
+        est = refined_error_estimate(a, b, c)
+        err = norm(ours.values[n][-pts:] - c)
+        tol = 2.0 * est + 100 * RTOL * peak(c)
+        assert err <= tol, f"{name}: {n}: {err:.3e} > {tol:.3e} (its estimate {est:.3e})"
+        checked += 1
+    assert checked >= 4
+    return imp, ours
+
+
+def test_cycle_error_without_rcr_stops_where_svzerodsolver_stops():
+    """No RCR outlet: svZeroDSolver runs its 3 cycles, then one more at a time until the
+    means over the last two cycles at the vessel's cap (its outlet node: 3.2 marks a vessel
+    with both boundary conditions as an outlet) change by at most 0.5 %: 8 more here, in
+    every run of its and in ours (the change after 10 cycles is 0.52 %, after 11 0.32 %)."""
+    imp, ours = compare_cycles("cycle_error_caps")
+    assert (ours.cycles, ours.extra) == (11, 8)
+    assert set(ours.errors) == {"flow:v0:OUT", "pressure:v0:OUT"}
+
+
+@pytest.mark.xfail(strict=True, raises=NetlistError,
+                   reason="a CORONARY without steady_initial is refused until its initial "
+                          "offset (P_Cim_0, Pim_0) is reproduced for a given initial state")
+def test_svzerodsolvers_coronary_cycle_error_case():
+    """svZeroDSolver's pulsatileFlow_R_coronary_cycle_error, unchanged: 20 cycles and then
+    11 more by its stopping rule (its own message), compared live as above."""
+    imp, ours = compare_cycles("pulsatileFlow_R_coronary_cycle_error")
+    assert ours.cycles == 31
+
+
+@pytest.mark.parametrize("mutate,expected", [
+    (lambda sp: sp.update(number_of_cardiac_cycles=1),
+     "use_cycle_to_cycle_error needs number_of_cardiac_cycles of at least 2"),
+    (lambda sp: sp.update(sim_cycle_to_cycle_percent_error=0.0),
+     "sim_cycle_to_cycle_percent_error must be a number between 0 and 100"),
+    (lambda sp: sp.update(use_cycle_to_cycle_error="yes"),
+     "use_cycle_to_cycle_error must be true or false"),
+    (lambda sp: sp.update(number_of_cardiac_cycles=2, output_all_cycles=False),
+     "appends one stray sample"),
+])
+def test_cycle_error_options_refused_by_name(mutate, expected):
+    with open(case("cycle_error_caps")) as fh:
+        cfg = json.load(fh)
+    mutate(cfg["simulation_parameters"])
+    with pytest.raises(NetlistError, match=expected):
         import_svzerod(cfg)

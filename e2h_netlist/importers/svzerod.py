@@ -180,6 +180,15 @@ class SvZeroDImport:
         """The end of svZeroDSolver's run: ``number_of_cardiac_cycles`` periods."""
         return self.simulation["t_end"]
 
+    def run_cycles(self, model, **options) -> CycleRun:
+        """svZeroDSolver's run on a model compiled from :attr:`netlist` (its ``simulate``
+        options passed on): ``number_of_cardiac_cycles`` cycles (with an RCR outlet and
+        ``use_cycle_to_cycle_error``, the number svZeroDSolver computes), sampled at its step
+        times, and with ``use_cycle_to_cycle_error`` and no RCR outlet, one cycle more at a
+        time until the means at the vessel caps change by at most its error from one cycle
+        to the next, as svZeroDSolver decides it (on our samples)."""
+        return _run_cycles(self, model, **options)
+
     def output_times(self, points_per_cycle: int | None = None) -> np.ndarray:
         """The times of svZeroDSolver's output (absolute: the last cycle is not shifted)."""
         s = self.simulation
@@ -190,6 +199,65 @@ class SvZeroDImport:
         if not s["output_all_cycles"]:
             t = t[n_steps - pts:]
         return t[::s["output_interval"]] if s["output_all_cycles"] else t
+
+
+@dataclass
+class CycleRun:
+    """A run of whole cycles sampled at svZeroDSolver's step times (absolute, every cycle),
+    its results by svZeroDSolver's names; ``cycles`` run in all, ``extra`` of them after
+    ``number_of_cardiac_cycles`` by the cycle-to-cycle stopping rule, and the last relative
+    errors of its cap means (svZeroDSolver name -> error)."""
+
+    t: np.ndarray
+    values: dict
+    cycles: int
+    extra: int
+    errors: dict
+
+
+def _mean_change(x: np.ndarray, pts: int) -> float:
+    """svZeroDSolver's cycle-to-cycle error of one quantity: the relative change of its mean
+    over the last cycle's ``pts`` samples from its mean over the cycle before (the two
+    share the sample between them), as it computes it (a zero mean gives inf or NaN)."""
+    before, last = np.mean(x[-(2 * pts - 1):-(pts - 1)]), np.mean(x[-pts:])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return float(abs((last - before) / before))
+
+
+def _run_cycles(imp: SvZeroDImport, model, max_extra: int = 1000, **options) -> CycleRun:
+    s = imp.simulation
+    T, pts, n = s["period"], s["points_per_cycle"], s["cycles"]
+    dt = T / (pts - 1)
+    t = dt * np.arange((pts - 1) * n + 1)
+    res = model.simulate(t_end=t[-1], t_eval=t, **options)
+    names = list(imp.names)
+    values = {k: [imp.names.values(res, k)] for k in names}
+    caps = s.get("caps") or [] if s["cycle_rule"] == "caps" else []
+
+    def errors():
+        out = {}
+        for pair in caps:
+            for k in pair:
+                out[k] = _mean_change(np.concatenate(values[k])[-(2 * pts - 1):], pts)
+        return out
+
+    errs, extra, times = errors(), 0, [t]
+    # svZeroDSolver's test: not converged while an error exceeds it (a NaN does not)
+    while any(e > s["cycle_error"] for e in errs.values()):
+        if extra == max_extra:
+            raise NetlistError(f"use_cycle_to_cycle_error: the cap means still change by "
+                               f"more than {100 * s['cycle_error']:g} % after {max_extra} "
+                               "extra cycles")
+        t0 = T * (n + extra)
+        tc = t0 + dt * np.arange(pts)
+        res = model.simulate(t0=t0, t_end=tc[-1], t_eval=tc, y0=res.final_state, **options)
+        for k in names:
+            values[k].append(imp.names.values(res, k)[1:])
+        times.append(tc[1:])
+        extra += 1
+        errs = errors()
+    return CycleRun(np.concatenate(times), {k: np.concatenate(v) for k, v in values.items()},
+                    n + extra, extra, errs)
 
 
 def import_svzerod(config: str | os.PathLike | dict, units: str | None = None) -> SvZeroDImport:
@@ -467,6 +535,8 @@ class _Translator:
         mapping = self.mapping(nodes, sim)
         names = self.name_map(nodes)
         period = self.period
+        if sim["cycle_error"] is not None:
+            self.cycle_error_rule(sim)
         sim.update(period=period, t_end=period * sim["cycles"])
         return SvZeroDImport(mapping, names, sim, None if self.source == "<config>"
                              else self.source)
@@ -477,7 +547,8 @@ class _Translator:
         allowed = {"number_of_cardiac_cycles", "number_of_time_pts_per_cardiac_cycle",
                    "absolute_tolerance", "maximum_nonlinear_iterations", "steady_initial",
                    "rho_infty", "output_variable_based", "output_interval", "output_mean_only",
-                   "output_derivative", "output_all_cycles", "cardiac_period"}
+                   "output_derivative", "output_all_cycles", "cardiac_period",
+                   "use_cycle_to_cycle_error", "sim_cycle_to_cycle_percent_error"}
         for key in sp:
             if key.startswith("_"):
                 continue
@@ -485,8 +556,7 @@ class _Translator:
                 continue
             if key in _METADATA:  # svZeroDSolver does not read them either
                 continue
-            if key in ("use_cycle_to_cycle_error", "sim_cycle_to_cycle_percent_error",
-                       "coupled_simulation", "number_of_time_pts", "external_step_size"):
+            if key in ("coupled_simulation", "number_of_time_pts", "external_step_size"):
                 self.fail(f"simulation parameter {key!r} is not supported (the run length "
                           "must be a fixed number of cycles)")
             if key not in allowed:
@@ -504,12 +574,70 @@ class _Translator:
         if period:
             period = float(period) * self.factor(TIME)
         return {"cycles": cycles, "points_per_cycle": pts,
+                "cycle_error": self.read_cycle_error(sp, cycles), "cycle_rule": None,
                 "steady_initial": bool(sp.get("steady_initial", True)),
                 "output_all_cycles": bool(sp.get("output_all_cycles", False)),
                 "output_interval": int(sp.get("output_interval", 1)),
                 "cardiac_period": float(period),
                 "absolute_tolerance": float(sp.get("absolute_tolerance", 1e-8)),
                 "rho_infty": float(sp.get("rho_infty", 0.5))}
+
+    def read_cycle_error(self, sp, cycles):
+        """svZeroDSolver's cycle-to-cycle error option: the relative error (its percent
+        over 100, default 1 %) when ``use_cycle_to_cycle_error`` is on, else None."""
+        use = sp.get("use_cycle_to_cycle_error", False)
+        if not isinstance(use, bool):
+            self.fail(f"use_cycle_to_cycle_error must be true or false, got {use!r}")
+        if not use:
+            return None
+        pct = sp.get("sim_cycle_to_cycle_percent_error", 1.0)
+        if isinstance(pct, bool) or not isinstance(pct, (int, float)) or not 0 < pct < 100:
+            self.fail("sim_cycle_to_cycle_percent_error must be a number between 0 and 100 "
+                      f"(a percentage), got {pct!r}")
+        if cycles < 2:
+            self.fail("use_cycle_to_cycle_error needs number_of_cardiac_cycles of at least 2 "
+                      "(svZeroDSolver compares the last two cycles)")
+        return float(pct) / 100.0
+
+    def cycle_error_rule(self, sim):
+        """What svZeroDSolver 3.2 does with ``use_cycle_to_cycle_error`` (``Solver``):
+
+        - with an RCR outlet, the number of cycles is decided before the run, from the
+          slowest windkessel: ``ceil(-max(Rd·C)/T · ln(ε))`` (its equation from Pfaller et
+          al. 2021), replacing ``number_of_cardiac_cycles``; the errors are only printed;
+        - without one, it runs ``number_of_cardiac_cycles`` and then one more cycle at a time
+          until, at every vessel cap (the outlet node of a vessel with an outlet boundary
+          condition, the inlet node of one with an inlet boundary condition only), the
+          means of flow and of pressure over the last cycle differ from those over the cycle
+          before by at most ε relative (:meth:`SvZeroDImport.run_cycles`)."""
+        eps = sim["cycle_error"]
+        rcr = [b for b in self.blocks.values() if b.type == "RCR"]
+        if rcr:
+            tau = max(self.number(b, "Rd", RESISTANCE) * self.number(b, "C", COMPLIANCE)
+                      for b in rcr)
+            cycles = int(math.ceil(-tau / self.period * math.log(eps)))
+            if cycles < 1:
+                self.fail(f"use_cycle_to_cycle_error: its number of cycles, ceil(-max(Rd C)/T "
+                          f"ln(error)) = {cycles}, is not positive")
+            sim.update(cycles=cycles, cycle_rule="windkessel", windkessel_time_constant=tau)
+            return
+        caps = []
+        for v in self.config.get("vessels") or []:
+            b = self.blocks[v.get("vessel_name")]
+            bcs = v.get("boundary_conditions") or {}
+            # svZeroDSolver 3.2 marks a vessel with both "both" and then "outlet": its
+            # outlet node is its cap then (measured: the cap it checks is the outlet's)
+            node = b.outs[0] if "outlet" in bcs else b.ins[0] if "inlet" in bcs else None
+            if node is not None:
+                caps.append((f"flow:{node}", f"pressure:{node}"))
+        if not caps:
+            self.fail("use_cycle_to_cycle_error without an RCR outlet checks the vessels' "
+                      "caps, and no vessel has a boundary condition")
+        if not sim["output_all_cycles"] and sim["cycles"] == 2:
+            self.fail("use_cycle_to_cycle_error with 2 cycles, no RCR outlet and without "
+                      "output_all_cycles: svZeroDSolver 3.2 then appends one stray sample "
+                      "(at time 0) per extra cycle to its output, which is not reproduced")
+        sim.update(cycle_rule="caps", caps=caps)
 
     def add_block(self, name, type_, values, kind, where, extra=None):
         if not isinstance(name, str) or not name:

@@ -588,3 +588,78 @@ def test_cycle_error_options_refused_by_name(mutate, expected):
     mutate(cfg["simulation_parameters"])
     with pytest.raises(NetlistError, match=expected):
         import_svzerod(cfg)
+
+
+# svZeroDSolver's tests/cases/pulsatileFlow_R_RCR_<suffix>.json: the blocks of
+# pulsatileFlow_R_RCR (stored in svzerod_cases/, the same inflow table, vessel and RCR in
+# each), with these simulation_parameters, which only choose what its output holds
+_RCR_RUN = {"number_of_cardiac_cycles": 10, "number_of_time_pts_per_cardiac_cycle": 201}
+RCR_OUTPUT_CASES = {
+    "mean": dict(_RCR_RUN, output_all_cycles=True, output_mean_only=True),
+    "mean_derivative": dict(_RCR_RUN, output_all_cycles=True, output_mean_only=True,
+                            output_derivative=True),
+    "mean_derivative_variable": dict(_RCR_RUN, output_all_cycles=True, output_mean_only=True,
+                                     output_derivative=True, output_variable_based=True),
+    "mean_variable": dict(_RCR_RUN, output_all_cycles=True, output_mean_only=True,
+                          output_variable_based=True),
+    "variable": dict(_RCR_RUN, output_all_cycles=True),
+    "derivative": dict(_RCR_RUN, output_derivative=True),
+    "derivative_variable": dict(_RCR_RUN, absolute_tolerance=1e-9, output_derivative=True,
+                                output_variable_based=True, rho_infty=0.0),
+    # ours: the output interval, with and without every cycle
+    "interval": dict(_RCR_RUN, output_interval=7),
+    "interval_all_cycles": dict(_RCR_RUN, output_interval=7, output_all_cycles=True),
+}
+
+
+@pytest.mark.parametrize("suffix", list(RCR_OUTPUT_CASES))
+def test_output_options_give_svzerodsolvers_output_table(suffix):
+    """Each output option of svZeroDSolver 3.2 on its pulsatileFlow_R_RCR cases: the import's
+    output_frame has svZeroDSolver's rows, names, times and columns (its get_full_result),
+    and its values agree with svZeroDSolver's refined runs within its own error estimate
+    (on the last cycle's rows; a mean-only row: the mean over the output times). Its
+    time-derivative columns are refused by name."""
+    with open(case("pulsatileFlow_R_RCR")) as fh:
+        cfg = json.load(fh)
+    cfg.pop("_origin")
+    cfg["simulation_parameters"] = dict(RCR_OUTPUT_CASES[suffix])
+    imp = import_svzerod(cfg)
+    solver = svzerod.Solver(cfg)
+    solver.run()
+    theirs = solver.get_full_result()
+    t = imp.output_times()
+    assert len(t) == len(solver.get_times())
+    res = e2h.compile(imp.netlist, backend="c").simulate(t_end=imp.t_end, t_eval=t, rtol=RTOL,
+                                                         atol=1e-12, method="CVODE")
+    derivative = imp.simulation["output_derivative"]
+    if derivative:
+        with pytest.raises(NetlistError, match="output_derivative: svZeroDSolver's time-"):
+            imp.output_frame(res)
+        imp.simulation["output_derivative"] = False
+    ours = imp.output_frame(res)
+    kept = [c for c in theirs.columns if c != "ydot" and not c.startswith("d_")]
+    assert list(ours.columns) == kept and (len(kept) < len(theirs.columns)) == derivative
+    assert sorted(ours["name"]) == sorted(theirs["name"])
+    key = ["name", "time"]
+    merged = ours.merge(theirs[kept], on=key, suffixes=("", "_svz")) if not \
+        imp.simulation["output_mean_only"] else ours.merge(theirs[kept], on="name",
+                                                           suffixes=("", "_svz"))
+    assert len(merged) == len(ours) == len(theirs)
+    # values: against svZeroDSolver at two and four times its step, at the output times
+    runs = [run_svzerod(cfg, imp, k) for k in (1, 2, 4)]
+    frames = []
+    for r in runs:  # (run_svzerod outputs every step: those at the output times kept)
+        keep = np.isclose(r.t[:, None], t[None, :], rtol=0, atol=1e-9).any(axis=1)
+        r.t, r.values = r.t[keep], {n: v[keep] for n, v in r.values.items()}
+        assert np.allclose(r.t, t, rtol=0, atol=1e-9)
+        frames.append(imp.output_frame(r))
+    last = None if imp.simulation["output_mean_only"] else \
+        np.asarray(ours["time"]) >= (ours["time"].max() - imp.period + 1e-9)
+    for col in kept[2:]:
+        a, b, c = (np.asarray(f[col], dtype=float) for f in frames)
+        x = np.asarray(ours[col], dtype=float)
+        if last is not None:
+            a, b, c, x = a[last], b[last], c[last], x[last]
+        est = refined_error_estimate(a, b, c)
+        err = norm(x - c)
+        assert err <= 2.0 * est + 100 * RTOL * peak(c), (suffix, col, err, est)

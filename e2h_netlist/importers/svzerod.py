@@ -198,7 +198,58 @@ class SvZeroDImport:
         t = dt * np.arange(n_steps)
         if not s["output_all_cycles"]:
             t = t[n_steps - pts:]
-        return t[::s["output_interval"]] if s["output_all_cycles"] else t
+        return t[::s["output_interval"]]  # from the last cycle's start, as svZeroDSolver
+
+    def output_frame(self, result):
+        """svZeroDSolver's output table (its ``get_full_result``, the CSV it writes) from one of
+        our results sampled at :meth:`output_times` (or any run with ``t`` and ``values``, a
+        dict by svZeroDSolver's names, as :class:`CycleRun`): vessel-based (``name, time, flow_in,
+        flow_out, pressure_in, pressure_out``, a row per vessel and time) or, with
+        ``output_variable_based``, a row per result name and time (``name, time, y``);
+        ``output_mean_only``: one row per vessel or name, its mean over the output times and
+        the time NaN; without ``output_all_cycles`` the times start at 0, as svZeroDSolver
+        shifts its last cycle. ``output_derivative`` (its ``ydot`` and ``d_*`` columns, the
+        generalised-alpha time derivatives of every variable) is not reproduced: an error
+        naming it."""
+        import pandas as pd
+        s = self.simulation
+        if s["output_derivative"]:
+            raise NetlistError("output_derivative: svZeroDSolver's time-derivative columns "
+                               "(ydot, d_flow_in, ...) are not reproduced; the results of a "
+                               "netlist carry no time derivatives of its pressures and flows")
+        t = np.asarray(result.t, dtype=float)
+        want = self.output_times()
+        if t.shape != want.shape or not np.allclose(t, want, rtol=0, atol=1e-9 * self.period):
+            raise NetlistError("output_frame needs a result sampled at output_times() "
+                               f"({len(want)} times from {want[0]:g} to {want[-1]:g})")
+        if not s["output_all_cycles"]:
+            t = t - t[0]
+        mean = s["output_mean_only"]
+        if isinstance(getattr(result, "values", None), dict):
+            def get(n):
+                return np.asarray(result.values[n], dtype=float)
+        else:
+            def get(n):
+                return self.names.values(result, n)
+
+        def block(name, columns):
+            if mean:
+                row = {"name": [name], "time": [np.nan]}
+                row.update({k: [float(np.mean(v))] for k, v in columns.items()})
+                return pd.DataFrame(row)
+            data = {"name": [name] * len(t), "time": t}
+            data.update(columns)
+            return pd.DataFrame(data)
+
+        if s["output_variable_based"]:
+            parts = [block(n, {"y": get(n)}) for n in self.names]
+        else:
+            parts = []
+            for vessel, a, z in s["vessels"]:
+                parts.append(block(vessel, {
+                    "flow_in": get(f"flow:{a}"), "flow_out": get(f"flow:{z}"),
+                    "pressure_in": get(f"pressure:{a}"), "pressure_out": get(f"pressure:{z}")}))
+        return pd.concat(parts, ignore_index=True)
 
 
 @dataclass
@@ -537,6 +588,8 @@ class _Translator:
         period = self.period
         if sim["cycle_error"] is not None:
             self.cycle_error_rule(sim)
+        sim["vessels"] = [(b.name, b.ins[0], b.outs[0]) for b in self.blocks.values()
+                          if b.kind == "vessel"]  # svZeroDSolver's vessel-based output
         sim.update(period=period, t_end=period * sim["cycles"])
         return SvZeroDImport(mapping, names, sim, None if self.source == "<config>"
                              else self.source)
@@ -577,10 +630,25 @@ class _Translator:
                 "cycle_error": self.read_cycle_error(sp, cycles), "cycle_rule": None,
                 "steady_initial": bool(sp.get("steady_initial", True)),
                 "output_all_cycles": bool(sp.get("output_all_cycles", False)),
-                "output_interval": int(sp.get("output_interval", 1)),
+                "output_interval": self.read_interval(sp),
+                "output_variable_based": self.flag(sp, "output_variable_based"),
+                "output_mean_only": self.flag(sp, "output_mean_only"),
+                "output_derivative": self.flag(sp, "output_derivative"),
                 "cardiac_period": float(period),
                 "absolute_tolerance": float(sp.get("absolute_tolerance", 1e-8)),
                 "rho_infty": float(sp.get("rho_infty", 0.5))}
+
+    def flag(self, sp, key):
+        v = sp.get(key, False)
+        if not isinstance(v, bool):
+            self.fail(f"simulation parameter {key!r} must be true or false, got {v!r}")
+        return v
+
+    def read_interval(self, sp):
+        v = sp.get("output_interval", 1)
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            self.fail(f"output_interval must be a whole number of steps, at least 1, got {v!r}")
+        return v
 
     def read_cycle_error(self, sp, cycles):
         """svZeroDSolver's cycle-to-cycle error option: the relative error (its percent

@@ -25,6 +25,12 @@ on the pressures at its ends (docs/netlist-format.md; where they meet at complia
 nodes the core solves the implicit algebra). The netlist the import loads carries the name
 map (``Netlist.result_names``), so that every result of a model compiled from it answers
 ``res.svzerod("flow:A:B")``.
+
+The run itself follows svZeroDSolver's simulation parameters: ``use_cycle_to_cycle_error``
+sets the number of cycles from the slowest RCR outlet, or (without one) is a stopping rule
+on the vessel caps' cycle means that :meth:`SvZeroDImport.run_cycles` applies as
+svZeroDSolver does; the output options give svZeroDSolver's output table
+(:meth:`SvZeroDImport.output_frame`), except its time derivatives, refused by name.
 """
 from __future__ import annotations
 

@@ -663,3 +663,35 @@ def test_output_options_give_svzerodsolvers_output_table(suffix):
         est = refined_error_estimate(a, b, c)
         err = norm(x - c)
         assert err <= 2.0 * est + 100 * RTOL * peak(c), (suffix, col, err, est)
+
+
+def test_cycle_error_output_table_is_svzerodsolvers():
+    """The stopping rule's output: with output_all_cycles, every cycle, the extra ones
+    included (svZeroDSolver's rows, its times restarting in each extra cycle); without, the
+    last of number_of_cardiac_cycles, not of the extra cycles (svZeroDSolver does not store
+    those): its rows, times and values within its refined error estimate."""
+    with open(case("cycle_error_caps")) as fh:
+        cfg = json.load(fh)
+    cfg.pop("_origin")
+    for all_cycles in (True, False):
+        cfg["simulation_parameters"]["output_all_cycles"] = all_cycles
+        imp = import_svzerod(cfg)
+        run = imp.run_cycles(e2h.compile(imp.netlist, backend="c"), rtol=RTOL, atol=1e-12,
+                             method="CVODE")
+        ours = imp.output_frame(run)
+        solver = svzerod.Solver(cfg)
+        solver.run()
+        theirs = solver.get_full_result()
+        assert list(ours.columns) == list(theirs.columns) and len(ours) == len(theirs)
+        shift = np.asarray(ours["time"]) - np.asarray(theirs["time"])  # whole periods
+        assert np.allclose(shift, np.round(shift), rtol=0, atol=1e-9)
+        if all_cycles:
+            continue
+        assert np.array_equal(ours["time"], theirs["time"])  # 0 to 1: the third cycle
+        runs = [run_svzerod(cfg, imp, k) for k in (1, 2, 4)]
+        for col, name in (("pressure_in", "pressure:INFLOW:v0"),
+                          ("pressure_out", "pressure:v0:OUT"), ("flow_out", "flow:v0:OUT")):
+            a, b, c = (r.values[name] for r in runs)
+            est = refined_error_estimate(a, b, c)
+            err = norm(np.asarray(ours[col]) - c)
+            assert err <= 2.0 * est + 100 * RTOL * peak(c), (col, err, est)

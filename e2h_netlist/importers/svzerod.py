@@ -208,8 +208,11 @@ class SvZeroDImport:
 
     def output_frame(self, result):
         """svZeroDSolver's output table (its ``get_full_result``, the CSV it writes) from one of
-        our results sampled at :meth:`output_times` (or any run with ``t`` and ``values``, a
-        dict by svZeroDSolver's names, as :class:`CycleRun`): vessel-based (``name, time, flow_in,
+        our results sampled at :meth:`output_times` (or any run so sampled with ``t`` and
+        ``values``, a dict by svZeroDSolver's names), or from a :class:`CycleRun`, whose
+        samples svZeroDSolver's options select (with the cycle-to-cycle stopping rule and
+        without ``output_all_cycles``: the last of ``number_of_cardiac_cycles``, not of the
+        extra cycles, as svZeroDSolver outputs it): vessel-based (``name, time, flow_in,
         flow_out, pressure_in, pressure_out``, a row per vessel and time) or, with
         ``output_variable_based``, a row per result name and time (``name, time, y``);
         ``output_mean_only``: one row per vessel or name, its mean over the output times and
@@ -225,6 +228,14 @@ class SvZeroDImport:
                                "netlist carry no time derivatives of its pressures and flows")
         t = np.asarray(result.t, dtype=float)
         want = self.output_times()
+        pick = slice(None)
+        if isinstance(result, CycleRun):
+            steps = s["points_per_cycle"] - 1
+            first = 0 if s["output_all_cycles"] else steps * (s["cycles"] - 1)
+            end = len(t) if s["output_all_cycles"] else steps * s["cycles"] + 1
+            pick = np.arange(first, end)[::s["output_interval"]]
+            t = t[pick]
+            want = t
         if t.shape != want.shape or not np.allclose(t, want, rtol=0, atol=1e-9 * self.period):
             raise NetlistError("output_frame needs a result sampled at output_times() "
                                f"({len(want)} times from {want[0]:g} to {want[-1]:g})")
@@ -233,7 +244,7 @@ class SvZeroDImport:
         mean = s["output_mean_only"]
         if isinstance(getattr(result, "values", None), dict):
             def get(n):
-                return np.asarray(result.values[n], dtype=float)
+                return np.asarray(result.values[n], dtype=float)[pick]
         else:
             def get(n):
                 return self.names.values(result, n)
@@ -289,7 +300,7 @@ def _run_cycles(imp: SvZeroDImport, model, max_extra: int = 1000, **options) -> 
     res = model.simulate(t_end=t[-1], t_eval=t, **options)
     names = list(imp.names)
     values = {k: [imp.names.values(res, k)] for k in names}
-    caps = s.get("caps") or [] if s["cycle_rule"] == "caps" else []
+    caps = (s.get("caps") or []) if s["cycle_rule"] == "caps" else []
 
     def errors():
         out = {}

@@ -518,6 +518,7 @@ def test_cycle_error_with_rcr_outlets_runs_svzerodsolvers_number_of_cycles():
     the import runs as many, and the whole comparison holds over the last of them."""
     imp = import_svzerod(case("pulsatileFlow_bifurcationR_RCR_cycle_error"))
     assert imp.simulation["cycles"] == 33 and imp.t_end == pytest.approx(33.0)
+    assert "; 33 cycles of 5 points" in imp.mapping["description"]
     imp, ours, ref = compare_live("pulsatileFlow_bifurcationR_RCR_cycle_error", (16, 32, 64))
     assert len(ref.t) == 33 * 4 + 1 and ref.t[-1] == pytest.approx(33.0)
 

@@ -595,6 +595,8 @@ class _Translator:
         elif sim["cardiac_period"] and abs(sim["cardiac_period"] - self.period) > 1e-12:
             self.fail(f"cardiac_period {sim['cardiac_period']:g} differs from the period of "
                       f"the tables {self.period:g}")
+        if sim["cycle_error"] is not None:
+            self.cycle_error_rule(sim)
         for b in self.chamber_blocks:
             self.chamber_law(b)
         nodes = self.node_names()
@@ -603,8 +605,6 @@ class _Translator:
         mapping = self.mapping(nodes, sim)
         names = self.name_map(nodes)
         period = self.period
-        if sim["cycle_error"] is not None:
-            self.cycle_error_rule(sim)
         sim["vessels"] = [(b.name, b.ins[0], b.outs[0]) for b in self.blocks.values()
                           if b.kind == "vessel"]  # svZeroDSolver's vessel-based output
         sim.update(period=period, t_end=period * sim["cycles"])
@@ -1547,6 +1547,7 @@ class _Translator:
         out = {"name": _ident(os.path.splitext(os.path.basename(self.source))[0]
                               if self.source != "<config>" else "svzerod_model"),
                "description": f"imported from svZeroDSolver; units {units}; "
+                              f"{'at least ' if sim['cycle_rule'] == 'caps' else ''}"
                               f"{sim['cycles']} cycles of {sim['points_per_cycle']} points",
                "period": "svzerod_period",
                "parameters": params}

@@ -696,3 +696,44 @@ def test_cycle_error_output_table_is_svzerodsolvers():
             est = refined_error_estimate(a, b, c)
             err = norm(np.asarray(ours[col]) - c)
             assert err <= 2.0 * est + 100 * RTOL * peak(c), (col, err, est)
+
+
+# every simulation parameter svZeroDSolver 3.2 reads, with a value it takes, and whether the
+# import accepts it (None) or refuses it by name
+SVZ_SIMULATION_PARAMETERS = [
+    ("number_of_cardiac_cycles", 3, None),
+    ("number_of_time_pts_per_cardiac_cycle", 51, None),
+    ("use_cycle_to_cycle_error", True, None),
+    ("sim_cycle_to_cycle_percent_error", 2.0, None),
+    ("absolute_tolerance", 1e-9, None),
+    ("maximum_nonlinear_iterations", 20, None),
+    ("max_iter_error_to_warning", True, None),
+    ("steady_initial", False, None),
+    ("rho_infty", 0.2, None),
+    ("output_variable_based", True, None),
+    ("output_interval", 5, None),
+    ("output_mean_only", True, None),
+    ("output_derivative", True, None),
+    ("output_all_cycles", True, None),
+    ("cardiac_period", 1.0, None),
+    ("coupled_simulation", True, "simulation parameter 'coupled_simulation' is not supported"),
+    ("number_of_time_pts", 11, "simulation parameter 'number_of_time_pts' is not supported"),
+    ("external_step_size", 0.1, "simulation parameter 'external_step_size' is not supported"),
+]
+
+
+@pytest.mark.parametrize("key,value,refusal", SVZ_SIMULATION_PARAMETERS,
+                         ids=[k for k, _, _ in SVZ_SIMULATION_PARAMETERS])
+def test_every_simulation_parameter_is_taken_or_refused_by_name(key, value, refusal):
+    with open(case("vessel_rcl_rcr")) as fh:
+        cfg = json.load(fh)
+    cfg.pop("_origin")
+    cfg["simulation_parameters"][key] = value
+    if refusal is None:
+        svzerod.Solver(cfg).run()  # svZeroDSolver takes it too
+        imp = import_svzerod(cfg)
+        if key in imp.simulation:
+            assert imp.simulation[key] == value or key == "cardiac_period"
+    else:
+        with pytest.raises(NetlistError, match=refusal):
+            import_svzerod(cfg)

@@ -618,7 +618,8 @@ class _Translator:
                    "absolute_tolerance", "maximum_nonlinear_iterations", "steady_initial",
                    "rho_infty", "output_variable_based", "output_interval", "output_mean_only",
                    "output_derivative", "output_all_cycles", "cardiac_period",
-                   "use_cycle_to_cycle_error", "sim_cycle_to_cycle_percent_error"}
+                   "use_cycle_to_cycle_error", "sim_cycle_to_cycle_percent_error",
+                   "max_iter_error_to_warning"}
         for key in sp:
             if key.startswith("_"):
                 continue
@@ -651,6 +652,8 @@ class _Translator:
                 "output_variable_based": self.flag(sp, "output_variable_based"),
                 "output_mean_only": self.flag(sp, "output_mean_only"),
                 "output_derivative": self.flag(sp, "output_derivative"),
+                # its Newton iteration's: a warning, not an error, where it does not converge
+                "max_iter_error_to_warning": self.flag(sp, "max_iter_error_to_warning"),
                 "cardiac_period": float(period),
                 "absolute_tolerance": float(sp.get("absolute_tolerance", 1e-8)),
                 "rho_infty": float(sp.get("rho_infty", 0.5))}

@@ -737,3 +737,18 @@ def test_every_simulation_parameter_is_taken_or_refused_by_name(key, value, refu
     else:
         with pytest.raises(NetlistError, match=refusal):
             import_svzerod(cfg)
+
+
+def test_vessel_rc_steady_initial_state_matches_svzerodsolvers_own():
+    """svZeroDSolver keeps BloodVesselRC's Cp in its steady phase: the import's steady
+    iteration takes the block's own two equations, and ends where svZeroDSolver's does."""
+    path = case("vessel_rc")
+    with open(path) as fh:
+        cfg = json.load(fh)
+    imp = import_svzerod(path)
+    run = run_svzerod(cfg, imp)
+    els = imp.mapping["elements"]
+    checks = {"pressure:J0:pul": els["pul_C"]["p0"], "pressure_c:OUT": els["OUT_C"]["p0"],
+              "flow:v0:J0": els["v0_L"]["q0"]}
+    for name, ours in checks.items():
+        assert run.values[name][0] == pytest.approx(ours, rel=1e-9), name

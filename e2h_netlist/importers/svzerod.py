@@ -44,6 +44,7 @@ import numpy as np
 import yaml
 
 from .. import units as unit_systems
+from ..elements import ELEMENT_KINDS, Role
 from ..errors import NetlistError
 
 GROUND = "ground"
@@ -921,7 +922,7 @@ class _Translator:
         for b, a in self.rc_vessels:
             root = self.find(a)
             for name, el in self.elements.items():
-                if el["type"] in ("capacitor", "chamber", "pressure_source") and \
+                if ELEMENT_KINDS[el["type"]].role is Role.PRESSURE and \
                         root in (self.find(k) for k in self.el_nodes[name]):
                     self.fail(f"its inlet node also has {el['type'].replace('_', ' ')} "
                               f"'{name}': the translation needs a compliance-free inlet "

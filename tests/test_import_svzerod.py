@@ -132,6 +132,8 @@ LIVE = [
     ("chamber_tanh_implicit", (1, 2, 4)),        # a tanh valve into a compliance-free node
     ("pulsatileFlow_CStenosis_steadyPressure", (1, 2, 4)),  # a stenosis with R = 0
     ("pressure_crl", (1, 2, 4)),                 # a capacitor across a pressure source
+    ("vessel_rc", (4, 8, 16)),                   # BloodVesselRC, flow-law resistors; its
+    # vessel's L-C ringing after the table's knots puts svZeroDSolver's asymptotic range finer
     ("flow_inductor", (8, 16, 32)),              # an inductor in series with a flow source:
     # after a knot of its table, svZeroDSolver's generalised-alpha step carries the jump of
     # the flow's slope on for some steps: its asymptotic range starts finer
@@ -358,9 +360,10 @@ def test_units_mmhg_converts_and_maps_back():
 
 @pytest.mark.parametrize("mutate,expected", [
     (lambda c: c["vessels"][0].update(zero_d_element_type="BloodVesselRC"),
-     "block 'v0' (BloodVesselRC): block type 'BloodVesselRC' is not supported"),
+     "block 'v0' (BloodVesselRC): unknown or unsupported value 'R_poiseuille'"),
     (lambda c: c["boundary_conditions"][1].update(bc_type="SimplifiedRCR"),
-     "block 'OUT' (SimplifiedRCR): block type 'SimplifiedRCR' is not supported"),
+     "block 'OUT' (SimplifiedRCR): block type 'SimplifiedRCR' is not supported: "
+     "svZeroDSolver 3.2 names it"),
     (lambda c: c["boundary_conditions"][1].update(
         bc_type="ClosedLoopCoronaryLeft",
         bc_values={"Ra": 1.0, "Ram": 1.0, "Rv": 1.0, "Ca": 1.0, "Cim": 1.0}),
@@ -370,8 +373,8 @@ def test_units_mmhg_converts_and_maps_back():
      "block 'v0' (BloodVessel): 'R_poiseuille' varies in time"),
     (lambda c: c["vessels"][0]["zero_d_element_values"].update(foo=1.0),
      "block 'v0' (BloodVessel): unknown or unsupported value 'foo'"),
-    (lambda c: c["simulation_parameters"].update(use_cycle_to_cycle_error=True),
-     "simulation parameter 'use_cycle_to_cycle_error' is not supported"),
+    (lambda c: c["simulation_parameters"].update(coupled_simulation=True),
+     "simulation parameter 'coupled_simulation' is not supported"),
     (lambda c: c.update(closed_loop_blocks=[{"name": "CLH",
                                              "closed_loop_type": "ClosedLoopHeartAndPulmonary"}]),
      "closed_loop_blocks[0]: needs outlet_blocks, a list of block names"),
@@ -521,5 +524,291 @@ def test_steady_initial_state_matches_svzerodsolvers_own():
     els = imp.mapping["elements"]
     checks = {"pressure_c:OUT1": els["OUT1_C"]["p0"], "pressure_c:OUT2": els["OUT2_C"]["p0"],
               "flow:J0:v1": els["J0_L0"]["q0"], "flow:J0:v2": els["J0_L1"]["q0"]}
+    for name, ours in checks.items():
+        assert run.values[name][0] == pytest.approx(ours, rel=1e-9), name
+
+
+def test_simplified_rcr_is_refused_as_svzerodsolver_refuses_it():
+    """SimplifiedRCR appears in svZeroDSolver 3.2 only as a name an external coupling may
+    connect to: svZeroDSolver itself stops on it, so there is no law to translate."""
+    with open(case("vessel_rcl_rcr")) as fh:
+        cfg = json.load(fh)
+    cfg.pop("_origin")
+    cfg["boundary_conditions"][1]["bc_type"] = "SimplifiedRCR"
+    with pytest.raises(Exception, match="Invalid block type SimplifiedRCR"):
+        svzerod.Solver(cfg)
+    with pytest.raises(NetlistError, match="no law of its to translate"):
+        import_svzerod(cfg)
+
+
+def test_vessel_rc_keeps_the_flow_and_its_law():
+    """BloodVesselRC: Q_in = Q_out exactly, and Cp dP_in/dt + (P_in - P_out)/Rpd = Q_in on
+    our own run (its capacitor's flow is Cp dP_in/dt: the capacitor holds the inlet's
+    pressure), with the flow Cp dP_in/dt given back at the outlet."""
+    imp = import_svzerod(case("vessel_rc"))
+    res = e2h.compile(imp.netlist).simulate(t_end=2.0, t_eval=np.linspace(1.0, 2.0, 201),
+                                            rtol=1e-10, atol=1e-12)
+    n = imp.names
+    q_in, q_out = n.values(res, "flow:J0:pul"), n.values(res, "flow:pul:OUT")
+    p_in, p_out = n.values(res, "pressure:J0:pul"), n.values(res, "pressure:pul:OUT")
+    assert np.allclose(q_in, q_out, rtol=0, atol=1e-9 * np.max(np.abs(q_in)))
+    assert np.allclose(res.P["pul__m"], p_in, rtol=1e-9)
+    rpd = imp.mapping["parameters"]["pul_Rpd"]
+    assert np.allclose(res.Q["pul_C"] + (p_in - p_out) / rpd, q_in, rtol=0,
+                       atol=1e-7 * np.max(np.abs(q_in)))
+
+
+def test_vessel_rc_behind_a_pressure_inlet_is_refused():
+    with open(case("vessel_rc")) as fh:
+        cfg = json.load(fh)
+    cfg["boundary_conditions"][0] = {"bc_name": "INFLOW", "bc_type": "PRESSURE",
+                                     "bc_values": {"P": [1000.0, 1000.0], "t": [0.0, 1.0]}}
+    cfg["vessels"] = cfg["vessels"][1:]
+    cfg["vessels"][0]["boundary_conditions"]["inlet"] = "INFLOW"
+    cfg.pop("junctions")
+    with pytest.raises(NetlistError, match=r"block 'pul' \(BloodVesselRC\): its inlet is a "
+                                           "PRESSURE boundary condition"):
+        import_svzerod(cfg)
+
+
+def test_cycle_error_with_rcr_outlets_runs_svzerodsolvers_number_of_cycles():
+    """svZeroDSolver's pulsatileFlow_bifurcationR_RCR_cycle_error: with an RCR outlet its
+    cycle-to-cycle error option decides the number of cycles before the run, ceil(-max(Rd C)
+    / T ln(1 %)) = 33 (the case's own description says so), instead of the 3 it asks for;
+    the import runs as many, and the whole comparison holds over the last of them."""
+    imp = import_svzerod(case("pulsatileFlow_bifurcationR_RCR_cycle_error"))
+    assert imp.simulation["cycles"] == 33 and imp.t_end == pytest.approx(33.0)
+    assert "; 33 cycles of 5 points" in imp.mapping["description"]
+    imp, ours, ref = compare_live("pulsatileFlow_bifurcationR_RCR_cycle_error", (16, 32, 64))
+    assert len(ref.t) == 33 * 4 + 1 and ref.t[-1] == pytest.approx(33.0)
+
+
+def compare_cycles(name, levels=(1, 2, 4), cfg=None):
+    """svZeroDSolver's stopping rule without an RCR outlet, ours (``run_cycles``) against its
+    own at three step sizes: the same number of cycles in every run, and the last cycle
+    compared as in ``compare_live``."""
+    if cfg is None:
+        with open(case(name)) as fh:
+            cfg = json.load(fh)
+    imp = import_svzerod(cfg)
+    assert imp.simulation["cycle_rule"] == "caps"
+    runs = [run_svzerod(cfg, imp, k) for k in levels]
+    model = e2h.compile(imp.netlist, backend="c")
+    ours = imp.run_cycles(model, rtol=RTOL, atol=1e-12, method="CVODE")
+    pts = imp.simulation["points_per_cycle"]
+    for r in runs:  # its extra cycles' times restart at each cycle: the same times mod T
+        assert len(r.t) == len(ours.t) == ours.cycles * (pts - 1) + 1
+        shift = (ours.t - r.t) / imp.period
+        assert np.allclose(shift, np.round(shift), rtol=0, atol=1e-9)
+    assert max(ours.errors.values()) <= imp.simulation["cycle_error"]
+    checked = 0
+    for n in runs[-1].values:
+        a, b, c = (r.values[n][-pts:] for r in runs)
+        est = refined_error_estimate(a, b, c)
+        err = norm(ours.values[n][-pts:] - c)
+        tol = 2.0 * est + 100 * RTOL * peak(c)
+        assert err <= tol, f"{name}: {n}: {err:.3e} > {tol:.3e} (its estimate {est:.3e})"
+        checked += 1
+    assert checked >= 4
+    return imp, ours
+
+
+def test_cycle_error_without_rcr_stops_where_svzerodsolver_stops():
+    """No RCR outlet: svZeroDSolver runs its 3 cycles, then one more at a time until the
+    means over the last two cycles at the vessel's cap (its outlet node: 3.2 marks a vessel
+    with both boundary conditions as an outlet) change by at most 0.5 %: 8 more here, in
+    every run of its and in ours (the change after 10 cycles is 0.52 %, after 11 0.32 %)."""
+    imp, ours = compare_cycles("cycle_error_caps")
+    assert (ours.cycles, ours.extra) == (11, 8)
+    assert set(ours.errors) == {"flow:v0:OUT", "pressure:v0:OUT"}
+
+
+@pytest.mark.xfail(strict=True, raises=NetlistError,
+                   reason="a CORONARY without steady_initial is refused until its initial "
+                          "offset (P_Cim_0, Pim_0) is reproduced for a given initial state")
+def test_svzerodsolvers_coronary_cycle_error_case():
+    """svZeroDSolver's pulsatileFlow_R_coronary_cycle_error, unchanged: 20 cycles and then
+    11 more by its stopping rule (its own message), compared live as above."""
+    imp, ours = compare_cycles("pulsatileFlow_R_coronary_cycle_error")
+    assert ours.cycles == 31
+
+
+@pytest.mark.parametrize("mutate,expected", [
+    (lambda sp: sp.update(number_of_cardiac_cycles=1),
+     "use_cycle_to_cycle_error needs number_of_cardiac_cycles of at least 2"),
+    (lambda sp: sp.update(sim_cycle_to_cycle_percent_error=0.0),
+     "sim_cycle_to_cycle_percent_error must be a number between 0 and 100"),
+    (lambda sp: sp.update(use_cycle_to_cycle_error="yes"),
+     "use_cycle_to_cycle_error must be true or false"),
+    (lambda sp: sp.update(number_of_cardiac_cycles=2, output_all_cycles=False),
+     "appends one stray sample"),
+])
+def test_cycle_error_options_refused_by_name(mutate, expected):
+    with open(case("cycle_error_caps")) as fh:
+        cfg = json.load(fh)
+    mutate(cfg["simulation_parameters"])
+    with pytest.raises(NetlistError, match=expected):
+        import_svzerod(cfg)
+
+
+# svZeroDSolver's tests/cases/pulsatileFlow_R_RCR_<suffix>.json: the blocks of
+# pulsatileFlow_R_RCR (stored in svzerod_cases/, the same inflow table, vessel and RCR in
+# each), with these simulation_parameters, which only choose what its output holds
+_RCR_RUN = {"number_of_cardiac_cycles": 10, "number_of_time_pts_per_cardiac_cycle": 201}
+RCR_OUTPUT_CASES = {
+    "mean": dict(_RCR_RUN, output_all_cycles=True, output_mean_only=True),
+    "mean_derivative": dict(_RCR_RUN, output_all_cycles=True, output_mean_only=True,
+                            output_derivative=True),
+    "mean_derivative_variable": dict(_RCR_RUN, output_all_cycles=True, output_mean_only=True,
+                                     output_derivative=True, output_variable_based=True),
+    "mean_variable": dict(_RCR_RUN, output_all_cycles=True, output_mean_only=True,
+                          output_variable_based=True),
+    "variable": dict(_RCR_RUN, output_all_cycles=True),
+    "derivative": dict(_RCR_RUN, output_derivative=True),
+    "derivative_variable": dict(_RCR_RUN, absolute_tolerance=1e-9, output_derivative=True,
+                                output_variable_based=True, rho_infty=0.0),
+    # ours: the output interval, with and without every cycle
+    "interval": dict(_RCR_RUN, output_interval=7),
+    "interval_all_cycles": dict(_RCR_RUN, output_interval=7, output_all_cycles=True),
+}
+
+
+@pytest.mark.parametrize("suffix", list(RCR_OUTPUT_CASES))
+def test_output_options_give_svzerodsolvers_output_table(suffix):
+    """Each output option of svZeroDSolver 3.2 on its pulsatileFlow_R_RCR cases: the import's
+    output_frame has svZeroDSolver's rows, names, times and columns (its get_full_result),
+    and its values agree with svZeroDSolver's refined runs within its own error estimate
+    (on the last cycle's rows; a mean-only row: the mean over the output times). Its
+    time-derivative columns are refused by name."""
+    with open(case("pulsatileFlow_R_RCR")) as fh:
+        cfg = json.load(fh)
+    cfg.pop("_origin")
+    cfg["simulation_parameters"] = dict(RCR_OUTPUT_CASES[suffix])
+    imp = import_svzerod(cfg)
+    solver = svzerod.Solver(cfg)
+    solver.run()
+    theirs = solver.get_full_result()
+    t = imp.output_times()
+    assert len(t) == len(solver.get_times())
+    res = e2h.compile(imp.netlist, backend="c").simulate(t_end=imp.t_end, t_eval=t, rtol=RTOL,
+                                                         atol=1e-12, method="CVODE")
+    derivative = imp.simulation["output_derivative"]
+    if derivative:
+        with pytest.raises(NetlistError, match="output_derivative: svZeroDSolver's time-"):
+            imp.output_frame(res)
+        imp.simulation["output_derivative"] = False
+    ours = imp.output_frame(res)
+    kept = [c for c in theirs.columns if c != "ydot" and not c.startswith("d_")]
+    assert list(ours.columns) == kept and (len(kept) < len(theirs.columns)) == derivative
+    assert sorted(ours["name"]) == sorted(theirs["name"])
+    key = ["name", "time"]
+    merged = ours.merge(theirs[kept], on=key, suffixes=("", "_svz")) if not \
+        imp.simulation["output_mean_only"] else ours.merge(theirs[kept], on="name",
+                                                           suffixes=("", "_svz"))
+    assert len(merged) == len(ours) == len(theirs)
+    # values: against svZeroDSolver at two and four times its step, at the output times
+    runs = [run_svzerod(cfg, imp, k) for k in (1, 2, 4)]
+    frames = []
+    for r in runs:  # (run_svzerod outputs every step: those at the output times kept)
+        keep = np.isclose(r.t[:, None], t[None, :], rtol=0, atol=1e-9).any(axis=1)
+        r.t, r.values = r.t[keep], {n: v[keep] for n, v in r.values.items()}
+        assert np.allclose(r.t, t, rtol=0, atol=1e-9)
+        frames.append(imp.output_frame(r))
+    last = None if imp.simulation["output_mean_only"] else \
+        np.asarray(ours["time"]) >= (ours["time"].max() - imp.period + 1e-9)
+    for col in kept[2:]:
+        a, b, c = (np.asarray(f[col], dtype=float) for f in frames)
+        x = np.asarray(ours[col], dtype=float)
+        if last is not None:
+            a, b, c, x = a[last], b[last], c[last], x[last]
+        est = refined_error_estimate(a, b, c)
+        err = norm(x - c)
+        assert err <= 2.0 * est + 100 * RTOL * peak(c), (suffix, col, err, est)
+
+
+def test_cycle_error_output_table_is_svzerodsolvers():
+    """The stopping rule's output: with output_all_cycles, every cycle, the extra ones
+    included (svZeroDSolver's rows, its times restarting in each extra cycle); without, the
+    last of number_of_cardiac_cycles, not of the extra cycles (svZeroDSolver does not store
+    those): its rows, times and values within its refined error estimate."""
+    with open(case("cycle_error_caps")) as fh:
+        cfg = json.load(fh)
+    cfg.pop("_origin")
+    for all_cycles in (True, False):
+        cfg["simulation_parameters"]["output_all_cycles"] = all_cycles
+        imp = import_svzerod(cfg)
+        run = imp.run_cycles(e2h.compile(imp.netlist, backend="c"), rtol=RTOL, atol=1e-12,
+                             method="CVODE")
+        ours = imp.output_frame(run)
+        solver = svzerod.Solver(cfg)
+        solver.run()
+        theirs = solver.get_full_result()
+        assert list(ours.columns) == list(theirs.columns) and len(ours) == len(theirs)
+        shift = np.asarray(ours["time"]) - np.asarray(theirs["time"])  # whole periods
+        assert np.allclose(shift, np.round(shift), rtol=0, atol=1e-9)
+        if all_cycles:
+            continue
+        assert np.array_equal(ours["time"], theirs["time"])  # 0 to 1: the third cycle
+        runs = [run_svzerod(cfg, imp, k) for k in (1, 2, 4)]
+        for col, name in (("pressure_in", "pressure:INFLOW:v0"),
+                          ("pressure_out", "pressure:v0:OUT"), ("flow_out", "flow:v0:OUT")):
+            a, b, c = (r.values[name] for r in runs)
+            est = refined_error_estimate(a, b, c)
+            err = norm(np.asarray(ours[col]) - c)
+            assert err <= 2.0 * est + 100 * RTOL * peak(c), (col, err, est)
+
+
+# every simulation parameter svZeroDSolver 3.2 reads, with a value it takes, and whether the
+# import accepts it (None) or refuses it by name
+SVZ_SIMULATION_PARAMETERS = [
+    ("number_of_cardiac_cycles", 3, None),
+    ("number_of_time_pts_per_cardiac_cycle", 51, None),
+    ("use_cycle_to_cycle_error", True, None),
+    ("sim_cycle_to_cycle_percent_error", 2.0, None),
+    ("absolute_tolerance", 1e-9, None),
+    ("maximum_nonlinear_iterations", 20, None),
+    ("max_iter_error_to_warning", True, None),
+    ("steady_initial", False, None),
+    ("rho_infty", 0.2, None),
+    ("output_variable_based", True, None),
+    ("output_interval", 5, None),
+    ("output_mean_only", True, None),
+    ("output_derivative", True, None),
+    ("output_all_cycles", True, None),
+    ("cardiac_period", 1.0, None),
+    ("coupled_simulation", True, "simulation parameter 'coupled_simulation' is not supported"),
+    ("number_of_time_pts", 11, "simulation parameter 'number_of_time_pts' is not supported"),
+    ("external_step_size", 0.1, "simulation parameter 'external_step_size' is not supported"),
+]
+
+
+@pytest.mark.parametrize("key,value,refusal", SVZ_SIMULATION_PARAMETERS,
+                         ids=[k for k, _, _ in SVZ_SIMULATION_PARAMETERS])
+def test_every_simulation_parameter_is_taken_or_refused_by_name(key, value, refusal):
+    with open(case("vessel_rcl_rcr")) as fh:
+        cfg = json.load(fh)
+    cfg.pop("_origin")
+    cfg["simulation_parameters"][key] = value
+    if refusal is None:
+        svzerod.Solver(cfg).run()  # svZeroDSolver takes it too
+        imp = import_svzerod(cfg)
+        if key in imp.simulation:
+            assert imp.simulation[key] == value or key == "cardiac_period"
+    else:
+        with pytest.raises(NetlistError, match=refusal):
+            import_svzerod(cfg)
+
+
+def test_vessel_rc_steady_initial_state_matches_svzerodsolvers_own():
+    """svZeroDSolver keeps BloodVesselRC's Cp in its steady phase: the import's steady
+    iteration takes the block's own two equations, and ends where svZeroDSolver's does."""
+    path = case("vessel_rc")
+    with open(path) as fh:
+        cfg = json.load(fh)
+    imp = import_svzerod(path)
+    run = run_svzerod(cfg, imp)
+    els = imp.mapping["elements"]
+    checks = {"pressure:J0:pul": els["pul_C"]["p0"], "pressure_c:OUT": els["OUT_C"]["p0"],
+              "flow:v0:J0": els["v0_L"]["q0"]}
     for name, ours in checks.items():
         assert run.values[name][0] == pytest.approx(ours, rel=1e-9), name

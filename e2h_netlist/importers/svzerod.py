@@ -30,6 +30,12 @@ compliance's pressure, so that the import reproduces svZeroDSolver's equations, 
 they do not conserve included (docs/svzerod-import.md). The netlist the import loads carries the name
 map (``Netlist.result_names``), so that every result of a model compiled from it answers
 ``res.svzerod("flow:A:B")``.
+
+The run itself follows svZeroDSolver's simulation parameters: ``use_cycle_to_cycle_error``
+sets the number of cycles from the slowest RCR outlet, or (without one) is a stopping rule
+on the vessel caps' cycle means that :meth:`SvZeroDImport.run_cycles` applies as
+svZeroDSolver does; the output options give svZeroDSolver's output table
+(:meth:`SvZeroDImport.output_frame`), except its time derivatives, refused by name.
 """
 from __future__ import annotations
 
@@ -43,6 +49,7 @@ import numpy as np
 import yaml
 
 from .. import units as unit_systems
+from ..elements import ELEMENT_KINDS, Role
 from ..errors import NetlistError
 
 GROUND = "ground"
@@ -193,6 +200,15 @@ class SvZeroDImport:
         """The end of svZeroDSolver's run: ``number_of_cardiac_cycles`` periods."""
         return self.simulation["t_end"]
 
+    def run_cycles(self, model, **options) -> CycleRun:
+        """svZeroDSolver's run on a model compiled from :attr:`netlist` (its ``simulate``
+        options passed on): ``number_of_cardiac_cycles`` cycles (with an RCR outlet and
+        ``use_cycle_to_cycle_error``, the number svZeroDSolver computes), sampled at its step
+        times, and with ``use_cycle_to_cycle_error`` and no RCR outlet, one cycle more at a
+        time until the means at the vessel caps change by at most its error from one cycle
+        to the next, as svZeroDSolver decides it (on our samples)."""
+        return _run_cycles(self, model, **options)
+
     def output_times(self, points_per_cycle: int | None = None) -> np.ndarray:
         """The times of svZeroDSolver's output (absolute: the last cycle is not shifted)."""
         s = self.simulation
@@ -202,7 +218,128 @@ class SvZeroDImport:
         t = dt * np.arange(n_steps)
         if not s["output_all_cycles"]:
             t = t[n_steps - pts:]
-        return t[::s["output_interval"]] if s["output_all_cycles"] else t
+        return t[::s["output_interval"]]  # from the last cycle's start, as svZeroDSolver
+
+    def output_frame(self, result):
+        """svZeroDSolver's output table (its ``get_full_result``, the CSV it writes) from one of
+        our results sampled at :meth:`output_times` (or any run so sampled with ``t`` and
+        ``values``, a dict by svZeroDSolver's names), or from a :class:`CycleRun`, whose
+        samples svZeroDSolver's options select (with the cycle-to-cycle stopping rule and
+        without ``output_all_cycles``: the last of ``number_of_cardiac_cycles``, not of the
+        extra cycles, as svZeroDSolver outputs it): vessel-based (``name, time, flow_in,
+        flow_out, pressure_in, pressure_out``, a row per vessel and time) or, with
+        ``output_variable_based``, a row per result name and time (``name, time, y``);
+        ``output_mean_only``: one row per vessel or name, its mean over the output times and
+        the time NaN; without ``output_all_cycles`` the times start at 0, as svZeroDSolver
+        shifts its last cycle. ``output_derivative`` (its ``ydot`` and ``d_*`` columns, the
+        generalised-alpha time derivatives of every variable) is not reproduced: an error
+        naming it."""
+        import pandas as pd
+        s = self.simulation
+        if s["output_derivative"]:
+            raise NetlistError("output_derivative: svZeroDSolver's time-derivative columns "
+                               "(ydot, d_flow_in, ...) are not reproduced; the results of a "
+                               "netlist carry no time derivatives of its pressures and flows")
+        t = np.asarray(result.t, dtype=float)
+        want = self.output_times()
+        pick = slice(None)
+        if isinstance(result, CycleRun):
+            steps = s["points_per_cycle"] - 1
+            first = 0 if s["output_all_cycles"] else steps * (s["cycles"] - 1)
+            end = len(t) if s["output_all_cycles"] else steps * s["cycles"] + 1
+            pick = np.arange(first, end)[::s["output_interval"]]
+            t = t[pick]
+            want = t
+        if t.shape != want.shape or not np.allclose(t, want, rtol=0, atol=1e-9 * self.period):
+            raise NetlistError("output_frame needs a result sampled at output_times() "
+                               f"({len(want)} times from {want[0]:g} to {want[-1]:g})")
+        if not s["output_all_cycles"]:
+            t = t - t[0]
+        mean = s["output_mean_only"]
+        if isinstance(getattr(result, "values", None), dict):
+            def get(n):
+                return np.asarray(result.values[n], dtype=float)[pick]
+        else:
+            def get(n):
+                return self.names.values(result, n)
+
+        def block(name, columns):
+            if mean:
+                row = {"name": [name], "time": [np.nan]}
+                row.update({k: [float(np.mean(v))] for k, v in columns.items()})
+                return pd.DataFrame(row)
+            data = {"name": [name] * len(t), "time": t}
+            data.update(columns)
+            return pd.DataFrame(data)
+
+        if s["output_variable_based"]:
+            parts = [block(n, {"y": get(n)}) for n in self.names]
+        else:
+            parts = []
+            for vessel, a, z in s["vessels"]:
+                parts.append(block(vessel, {
+                    "flow_in": get(f"flow:{a}"), "flow_out": get(f"flow:{z}"),
+                    "pressure_in": get(f"pressure:{a}"), "pressure_out": get(f"pressure:{z}")}))
+        return pd.concat(parts, ignore_index=True)
+
+
+@dataclass
+class CycleRun:
+    """A run of whole cycles sampled at svZeroDSolver's step times (absolute, every cycle),
+    its results by svZeroDSolver's names; ``cycles`` run in all, ``extra`` of them after
+    ``number_of_cardiac_cycles`` by the cycle-to-cycle stopping rule, and the last relative
+    errors of its cap means (svZeroDSolver name -> error)."""
+
+    t: np.ndarray
+    values: dict
+    cycles: int
+    extra: int
+    errors: dict
+
+
+def _mean_change(x: np.ndarray, pts: int) -> float:
+    """svZeroDSolver's cycle-to-cycle error of one quantity: the relative change of its mean
+    over the last cycle's ``pts`` samples from its mean over the cycle before (the two
+    share the sample between them), as it computes it (a zero mean gives inf or NaN)."""
+    before, last = np.mean(x[-(2 * pts - 1):-(pts - 1)]), np.mean(x[-pts:])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return float(abs((last - before) / before))
+
+
+def _run_cycles(imp: SvZeroDImport, model, max_extra: int = 1000, **options) -> CycleRun:
+    s = imp.simulation
+    T, pts, n = s["period"], s["points_per_cycle"], s["cycles"]
+    dt = T / (pts - 1)
+    t = dt * np.arange((pts - 1) * n + 1)
+    res = model.simulate(t_end=t[-1], t_eval=t, **options)
+    names = list(imp.names)
+    values = {k: [imp.names.values(res, k)] for k in names}
+    caps = (s.get("caps") or []) if s["cycle_rule"] == "caps" else []
+
+    def errors():
+        out = {}
+        for pair in caps:
+            for k in pair:
+                out[k] = _mean_change(np.concatenate(values[k])[-(2 * pts - 1):], pts)
+        return out
+
+    errs, extra, times = errors(), 0, [t]
+    # svZeroDSolver's test: not converged while an error exceeds it (a NaN does not)
+    while any(e > s["cycle_error"] for e in errs.values()):
+        if extra == max_extra:
+            raise NetlistError(f"use_cycle_to_cycle_error: the cap means still change by "
+                               f"more than {100 * s['cycle_error']:g} % after {max_extra} "
+                               "extra cycles")
+        t0 = T * (n + extra)
+        tc = t0 + dt * np.arange(pts)
+        res = model.simulate(t0=t0, t_end=tc[-1], t_eval=tc, y0=res.final_state, **options)
+        for k in names:
+            values[k].append(imp.names.values(res, k)[1:])
+        times.append(tc[1:])
+        extra += 1
+        errs = errors()
+    return CycleRun(np.concatenate(times), {k: np.concatenate(v) for k, v in values.items()},
+                    n + extra, extra, errs)
 
 
 def import_svzerod(config: str | os.PathLike | dict, units: str | None = None) -> SvZeroDImport:
@@ -286,6 +423,7 @@ class _Translator:
         self.alias = {}
         self._factor_cache = {}
         self.period = None
+        self.rc_vessels = []
 
     # ---- helpers ----
     def fail(self, message, block: _Block | None = None):
@@ -457,11 +595,14 @@ class _Translator:
             self.blocks[b].ins.append(node)
         for blk in self.blocks.values():
             self.translate(blk)
+        self.check_vessels_rc()
         if self.period is None:
             self.period = sim["cardiac_period"] or 1.0
         elif sim["cardiac_period"] and abs(sim["cardiac_period"] - self.period) > 1e-12:
             self.fail(f"cardiac_period {sim['cardiac_period']:g} differs from the period of "
                       f"the tables {self.period:g}")
+        if sim["cycle_error"] is not None:
+            self.cycle_error_rule(sim)
         for b in self.chamber_blocks:
             self.chamber_law(b)
         self.coronary_pressures()
@@ -471,6 +612,8 @@ class _Translator:
         mapping = self.mapping(nodes, sim)
         names = self.name_map(nodes)
         period = self.period
+        sim["vessels"] = [(b.name, b.ins[0], b.outs[0]) for b in self.blocks.values()
+                          if b.kind == "vessel"]  # svZeroDSolver's vessel-based output
         sim.update(period=period, t_end=period * sim["cycles"])
         return SvZeroDImport(mapping, names, sim, None if self.source == "<config>"
                              else self.source)
@@ -481,7 +624,9 @@ class _Translator:
         allowed = {"number_of_cardiac_cycles", "number_of_time_pts_per_cardiac_cycle",
                    "absolute_tolerance", "maximum_nonlinear_iterations", "steady_initial",
                    "rho_infty", "output_variable_based", "output_interval", "output_mean_only",
-                   "output_derivative", "output_all_cycles", "cardiac_period"}
+                   "output_derivative", "output_all_cycles", "cardiac_period",
+                   "use_cycle_to_cycle_error", "sim_cycle_to_cycle_percent_error",
+                   "max_iter_error_to_warning"}
         for key in sp:
             if key.startswith("_"):
                 continue
@@ -489,8 +634,7 @@ class _Translator:
                 continue
             if key in _METADATA:  # svZeroDSolver does not read them either
                 continue
-            if key in ("use_cycle_to_cycle_error", "sim_cycle_to_cycle_percent_error",
-                       "coupled_simulation", "number_of_time_pts", "external_step_size"):
+            if key in ("coupled_simulation", "number_of_time_pts", "external_step_size"):
                 self.fail(f"simulation parameter {key!r} is not supported (the run length "
                           "must be a fixed number of cycles)")
             if key not in allowed:
@@ -508,12 +652,87 @@ class _Translator:
         if period:
             period = float(period) * self.factor(TIME)
         return {"cycles": cycles, "points_per_cycle": pts,
+                "cycle_error": self.read_cycle_error(sp, cycles), "cycle_rule": None,
                 "steady_initial": bool(sp.get("steady_initial", True)),
                 "output_all_cycles": bool(sp.get("output_all_cycles", False)),
-                "output_interval": int(sp.get("output_interval", 1)),
+                "output_interval": self.read_interval(sp),
+                "output_variable_based": self.flag(sp, "output_variable_based"),
+                "output_mean_only": self.flag(sp, "output_mean_only"),
+                "output_derivative": self.flag(sp, "output_derivative"),
+                # its Newton iteration's: a warning, not an error, where it does not converge
+                "max_iter_error_to_warning": self.flag(sp, "max_iter_error_to_warning"),
                 "cardiac_period": float(period),
                 "absolute_tolerance": float(sp.get("absolute_tolerance", 1e-8)),
                 "rho_infty": float(sp.get("rho_infty", 0.5))}
+
+    def flag(self, sp, key):
+        v = sp.get(key, False)
+        if not isinstance(v, bool):
+            self.fail(f"simulation parameter {key!r} must be true or false, got {v!r}")
+        return v
+
+    def read_interval(self, sp):
+        v = sp.get("output_interval", 1)
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            self.fail(f"output_interval must be a whole number of steps, at least 1, got {v!r}")
+        return v
+
+    def read_cycle_error(self, sp, cycles):
+        """svZeroDSolver's cycle-to-cycle error option: the relative error (its percent
+        over 100, default 1 %) when ``use_cycle_to_cycle_error`` is on, else None."""
+        use = sp.get("use_cycle_to_cycle_error", False)
+        if not isinstance(use, bool):
+            self.fail(f"use_cycle_to_cycle_error must be true or false, got {use!r}")
+        if not use:
+            return None
+        pct = sp.get("sim_cycle_to_cycle_percent_error", 1.0)
+        if isinstance(pct, bool) or not isinstance(pct, (int, float)) or not 0 < pct < 100:
+            self.fail("sim_cycle_to_cycle_percent_error must be a number between 0 and 100 "
+                      f"(a percentage), got {pct!r}")
+        if cycles < 2:
+            self.fail("use_cycle_to_cycle_error needs number_of_cardiac_cycles of at least 2 "
+                      "(svZeroDSolver compares the last two cycles)")
+        return float(pct) / 100.0
+
+    def cycle_error_rule(self, sim):
+        """What svZeroDSolver 3.2 does with ``use_cycle_to_cycle_error`` (``Solver``):
+
+        - with an RCR outlet, the number of cycles is decided before the run, from the
+          slowest windkessel: ``ceil(-max(Rd·C)/T · ln(ε))`` (its equation from Pfaller et
+          al. 2021), replacing ``number_of_cardiac_cycles``; the errors are only printed;
+        - without one, it runs ``number_of_cardiac_cycles`` and then one more cycle at a time
+          until, at every vessel cap (the outlet node of a vessel with an outlet boundary
+          condition, the inlet node of one with an inlet boundary condition only), the
+          means of flow and of pressure over the last cycle differ from those over the cycle
+          before by at most ε relative (:meth:`SvZeroDImport.run_cycles`)."""
+        eps = sim["cycle_error"]
+        rcr = [b for b in self.blocks.values() if b.type == "RCR"]
+        if rcr:
+            tau = max(self.number(b, "Rd", RESISTANCE) * self.number(b, "C", COMPLIANCE)
+                      for b in rcr)
+            cycles = int(math.ceil(-tau / self.period * math.log(eps)))
+            if cycles < 1:
+                self.fail(f"use_cycle_to_cycle_error: its number of cycles, ceil(-max(Rd C)/T "
+                          f"ln(error)) = {cycles}, is not positive")
+            sim.update(cycles=cycles, cycle_rule="windkessel", windkessel_time_constant=tau)
+            return
+        caps = []
+        for v in self.config.get("vessels") or []:
+            b = self.blocks[v.get("vessel_name")]
+            bcs = v.get("boundary_conditions") or {}
+            # svZeroDSolver 3.2 marks a vessel with both "both" and then "outlet": its
+            # outlet node is its cap then (measured: the cap it checks is the outlet's)
+            node = b.outs[0] if "outlet" in bcs else b.ins[0] if "inlet" in bcs else None
+            if node is not None:
+                caps.append((f"flow:{node}", f"pressure:{node}"))
+        if not caps:
+            self.fail("use_cycle_to_cycle_error without an RCR outlet checks the vessels' "
+                      "caps, and no vessel has a boundary condition")
+        if not sim["output_all_cycles"] and sim["cycles"] == 2:
+            self.fail("use_cycle_to_cycle_error with 2 cycles, no RCR outlet and without "
+                      "output_all_cycles: svZeroDSolver 3.2 then appends one stray sample "
+                      "(at time 0) per extra cycle to its output, which is not reproduced")
+        sim.update(cycle_rule="caps", caps=caps)
 
     def add_block(self, name, type_, values, kind, where, extra=None):
         if not isinstance(name, str) or not name:
@@ -704,6 +923,61 @@ class _Translator:
             self.carry(z, el_r)
         self.inductor(b, "L", mid, z, L, "L")
         self.balances.append(([a], [z], extra))
+
+    def vessel_rc(self, b: _Block):
+        """BloodVesselRC: ``Cp·dP_in/dt + (P_in − P_out)/Rpd − Q_in = 0`` and ``Q_in = Q_out``
+        (svZeroDSolver's flow-through windkessel: its capacitance holds pressure, not
+        volume). No two-terminal circuit is that law: the flow ``Cp·dP_in/dt`` leaves through
+        the capacitance and comes back at the outlet. Written exactly with flow-law resistors
+        (a flow given by node pressures): the inflow passes ``Rs`` (resistance Rpd) a → s and
+        the flow law ``(P(m) − P(s))/Rpd`` s → z, so that s's balance makes ``P(a) = P(m)``
+        and the outflow the inflow; the capacitor ``Cp`` at m is charged by the flow law
+        ``(P(z) − P(s))/Rpd`` (= Q_in − (P(m) − P(z))/Rpd) from ground. docs/svzerod-import.md
+        has the derivation."""
+        self.ports(b, 1, 1)
+        a, z = b.ins[0], b.outs[0]
+        Rpd = self.number(b, "Rpd", RESISTANCE)
+        Cp = self.number(b, "Cp", COMPLIANCE)
+        if not Rpd > 0 or Cp < 0:
+            self.fail(f"needs Rpd > 0 and Cp >= 0, got Rpd = {Rpd:g}, Cp = {Cp:g}", b)
+        if Cp == 0:  # the law is a resistance
+            el = self.series(b, "R", a, z, Rpd, rname="Rpd")
+            self.carry(a, el)
+            self.carry(z, el)
+            return
+        upstream = self.blocks[a.split(":", 1)[0]]
+        if upstream.type == "PRESSURE":
+            self.fail("its inlet is a PRESSURE boundary condition: its capacitance would hold "
+                      "a given pressure, which the translation (a capacitance that follows "
+                      "the inlet's pressure through a compliance-free node) cannot take",
+                      b)
+        s, m = f"{b.name}#s", f"{b.name}#m"
+        rpd = self.parameter(b, "Rpd", Rpd)
+        el_s = self.element(_ident(f"{b.name}_Rs"), "resistor", a, s, b, R=rpd)
+        el_q = self.element(_ident(f"{b.name}_Q"), "resistor", s, z, b)
+        self.templates[el_q] = {"Q": (f"(P({{0}}) - P({{1}}))/{rpd}", (m, s))}
+        el_c = self.element(_ident(f"{b.name}_C"), "capacitor", m, GROUND, b,
+                            C=self.parameter(b, "Cp", Cp))
+        el_f = self.element(_ident(f"{b.name}_Cq"), "resistor", GROUND, m, b)
+        self.templates[el_f] = {"Q": (f"(P({{0}}) - P({{1}}))/{rpd}", (z, s))}
+        self.initial.append((el_c, "p0", "rc", a))
+        self.dc.append(("RC", el_s, a, z, Rpd, Cp))  # svZeroDSolver's own two equations
+        self.carry(a, el_s)
+        self.carry(z, el_q)
+        self.rc_vessels.append((b, a))
+
+    def check_vessels_rc(self):
+        """A BloodVesselRC's inlet node must be compliance-free for its translation: its
+        pressure is made equal to the capacitor's through the balance of a node without
+        compliance, which a capacitor or a chamber at the inlet would contradict."""
+        for b, a in self.rc_vessels:
+            root = self.find(a)
+            for name, el in self.elements.items():
+                if ELEMENT_KINDS[el["type"]].role is Role.PRESSURE and \
+                        root in (self.find(k) for k in self.el_nodes[name]):
+                    self.fail(f"its inlet node also has {el['type'].replace('_', ' ')} "
+                              f"'{name}': the translation needs a compliance-free inlet "
+                              "(docs/svzerod-import.md, BloodVesselRC)", b)
 
     def normal_junction(self, b: _Block):
         if not b.ins or not b.outs:
@@ -1249,6 +1523,8 @@ class _Translator:
                 value = get(f"pressure:{node}") * fp - (R + S * abs(q)) * q
             elif kind == "linear":  # sum of coefficient * variable, in our units
                 value = sum(c * get(svz) * self.factor(dim) for svz, dim, c in data)
+            elif kind == "rc":  # BloodVesselRC: its capacitor holds the inlet's pressure
+                value = get(f"pressure:{data}") * fp
             elif kind == "coronary":  # only with steady_initial, which starts from it open
                 value = 0.0
             else:  # an internal variable: pressure or volume
@@ -1269,7 +1545,7 @@ class _Translator:
 
         names = sorted({nodes[k] for e in self.dc for k in e[2:4]} - {GROUND})
         idx = {n: i for i, n in enumerate(names)}
-        flow_vars = [e[1] for e in self.dc if e[0] in ("PS", "L", "ST")]
+        flow_vars = [e[1] for e in self.dc if e[0] in ("PS", "L", "ST", "RC")]
         xi = {el: len(names) + i for i, el in enumerate(flow_vars)}
         n = len(names) + len(flow_vars)
 
@@ -1319,6 +1595,13 @@ class _Translator:
                 else:
                     i = xi[el]
                     kcl(ia, ib, y[i], [(i, 1.0)])
+                    if kind == "RC":  # BloodVesselRC: Cp dP_in/dt + (P_in - P_out)/Rpd = Q
+                        r[i] = e[5] * (0.0 if ia is None else yd[ia]) + dp / e[4] - y[i]
+                        jy.extend((i, c, v / e[4]) for c, v in ddp)
+                        jy.append((i, i, -1.0))
+                        if ia is not None:
+                            jd.append((i, ia, e[5]))
+                        continue
                     jy.extend((i, c, v) for c, v in ddp)
                     if kind == "PS":
                         r[i] = dp - e[4]
@@ -1389,6 +1672,8 @@ class _Translator:
         for el, fname, kind, data in self.initial:
             if fname == "q0":
                 state[el] = float(y[xi[el]])
+            elif kind == "rc":  # the inlet's pressure (vessel_rc)
+                state[el] = float(y[node(data)])
             elif kind == "coronary":  # svZeroDSolver's P_Cim_0 - Pim_0 (coronary_bc)
                 a, b = self.el_nodes[el]
                 state[el] = float(y[node(a)] - (0.0 if node(b) is None else y[node(b)])
@@ -1452,6 +1737,7 @@ class _Translator:
         out = {"name": _ident(os.path.splitext(os.path.basename(self.source))[0]
                               if self.source != "<config>" else "svzerod_model"),
                "description": f"imported from svZeroDSolver; units {units}; "
+                              f"{'at least ' if sim['cycle_rule'] == 'caps' else ''}"
                               f"{sim['cycles']} cycles of {sim['points_per_cycle']} points",
                "period": "svzerod_period",
                "parameters": params}
@@ -1526,7 +1812,11 @@ class _Translator:
         return flows
 
 
-_REFUSED: dict[str, str] = {}  # known to svZeroDSolver, refused with the reason
+_REFUSED = {  # known to svZeroDSolver, refused with the reason
+    "SimplifiedRCR": "svZeroDSolver 3.2 names it among the blocks an external coupling may "
+                     "connect to but has no such block (it stops with \"Invalid block type "
+                     "SimplifiedRCR\"): there is no law of its to translate",
+}
 
 _CLOSED_LOOP_CORONARY = {"ClosedLoopCoronaryLeft", "ClosedLoopCoronaryRight"}
 
@@ -1566,6 +1856,7 @@ _NAMES_OUTLET_NODE = {"NORMAL_JUNCTION", "LinearElastanceChamber"}
 _HANDLERS = {
     ("vessel", "BloodVessel"): _Translator.vessel,
     ("vessel", "BloodVesselCRL"): _Translator.vessel_crl,
+    ("vessel", "BloodVesselRC"): _Translator.vessel_rc,
     ("junction", "NORMAL_JUNCTION"): _Translator.normal_junction,
     ("junction", "BloodVesselJunction"): _Translator.vessel_junction,
     ("junction", "resistive_junction"): _Translator.resistive_junction,
@@ -1587,6 +1878,7 @@ _HANDLERS = {
 _ALLOWED = {
     "BloodVessel": {"R_poiseuille", "C", "L", "stenosis_coefficient"},
     "BloodVesselCRL": {"R_poiseuille", "C", "L", "stenosis_coefficient"},
+    "BloodVesselRC": {"Rpd", "Cp"},
     "NORMAL_JUNCTION": set(),
     "BloodVesselJunction": {"R_poiseuille", "L", "stenosis_coefficient"},
     "resistive_junction": {"R"},

@@ -27,9 +27,9 @@ gives inertial valves, exponential chambers for its atria and, for the coronarie
 its ventricles, pressure sources that follow a node; its left atrium, which svZeroDSolver
 fills with the right ventricle's outflow, is a chamber whose law reads the pulmonary
 compliance's pressure, so that the import reproduces svZeroDSolver's equations, volume
-they do not conserve included (docs/svzerod-import.md). The netlist the import loads carries the name
-map (``Netlist.result_names``), so that every result of a model compiled from it answers
-``res.svzerod("flow:A:B")``.
+they do not conserve included (docs/svzerod-import.md). The netlist the import loads
+carries the name map (``Netlist.result_names``), so that every result of a model compiled
+from it answers ``res.svzerod("flow:A:B")``.
 
 The run itself follows svZeroDSolver's simulation parameters: ``use_cycle_to_cycle_error``
 sets the number of cycles from the slowest RCR outlet, or (without one) is a stopping rule

@@ -18,8 +18,11 @@ if TYPE_CHECKING:  # annotations only: the laws build sympy, the module needs no
 
 
 class PressureSource(ElementKind):
-    """P(a) - P(b) = P, a function of t, signals, parameters and the pressures of nodes that
-    the states fix."""
+    """P(a) - P(b) = P, a function of t, signals and parameters.
+
+    P may also read the pressures of nodes that the states fix: the source then follows
+    them (the module docstring says where the analyser allows it).
+    """
 
     type = "pressure_source"
     role = Role.PRESSURE

@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 
 import networkx as nx
 
-from .elements import Role
+from .elements import STATE, Role
 from .errors import Issue, NetlistError
 from .netlist import Netlist
 
@@ -290,9 +290,12 @@ def _pressure_reading_forest(net: Netlist, role: dict[str, Role], parent: dict, 
     fixed by the states before theirs, so they and the nodes they read must be in ground's
     tree (elsewhere a pressure is an unknown of a cluster solved after the forest), and no
     such pressure may depend, through the forest's path from ground, on the element itself."""
-    readers = {name: set().union(*(e.nodes for e in el.fields.values()))
-               for name, el in net.elements.items()
-               if role[name] is Role.PRESSURE and any(e.nodes for e in el.fields.values())}
+    readers = {}  # (a field that may not read them is refused by the loader already)
+    for name, el in net.elements.items():
+        nodes = set().union(*(e.nodes for f, e in el.fields.items()
+                              if el.kind.fields[f].depends == STATE))
+        if role[name] is Role.PRESSURE and nodes:
+            readers[name] = nodes
     if not readers:
         return
     ground_root = root[net.ground]

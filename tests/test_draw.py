@@ -27,6 +27,8 @@ EVERY_KIND = """
       Cf: {type: capacitor, nodes: [f, ground], C: 1}
       F1: {type: flow_source, nodes: [ground, f], Q: s}
       S1: {type: stenosis, nodes: [f, ground], R: 1, S: 0.1}
+      IV: {type: inertial_valve, nodes: [c, d], L: 1}
+      Xc: {type: exponential_chamber, nodes: [b, ground], E: 1, Kp: 1, Kv: 0.01, v0: 10}
 """
 
 
@@ -35,7 +37,7 @@ def test_every_kind_has_the_symbol_of_its_role():
     assert {el.type for el in net.elements.values()} == set(ELEMENT_KINDS)
     expected = {"src": "pressure_source", "Ra": "resistor", "V1": "valve", "Cc": "capacitor",
                 "L1": "inductor", "Ch": "chamber", "O1": "flow_law", "Cf": "capacitor",
-                "F1": "flow_source", "S1": "flow_law"}
+                "F1": "flow_source", "S1": "flow_law", "IV": "inductor", "Xc": "chamber"}
     assert {name: draw.symbol(el) for name, el in net.elements.items()} == expected
 
 

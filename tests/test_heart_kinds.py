@@ -101,7 +101,8 @@ parameters: {Kp: 9.2, Kv: 0.008, Vaso: 9.4, k: 1.1, Ps: 8.0, R: 0.1, v0: 150.0}
 elements:
   src: {type: pressure_source, nodes: [s, ground], P: Ps}
   Rs: {type: resistor, nodes: [s, ground], R: 1.0}
-  A: {type: exponential_chamber, nodes: [a, ground], E: 0, Kp: Kp, Kv: Kv, V0: Vaso - k*P(s), v0: v0}
+  A: {type: exponential_chamber, nodes: [a, ground], E: 0, Kp: Kp, Kv: Kv, V0: Vaso - k*P(s),
+      v0: v0}
   R: {type: resistor, nodes: [a, ground], R: R}
 """)
     model = e2h.compile(net, backend=backend)

@@ -434,7 +434,7 @@ def test_heart_block_loses_volume_as_svzerodsolvers_law_does():
     assert np.max(np.abs(ours - total)) < 1e-3 * np.ptp(total)  # svZeroDSolver's own step
     held = sum(res.V[n] for n in res.V)  # every chamber's and capacitor's volume
     assert np.ptp(held) < 1e-6 * np.max(held)
-    assert np.allclose(ours - held, p["Cp"] * res.P["CLH__pul"], rtol=1e-9)
+    assert np.allclose(ours - held, p["Cp"] * res.P["CLH__P_pul"], rtol=1e-9)
 
 
 def test_closed_loop_heart_single_vessel_matches_svzerodsolver():
@@ -456,8 +456,8 @@ def test_closed_loop_heart_with_coronaries_matches_svzerodsolver():
     into its coarsest run (0.5**32 = 2e-10 of that start left)."""
     imp, ours, ref = compare_live("closedLoopHeart_withCoronaries", (4, 8, 16),
                                   valves=HEART_VALVES, skip=8)
-    assert imp.mapping["elements"]["LCA_Pim"]["P"] == "CLH_iml*P(CLH__lv)"
-    assert imp.mapping["elements"]["RCA_Pim"]["P"] == "CLH_imr*P(CLH__rv)"
+    assert imp.mapping["elements"]["LCA_Pim"]["P"] == "CLH_iml*P(CLH__P_LV)"
+    assert imp.mapping["elements"]["RCA_Pim"]["P"] == "CLH_imr*P(CLH__P_RV)"
     assert len(ref.values) == 44
 
 

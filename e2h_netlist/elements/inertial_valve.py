@@ -36,7 +36,7 @@ class InertialValve(ElementKind):
               "R": Field(required=False, default=0.0, dimension=RESISTANCE),
               "q0": Field(required=False, default=0.0, dimension="volume/time")}
     initial_field = "q0"
-    example = "aortic: {type: inertial_valve, nodes: [lv, aorta], L: L_av, R: R_av}"
+    example = "outlet_valve: {type: inertial_valve, nodes: [chamber, artery], L: L_v, R: R_v}"
 
     def value_problems(self, values: Mapping[str, float]) -> list[FieldProblem]:
         problems = []

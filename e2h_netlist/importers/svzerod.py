@@ -808,8 +808,8 @@ class _Translator:
                 _fail(self.source, f"{where}: must be an object")
             kind = c.get("closed_loop_type")
             if kind != "ClosedLoopHeartAndPulmonary":
-                _fail(self.source, f"{where}: closed_loop_type {kind!r} is not supported (svZeroDSolver "
-                                   "knows only ClosedLoopHeartAndPulmonary)")
+                _fail(self.source, f"{where}: closed_loop_type {kind!r} is not supported "
+                                   "(svZeroDSolver knows only ClosedLoopHeartAndPulmonary)")
             if "CLH" in self.blocks:
                 _fail(self.source, f"{where}: only one ClosedLoopHeartAndPulmonary can be "
                                    "included (svZeroDSolver refuses a second too)")
@@ -1195,40 +1195,40 @@ class _Translator:
             terms.append(f"{_num(-b_i)}*sin(2*pi*{i}*t/{T})")
         elast = self.pname(b, "e")
         self.signals[elast] = {"expr": " + ".join(terms).replace("+ -", "- ")}
-        rv, pul, la, lv = (f"{b.name}#{k}" for k in ("rv", "pul", "la", "lv"))
+        # nodes and chambers named after svZeroDSolver's variables: P_RV, V_RV, ...
+        n_rv, n_pul, n_la, n_lv = (f"{b.name}#{k}" for k in ("P_RV", "P_pul", "P_LA", "P_LV"))
         name = _ident(b.name)
 
-        def atrium(tag, node, volume_offset=None):
-            el = self.element(f"{name}_{tag}", "exponential_chamber", node, GROUND, b,
-                              E=f"{act}*{v['Emax_' + tag.lower()]}",
-                              Kp=f"(1 - {act})*{v['Kxp_' + tag.lower()]}",
-                              Kv=v["Kxv_" + tag.lower()], V0=v["Vaso_" + tag.lower()])
+        def atrium(volume, side, node, volume_offset=None):
+            el = self.element(f"{name}_{volume}", "exponential_chamber", node, GROUND, b,
+                              E=f"{act}*{v['Emax_' + side]}",
+                              Kp=f"(1 - {act})*{v['Kxp_' + side]}",
+                              Kv=v["Kxv_" + side], V0=v["Vaso_" + side])
             if volume_offset is not None:
                 self.templates[el] = {"V0": volume_offset}
             return el
 
-        def ventricle(tag, node):
-            return self.element(f"{name}_{tag}", "chamber", node, GROUND, b,
-                                E=f"{v['E' + tag.lower() + '_s']}*{elast}",
-                                V0=v["V" + tag.lower() + "_u"])
+        def ventricle(volume, elastance, rest, node):
+            return self.element(f"{name}_{volume}", "chamber", node, GROUND, b,
+                                E=f"{v[elastance]}*{elast}", V0=v[rest])
 
-        def valve(tag, a, z, L, R):
-            return self.element(f"{name}_{tag}", "inertial_valve", a, z, b, L=v[L], R=v[R])
+        def valve(flow, a, z, L, R):
+            return self.element(f"{name}_{flow}", "inertial_valve", a, z, b, L=v[L], R=v[R])
 
-        ra_el = atrium("RA", inlet)
-        tricuspid = valve("RA_v", inlet, rv, "Lra_v", "Rra_v")
-        rv_el = ventricle("RV", rv)
-        pulmonary = valve("RV_a", rv, pul, "Lrv_a", "Rrv_a")
-        cp = self.element(f"{name}_Cp", "capacitor", pul, GROUND, b, C=v["Cp"])
-        self.element(f"{name}_Rpd", "resistor", pul, la, b, R=v["Rpd"])
+        ra_el = atrium("V_RA", "ra", inlet)
+        tricuspid = valve("Q_RA", inlet, n_rv, "Lra_v", "Rra_v")
+        rv_el = ventricle("V_RV", "Erv_s", "Vrv_u", n_rv)
+        pulmonary = valve("Q_RV", n_rv, n_pul, "Lrv_a", "Rrv_a")
+        cp = self.element(f"{name}_Cp", "capacitor", n_pul, GROUND, b, C=v["Cp"])
+        self.element(f"{name}_Rpd", "resistor", n_pul, n_la, b, R=v["Rpd"])
         # svZeroDSolver fills its left atrium with the right ventricle's outflow: its V_LA is
         # this chamber's volume plus the pulmonary compliance's, which its pressure law reads
-        la_el = atrium("LA", la, (f"{v['Vaso_la']} - {v['Cp']}*P({{0}})", (pul,)))
-        mitral = valve("LA_v", la, lv, "Lla_v", "Rla_v")
-        lv_el = ventricle("LV", lv)
-        aortic = valve("LV_ao", lv, outlet, "Llv_a", "Rlv_ao")
+        la_el = atrium("V_LA", "la", n_la, (f"{v['Vaso_la']} - {v['Cp']}*P({{0}})", (n_pul,)))
+        mitral = valve("Q_LA", n_la, n_lv, "Lla_v", "Rla_v")
+        lv_el = ventricle("V_LV", "Elv_s", "Vlv_u", n_lv)
+        aortic = valve("Q_LV", n_lv, outlet, "Llv_a", "Rlv_ao")
         cpa = self.element(f"{name}_Cpa", "capacitor", outlet, GROUND, b, C=v["Cpa"])
-        self.heart_ventricles = {"left": (lv, v["iml"]), "right": (rv, v["imr"])}
+        self.heart_ventricles = {"left": (n_lv, v["iml"]), "right": (n_rv, v["imr"])}
         cp_value = self.values[v["Cp"]]
         for el, key, dim in ((ra_el, "V_RA", VOLUME), (rv_el, "V_RV", VOLUME),
                              (lv_el, "V_LV", VOLUME), (tricuspid, "Q_RA", FLOW),
@@ -1241,11 +1241,11 @@ class _Translator:
         self.initial.append((cpa, "p0", "pressure", outlet))
         for svz, el in (("V_RA", ra_el), ("V_RV", rv_el), ("V_LV", lv_el)):
             self.internal_names[f"{svz}:{b.name}"] = ("V", el)
-        self.internal_names[f"V_LA:{b.name}"] = ("V+P", (la_el, pul, cp_value))
+        self.internal_names[f"V_LA:{b.name}"] = ("V+P", (la_el, n_pul, cp_value))
         for svz, el in (("Q_RA", tricuspid), ("Q_RV", pulmonary), ("Q_LA", mitral),
                         ("Q_LV", aortic)):
             self.internal_names[f"{svz}:{b.name}"] = ("Q", el)
-        for svz, node in (("P_RV", rv), ("P_pul", pul), ("P_LA", la), ("P_LV", lv)):
+        for svz, node in (("P_RV", n_rv), ("P_pul", n_pul), ("P_LA", n_la), ("P_LV", n_lv)):
             self.internal_names[f"{svz}:{b.name}"] = ("P", node)
         # its inflow fills the right atrium and passes its valve; its outflow is the aortic
         # valve's less what the aortic compliance takes

@@ -169,7 +169,8 @@ def _run(model: Model, args: argparse.Namespace, params: dict[str, float], t_eva
         options = {} if getattr(args, "max_beats", None) is None else \
             {"max_beats": args.max_beats}
         beat = periodic_beat(model, params=params, tol=args.tol, rtol=args.rtol,
-                             atol=args.atol, method=args.method, **options)
+                             atol=args.atol, method=args.method, max_order=args.max_order,
+                             **options)
         times = sample_times(float(beat.t[0]), float(beat.t[-1]), args.dt, args.points) \
             if t_eval else None
         if times is None:
@@ -177,7 +178,8 @@ def _run(model: Model, args: argparse.Namespace, params: dict[str, float], t_eva
         # the beat again from its own start state, sampled as asked: exact, not interpolated
         sampled = model.simulate(t0=float(beat.t[0]), t_end=float(beat.t[-1]),
                                  y0=beat.state_at(0), params=params, t_eval=times,
-                                 rtol=args.rtol, atol=args.atol, method=args.method)
+                                 rtol=args.rtol, atol=args.atol, method=args.method,
+                                 max_order=args.max_order)
         beat.t, beat.y, beat.P, beat.Q, beat.V = (sampled.t, sampled.y, sampled.P, sampled.Q,
                                                   sampled.V)
         return beat
@@ -190,7 +192,8 @@ def _run(model: Model, args: argparse.Namespace, params: dict[str, float], t_eva
         t_end = args.t0 + 10 * period
     times = sample_times(args.t0, t_end, args.dt, args.points) if t_eval else None
     return model.simulate(t_end=t_end, t0=args.t0, params=params, rtol=args.rtol,
-                          atol=args.atol, method=args.method, t_eval=times)
+                          atol=args.atol, method=args.method, t_eval=times,
+                          max_order=args.max_order)
 
 
 def _sweep_table(model: Model, args: argparse.Namespace, base: dict[str, float],
@@ -248,6 +251,9 @@ def simulate_main(argv: list[str] | None = None) -> int:
                              "else BDF")
     parser.add_argument("--rtol", type=float, default=1e-8)
     parser.add_argument("--atol", type=float, default=1e-8)
+    parser.add_argument("--max-order", type=int, choices=range(1, 6), metavar="{1..5}",
+                        help="CVODE's highest BDF order (default: chosen by the run, CVODE's "
+                             "own or 2, by whole periods; see docs/events.md)")
     parser.add_argument("--periodic", action="store_true",
                         help="one whole beat at the periodic steady state instead, its times "
                              "from 0 (the absolute start in FILE.meta.json)")

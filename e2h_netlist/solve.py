@@ -150,15 +150,20 @@ class Model:
                  t_eval: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-8,
                  t0: float = 0.0, y0: dict[str, float] | np.ndarray | None = None,
                  method: str | None = None, max_step: float | None = None,
-                 dense_output: bool = False, outputs: list[str] | None = None) -> Result:
+                 dense_output: bool = False, outputs: list[str] | None = None,
+                 max_order: int | None = None) -> Result:
         """Integrate from ``t0`` to ``t_end``; see the README's Python API.
 
         ``method``: None / ``"auto"``, the fastest accurate path available (CVODE on the C
         backend; scipy's BDF where CVODE cannot run, said in one line on stderr), or one of
         :data:`METHODS` (scipy's stay the reference path). ``outputs``: the quantities to
         return, by their names ``"P[node]"``, ``"Q[element]"``, ``"V[element]"`` (default:
-        every one); for big circuits, where every output at every time is much memory."""
+        every one); for big circuits, where every output at every time is much memory.
+        ``max_order``: CVODE's highest BDF order, 1 to 5; None (the default) lets the run
+        choose between CVODE's own choice and order 2 by whole periods
+        (:mod:`e2h_netlist.integrators.stability`)."""
         method = self.method_for(method, dense_output)
+        max_order = cvode.check_max_order(max_order, method)
         values, c = self.resolve(params)
         if t_end is None:
             period = self.netlist.period_value(values)
@@ -169,7 +174,7 @@ class Model:
             raise NetlistError(f"t_end ({t_end:g}) must be after t0 ({t0:g})")
         y_start = self.start_vector(y0, c)
         sol = self.integrate(c, t0, t_end, y_start, t_eval, rtol, atol, method, max_step,
-                              dense_output, values)
+                              dense_output, values, max_order=max_order)
         res = self.result_of(sol, c, values, outputs)
         res.stats["method"] = sol.message.partition(":")[0]
         return res
@@ -204,11 +209,12 @@ class Model:
 
     def integrate(self, c: np.ndarray, t0: float, t_end: float, y_start: np.ndarray,
                   t_eval: np.ndarray | None, rtol: float, atol: float, method: str,
-                  max_step: float | None, dense_output: bool, values: dict[str, float]
-                  ) -> Any:
+                  max_step: float | None, dense_output: bool, values: dict[str, float],
+                  max_order: int | None = None) -> Any:
         """One run under the constants ``c`` (:meth:`resolve`'s) from ``y_start``: the
         solver's solution (solve_ivp's fields ``t``, ``y``, ``sol``, ``nfev`` ...), checked at
-        every solver step; :meth:`result_of` turns it into a :class:`Result`."""
+        every solver step; :meth:`result_of` turns it into a :class:`Result`. ``max_order``
+        (CVODE's alone, see :meth:`simulate`): None, the automatic choice."""
         f = self.functions
         cl = c.tolist()
         n = len(y_start)
@@ -241,10 +247,11 @@ class Model:
                                    f"t_end = {t_end:g}")
         if method == "CVODE":
             sol = cvode.run(self, c, t0, t_end, y_start, t_eval, rtol, atol, max_step,
-                            dense_output)
+                            dense_output, max_order=max_order)
             if sol is not None:
                 return sol
             method = "BDF"  # cvode.run warned why
+        cvode.check_max_order(max_order, method)
         # the run is checked at the solver's own steps, so that nothing that happens
         # between the requested times goes unseen; piece by piece between the breakpoints,
         # each switch located (integrators/scipy_path.py)

@@ -130,9 +130,10 @@ def integrator(model: PeriodicModel, method: str) -> str:
 class _BeatMap:
     """y(t0) -> y(t0 + period) for the k-th beat integrated (t0 = k * period)."""
 
-    def __init__(self, model, c, values, period, method, rtol, atol):
+    def __init__(self, model, c, values, period, method, rtol, atol, max_order=None):
         self.model, self.c, self.values, self.period = model, c, values, period
         self.method, self.rtol, self.atol = method, rtol, atol
+        self.max_order = max_order  # CVODE's cap (None: its automatic choice)
         self.beats = 0
         # the coarse levels looser than the run's own tolerance (a level no looser would
         # only integrate a start twice at the same tolerance)
@@ -164,7 +165,8 @@ class _BeatMap:
         try:
             out, _, _, st = cvode.beat(model, c, t0, t1, y, rtol, atol, self.period / 100.0,
                                        t_eval, values=self.values, checked=sampled,
-                                       factor=CVODE_FACTOR, switches=not coarse)
+                                       factor=CVODE_FACTOR, switches=not coarse,
+                                       max_order=self.max_order)
         except cvode.CvodeError as exc:
             raise cvode.failure(model, c, t0, y, exc) from None
         except cvode.CheckFailed as exc:
@@ -214,7 +216,8 @@ def periodic_steady_state(model: PeriodicModel, params: dict[str, float] | None 
                           y0: dict[str, float] | np.ndarray | None = None,
                           progress: Callable[[int, float], None] | None = None,
                           accelerate: bool = True,
-                          monodromy: np.ndarray | None = None) -> Beat:
+                          monodromy: np.ndarray | None = None,
+                          max_order: int | None = None) -> Beat:
     """One whole beat at the periodic steady state; see the module docstring.
 
     ``method``: ``"auto"`` (CVODE with the C backend when available, else BDF), ``"CVODE"``
@@ -223,7 +226,8 @@ def periodic_steady_state(model: PeriodicModel, params: dict[str, float] | None 
     change)`` is called after every beat integrated. ``monodromy``: the beat map's Jacobian
     at a nearby periodic state (:func:`monodromy`, e.g. a study's nominal point): the
     search is then a quasi-Newton one (:func:`_newton`), which needs a few beats where
-    Anderson's needs a dozen.
+    Anderson's needs a dozen. ``max_order``: CVODE's highest BDF order (1 to 5; None: its
+    automatic choice, see :mod:`e2h_netlist.integrators.stability`).
     """
     values, c = model.resolve(params)
     period = model.netlist.period_value(values)
@@ -235,9 +239,11 @@ def periodic_steady_state(model: PeriodicModel, params: dict[str, float] | None 
         raise NetlistError(f"max_beats must be a positive whole number, got {max_beats!r}")
     _check_periods(model, period)
     method = integrator(model, method)
+    max_order = cvode.check_max_order(max_order, method)
     # beats integrated well below tol, so that the change measured is not integration noise
     tighten = min(1.0, tol / NOISE_MARGIN / rtol)
-    beat_map = _BeatMap(model, c, values, period, method, rtol * tighten, atol * tighten)
+    beat_map = _BeatMap(model, c, values, period, method, rtol * tighten, atol * tighten,
+                        max_order)
     beat_map.watch = _Progress(model, tol, max_beats)
     y = model.start_vector(y0, c)
     if not accelerate:

@@ -32,8 +32,10 @@ from typing import Any
 import numpy as np
 
 from .. import cache, failures
-from ..errors import Issue, SimulationError
+from ..errors import Issue, NetlistError, SimulationError
 from ..results import SPARSE_FROM
+from . import stability
+from .stability import MAX_ORDER
 
 DRIVER_SOURCE = Path(__file__).with_name("cvode_driver.c")
 LIBRARIES = ("core", "nvecserial", "sunmatrixdense", "sunlinsoldense", "sunmatrixband",
@@ -46,7 +48,8 @@ STEP_BUFFER = 1 << 21  # ... at most this many doubles of states a call (16 MB)
 CHATTER_SPAN = 1e-7  # of the run's length: switches this close in a row are chattering
 DONE, VIOLATION, SLIDING = 1, 3, 4  # e2h_cvode_advance's returns beside 0 (call again)
 STAT_KEYS = ("steps", "nfev", "njev", "nlu", "error_test_failures", "convergence_failures",
-             "switch_calls", "switches", "chattering", "breakpoints", "sliding", "restarts")
+             "switch_calls", "switches", "chattering", "breakpoints", "sliding", "restarts",
+             "order_trials", "order_2_periods")
 TOLERANCE_FACTOR = 0.03  # see tolerances()
 BAND_GAIN = 0.8  # band LU where its solves cost less than this fraction of dense ones
 FLAG_NAMES = {
@@ -61,6 +64,22 @@ FLAG_NAMES = {
     -11: "the right-hand side failed unrecoverably", -22: "illegal input",
     -27: "the output time is too close to the start time",
 }
+
+
+def check_max_order(max_order: Any, method: str) -> int | None:
+    """``max_order`` of a run on ``method`` (the integrator it takes), checked: None (the
+    automatic choice, :mod:`stability`) or a whole number from 1 to 5, CVODE's alone."""
+    if max_order is None:
+        return None
+    if isinstance(max_order, bool) or not isinstance(max_order, (int, np.integer)) \
+            or not 1 <= max_order <= MAX_ORDER:
+        raise NetlistError(f"max_order must be a whole number from 1 to {MAX_ORDER} (the "
+                           f"highest BDF order), got {max_order!r}")
+    if method != "CVODE":
+        raise NetlistError(f"max_order caps CVODE's BDF order; the run takes {method} "
+                           "(scipy's), which has no such option: use method='CVODE' (or "
+                           "the default path where CVODE can run), or leave max_order unset")
+    return int(max_order)
 
 
 class CvodeUnavailable(Exception):
@@ -181,7 +200,7 @@ def _declare(driver: ctypes.CDLL) -> None:
             ("e2h_cvode_checks", [vp, vp, i, i, vp, i, vp, vp], i),
             ("e2h_cvode_start", [vp, vp, i, d, vp, d, d, d, lng, d, i, vp, vp, d], i),
             ("e2h_cvode_advance", [vp, d, i, vp, vp, vp, i, vp, vp, vp, vp, vp, vp], i),
-            ("e2h_cvode_set_max_order", [vp, i], i),
+            ("e2h_cvode_set_order", [vp, i, d, d], i),
             ("e2h_cvode_state", [vp, vp], None),
             ("e2h_cvode_bad_point", [vp, vp, vp], i),
             ("e2h_cvode_stats", [vp, vp], None),
@@ -367,9 +386,12 @@ class Solver:
     def start(self, c: np.ndarray, t0: float, y0: np.ndarray, t_stop: float, rtol: float,
               atol: float, max_step: float | None, max_steps: int = MAX_STEPS,
               breaks: tuple[np.ndarray, np.ndarray] | None = None,
-              chatter_span: float | None = None, max_order: int = 5) -> None:
+              chatter_span: float | None = None, max_order: int | None = 5,
+              period: float | None = None) -> None:
         """``breaks``: (times, jumps) of :meth:`events.Events.breakpoints`; ``max_order``:
-        the highest BDF order (:mod:`stability` says when a cap pays)."""
+        the highest BDF order (1 to 5), or None for the automatic choice between CVODE's
+        own and order 2 by whole periods of length ``period`` from t0 (without a period:
+        CVODE's own); :mod:`stability` says why and when a cap pays."""
         c = np.ascontiguousarray(c, dtype=float)
         y0 = np.ascontiguousarray(y0, dtype=float)
         if c.shape != (self.n_constants,) or y0.shape != (self.n,):
@@ -388,7 +410,9 @@ class Solver:
                                             j.ctypes.data, float(chatter_span))
         if flag != 0:
             raise self._fail(flag, t0, y0)
-        if self._driver.e2h_cvode_set_max_order(self._h, int(max_order)) != 0:
+        order = 0 if max_order is None else int(max_order)
+        if self._driver.e2h_cvode_set_order(self._h, order, float(period or 0.0),
+                                            float(t0)) != 0:
             raise ValueError(f"CVODE refuses the maximum order {max_order}")
         self.t0, self._y0 = float(t0), y0
 
@@ -539,13 +563,15 @@ def _events_of(model: Any) -> Any:
 def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: float,
          atol: float, max_step: float | None, times: Sequence[float] | None = None,
          steps: bool = False, values: dict[str, float] | None = None, checked: bool = False,
-         factor: float | None = None, switches: bool = True
+         factor: float | None = None, switches: bool = True, max_order: int | None = None
          ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, dict[str, int]]:
     """One run of ``model`` from (t0, y0) to t1 with the constants ``c``, stopping at its
     breakpoints and switches: the state at ``times`` (default: t1 alone) and, with
     ``steps``, at the solver steps; and the stats. ``checked``: every step passes the
     failure checks, else :class:`CheckFailed`. ``factor``: see :func:`tolerances`;
-    ``switches=False``: the switches are stepped over (breakpoints still stop the run)."""
+    ``switches=False``: the switches are stepped over (breakpoints still stop the run);
+    ``max_order``: the highest BDF order, None for the automatic choice by the netlist's
+    periods (:mod:`stability`)."""
     ev = _events_of(model)
     f = model.functions
     if int(f.n) == 0:
@@ -558,10 +584,33 @@ def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: 
         s.checks(f.outputs_pointer, f.n_outputs, *found)
     else:
         s.checks(None, 0, ())
+    period = None if max_order is not None else _trial_period(model, c, t0, t1, y0, values)
     s.start(c, t0, y0, t1, *tolerances(rtol, atol, factor), max_step,
-            breaks=ev.breakpoints(model, c, t0, t1, values))
+            breaks=ev.breakpoints(model, c, t0, t1, values), max_order=max_order,
+            period=period)
     out, step_t, step_y = s.advance(t1, [t1] if times is None else times, steps)
     return out, step_t, step_y, s.stats()
+
+
+TRIAL_PERIODS = 5  # a run this many periods long or longer may try order 2 (stability.py)
+
+
+def _trial_period(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray,
+                  values: dict[str, float] | None) -> float | None:
+    """The period by which the driver chooses the highest order automatically, or None
+    where it keeps CVODE's own: a run of fewer than TRIAL_PERIODS periods has no room for a
+    trial and the gain after it, and a circuit without modes that make orders 3-5 unstable
+    has nothing to gain (``stability.order_two_may_pay``; found once per parameter set)."""
+    period = model.netlist.period_value(values if values is not None else model.parameters)
+    if period is None or t1 - t0 < TRIAL_PERIODS * period * (1.0 - 1e-9):
+        return None
+    memo = model.__dict__.setdefault("_order_two_may_pay", {})
+    key = np.asarray(c, dtype=float).tobytes()
+    if key not in memo:
+        if len(memo) > 64:
+            memo.clear()
+        memo[key] = stability.order_two_may_pay(model.functions, t0, y0, c)
+    return period if memo[key] else None
 
 
 def _stateless(model: Any, c: np.ndarray, t0: float, t1: float, max_step: float | None,
@@ -646,7 +695,8 @@ def sliding(model: Any, exc: Sliding) -> SimulationError:
 
 def run(model: Any, c: np.ndarray, t0: float, t_end: float, y_start: np.ndarray,
         t_eval: np.ndarray | None, rtol: float, atol: float, max_step: float | None,
-        dense_output: bool, values: dict[str, float] | None = None) -> Solution | None:
+        dense_output: bool, values: dict[str, float] | None = None,
+        max_order: int | None = None) -> Solution | None:
     """:meth:`Model._integrate` on CVODE: a solve_ivp-like result, checked at every solver
     step (in the driver) like scipy's runs; only the states at ``t_eval`` (or at the steps
     when it is None) are kept. None (after a warning) when CVODE cannot run this model."""
@@ -659,7 +709,8 @@ def run(model: Any, c: np.ndarray, t0: float, t_end: float, y_start: np.ndarray,
     try:
         out, step_t, step_y, st = beat(model, c, t0, t_end, y_start, rtol, atol, max_step,
                                        times=[] if t_eval is None else t_eval,
-                                       steps=t_eval is None, values=values, checked=True)
+                                       steps=t_eval is None, values=values, checked=True,
+                                       max_order=max_order)
     except CvodeError as exc:
         raise failure(model, c, t0, y_start, exc) from None
     except CheckFailed as exc:

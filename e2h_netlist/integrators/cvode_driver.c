@@ -140,6 +140,12 @@ enum { E2H_FULL = 0, E2H_DONE = 1, E2H_VIOLATION = 3, E2H_SLIDING = 4 };
 #define CHATTER_ROOTS 8  /* sign changes in a row, each within chatter_span of the last */
 #define CRAWL_STEPS 2000 /* steps after a chattering switch that may stay within its span */
 #define NUDGE_ULPS 8     /* a restart at a breakpoint starts this many ulps past it */
+#define E2H_PHASES 32    /* phase points a period at which a trial is compared */
+#define TRIAL_SLACK 0.03 /* a trial gives up once this fraction of a period's cost behind */
+#define TRIAL_EARLY 0.07 /* ... or this much in its first EARLY_PHASES phase points */
+#define EARLY_PHASES 4
+#define TRIAL_WIN 0.9    /* a trial wins when its period costs at most this fraction */
+#define LOW_ORDER 2      /* the A-stable cap a trial tries */
 
 typedef struct {
     int n, nnz, kind, initialised;
@@ -186,6 +192,19 @@ typedef struct {
     SUNMatrix a;
     SUNLinearSolver ls;
     char message[512];
+    /* the choice of the highest order (see choose_order) */
+    int order_auto, q_high;
+    int low;           /* capped at LOW_ORDER now */
+    int trial;         /* the current period tries the other cap */
+    int order_down;    /* the cap fell below CVODE's order: restart after this step */
+    double period, period_start, period_end;
+    long period_index, next_trial, backoff;
+    double cost_start;               /* the run's cost at the current period's start */
+    double last[E2H_PHASES + 1];     /* the incumbent's last whole period: its cost up to
+                                        each phase point k / E2H_PHASES */
+    double now_cost[E2H_PHASES + 1]; /* the same, of the current period */
+    int phase_next, have_last;
+    long n_trials, low_periods;
 } e2h_cvode;
 static void on_error(int line, const char *func, const char *file, const char *msg,
                      SUNErrCode code, void *data, SUNContext ctx)
@@ -537,11 +556,107 @@ int e2h_cvode_start(e2h_cvode *h, const double *c, int nc, double t0, const doub
     return CVodeSetStopTime(h->mem, piece_end(h));
 }
 
-/* The highest BDF order (1 to 5) of the run just started (Solver.start sets it for every
-   run): see stability.py for why a run may cap it. */
-int e2h_cvode_set_max_order(e2h_cvode *h, int q)
+/* The highest BDF order of the run just started (Solver.start sets it for every run):
+   max_order 1 to 5, a fixed cap; 0, the automatic choice between CVODE's own (up to 5) and
+   order 2 by whole periods of length `period` from t0 (choose_order; no period: up to 5).
+   See stability.py for why a run may cap it. */
+int e2h_cvode_set_order(e2h_cvode *h, int max_order, double period, double t0)
 {
-    return CVodeSetMaxOrd(h->mem, q);
+    h->order_auto = max_order <= 0 && period > 0.0;
+    h->q_high = max_order <= 0 ? 5 : max_order;
+    h->low = h->trial = h->have_last = h->order_down = 0;
+    h->period = period;
+    h->period_start = t0;
+    h->period_end = t0 + period;
+    h->period_index = 0;
+    h->next_trial = 2;  /* period 0 is the initial state's transient: period 1 the first
+                           measure */
+    h->backoff = 4;
+    h->cost_start = 0.0;
+    h->phase_next = 1;
+    h->n_trials = h->low_periods = 0;
+    return CVodeSetMaxOrd(h->mem, h->q_high);
+}
+
+/* The work of the run so far: Newton iterations (a right-hand side call and a linear
+   solve each) and LU factorisations, the same for either order's steps. */
+static double run_cost(e2h_cvode *h)
+{
+    long now[7];
+    counts(h, now);
+    return (double)(now[1] + h->earlier[1]) + (double)(now[3] + h->earlier[3]);
+}
+
+/* Cap the order at LOW_ORDER (low) or at the run's own cap. CVODE keeps an order above a
+   lowered cap until it restarts, so a lowered cap asks the driver for a restart. */
+static void set_low(e2h_cvode *h, int low)
+{
+    h->low = low;
+    CVodeSetMaxOrd(h->mem, low ? LOW_ORDER : h->q_high);
+    if (low) h->order_down = 1;
+}
+
+/* The automatic choice of the highest order, after each accepted step (at t).
+
+   Whole periods are compared, never phases of one period. Period 0 (the initial state's
+   transient) is no measure; each later period run in the current mode (the incumbent:
+   CVODE's own orders at first) records its cost (run_cost) at E2H_PHASES phase points.
+   From period 2 on, where two whole periods remain after it to gain from the verdict, a
+   period tries the other cap (a trial). It gives up, back to the incumbent, as soon as
+   its cost is TRIAL_SLACK of a whole period behind the incumbent's at the same phase
+   (TRIAL_EARLY in its first EARLY_PHASES phase points: order 2 first follows the
+   ringing that the high orders held at their error test's level, until it has decayed),
+   so that a losing trial costs a few percent of one period; it wins if its whole period
+   costs at most TRIAL_WIN of the incumbent's, and becomes the incumbent. The next trial
+   follows `backoff` periods later, doubled after each lost one. */
+static void choose_order(e2h_cvode *h, double t)
+{
+    double cost = run_cost(h) - h->cost_start;
+    double eps = 1e-9 * h->period;
+    while (h->phase_next <= E2H_PHASES
+           && t >= h->period_start + h->period * h->phase_next / E2H_PHASES - eps)
+        h->now_cost[h->phase_next++] = cost;
+    if (h->trial) {
+        int j = (int)((t - h->period_start) / h->period * E2H_PHASES) + 1;
+        if (j > E2H_PHASES) j = E2H_PHASES;
+        if (j < 1) j = 1;
+        double slack = j <= EARLY_PHASES ? TRIAL_EARLY : TRIAL_SLACK;
+        if (cost > h->last[j] + slack * h->last[E2H_PHASES]) {  /* behind: give up */
+            set_low(h, !h->low);
+            h->trial = 0;
+            h->next_trial = h->period_index + 1 + h->backoff;
+            h->backoff *= 2;
+        }
+    }
+    if (t < h->period_end - eps) return;
+    /* a whole period done */
+    if (h->trial) {
+        h->trial = 0;
+        if (cost <= TRIAL_WIN * h->last[E2H_PHASES]) {  /* the trial won */
+            memcpy(h->last, h->now_cost, sizeof h->last);
+            h->backoff = 4;
+        } else {
+            set_low(h, !h->low);
+            h->backoff *= 2;
+        }
+        h->next_trial = h->period_index + 1 + h->backoff;
+    } else if (h->period_index >= 1) {
+        memcpy(h->last, h->now_cost, sizeof h->last);
+        h->have_last = 1;
+    }
+    if (h->low) ++h->low_periods;
+    ++h->period_index;
+    h->cost_start += cost;
+    while (h->period_end <= t + eps) h->period_end += h->period;  /* a step past several */
+    h->period_start = h->period_end - h->period;
+    h->phase_next = 1;
+    h->now_cost[0] = 0.0;
+    if (h->have_last && h->period_index >= h->next_trial
+        && h->period_end + 2 * h->period <= h->t_stop + eps) {
+        ++h->n_trials;
+        h->trial = 1;
+        set_low(h, !h->low);
+    }
 }
 
 /* After a root return at t: count the switches found, mask the chattering ones. */
@@ -603,6 +718,9 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
             h->steps_since_progress = 0;
         }
         if (!passes(h, t, z)) return E2H_VIOLATION;
+        h->order_down = 0;
+        if (h->order_auto) choose_order(h, t);
+        int down = h->order_down;
         if (capacity > 0) {
             step_times[*n_steps] = t;
             copy_out(h, z, step_states + (size_t)*n_steps * n);
@@ -632,11 +750,16 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
                 }
                 rflag = restart(h, t_on);
                 ++h->n_restarts;
+            } else if (down) {
+                rflag = restart(h, t);
             } else {  /* a kink: on to the next stop, with the history */
                 while (h->next_break < h->n_breaks && h->breaks[h->next_break] <= t)
                     ++h->next_break;
                 rflag = CVodeSetStopTime(h->mem, piece_end(h));
             }
+            if (rflag != 0) return rflag;
+        } else if (down) {
+            int rflag = restart(h, t);
             if (rflag != 0) return rflag;
         }
     }
@@ -661,7 +784,8 @@ void e2h_cvode_state(e2h_cvode *h, double *y)
 
 /* steps, rhs calls, Jacobians, LU factorisations, error test and convergence failures,
    switching-function calls, stops at located switches, switches masked as chattering,
-   stops at breakpoints, the chattering switch that holds the solver (-1: none), restarts */
+   stops at breakpoints, the chattering switch that holds the solver (-1: none), restarts,
+   trials of the automatic choice of the order, periods ended capped at LOW_ORDER */
 void e2h_cvode_stats(e2h_cvode *h, long *out)
 {
     counts(h, out);
@@ -671,4 +795,6 @@ void e2h_cvode_stats(e2h_cvode *h, long *out)
     out[9] = h->n_breaks_hit;
     out[10] = h->chattering;
     out[11] = h->n_restarts;
+    out[12] = h->n_trials;
+    out[13] = h->low_periods;
 }

@@ -31,6 +31,7 @@ MAX_ORDER = 5  # CVODE's BDF
 # within this angle of the negative real axis leaves that order stable at every step
 ANGLES = {3: math.radians(86.03), 4: math.radians(73.35), 5: math.radians(51.84)}
 SLACK = 1e-9  # a root this far outside the unit circle still counts as on it
+EIGEN_LIMIT = 300  # states: up to here the eigenvalues are found (dense, some 20 ms)
 
 
 def _characteristic(q: int) -> np.ndarray:
@@ -58,13 +59,31 @@ def unstable(q: int, z: np.ndarray) -> np.ndarray:
     return np.max(np.abs(np.linalg.eigvals(companion)), axis=1) > 1.0 + SLACK
 
 
-def lightly_damped(eigenvalues: np.ndarray) -> np.ndarray:
-    """The decaying eigenvalues outside order 5's stable sector (the narrowest): those that
-    make some order above 2 unstable at some step (none: no order needs capping)."""
+def lightly_damped(eigenvalues: np.ndarray, q: int = 5) -> np.ndarray:
+    """The decaying eigenvalues outside order q's stable sector (q = 5, the narrowest:
+    those that make some order above 2 unstable at some step; q = 3: those that make every
+    order above 2 unstable over a band of steps)."""
     lam = np.asarray(eigenvalues, dtype=complex).ravel()
     decaying = lam.real < 0.0
     angle = np.abs(np.angle(-lam))
-    return lam[decaying & (angle > ANGLES[5])]
+    return lam[decaying & (angle > ANGLES[q])]
+
+
+def order_two_may_pay(functions: Any, t: float, y: np.ndarray, c: np.ndarray) -> bool:
+    """Whether capping CVODE at order 2 can pay on this circuit at all: some mode of its
+    Jacobian at (t, y) lies outside order 3's stable sector, so that orders 3, 4 and 5 are
+    all unstable over a band of steps (lower orders' own choice cannot escape it). Circuits
+    of more than EIGEN_LIMIT states are not analysed (a dense eigen-decomposition would
+    cost more than a period): for them, True."""
+    if int(functions.n) == 0:
+        return False
+    if int(functions.n) > EIGEN_LIMIT:
+        return True
+    with np.errstate(all="ignore"):
+        lam = eigenvalues(functions, t, y, c)
+    if not np.all(np.isfinite(lam)):
+        return True
+    return bool(lightly_damped(lam, 3).size)
 
 
 

@@ -119,3 +119,33 @@ def test_jacobian_matches_finite_differences_along_the_run():
         d = 1e-7 * y * np.cos(np.arange(f.n))
         central = (np.asarray(f.rhs(t, y + d, cl)) - np.asarray(f.rhs(t, y - d, cl))) / 2
         assert np.max(np.abs(central - jac @ d)) < 1e-5 * np.max(np.abs(jac @ d)), t
+
+
+def test_default_path_chooses_order_two_on_patient_model():
+    """The automatic choice (stability.py): at rtol 1e-4 the run tries order 2 in its third
+    period, keeps it, and lands closer to a finely resolved run than CVODE's own orders, in
+    a fraction of their steps; at rtol 1e-8, where order 2 needs far more steps, its trial
+    is given up early and the run costs about what CVODE's own choice costs."""
+    import e2h_netlist as e2h
+    from e2h_netlist.importers import import_svzerod
+
+    imp = import_svzerod(str(CASE))
+    model = e2h.compile(imp.netlist)
+    t1 = 6 * imp.period
+    times = np.linspace(imp.period, t1, 500)
+    ref = model.simulate(t_end=t1, t_eval=times, rtol=1e-10, atol=1e-10, max_order=5)
+
+    def error(res):
+        return max(np.max(np.abs(res.P[n] - ref.P[n])) / np.max(np.abs(ref.P[n]))
+                   for n in ref.P if np.max(np.abs(ref.P[n])) > 0)
+
+    auto = model.simulate(t_end=t1, t_eval=times, rtol=1e-4, atol=1e-4)
+    high = model.simulate(t_end=t1, t_eval=times, rtol=1e-4, atol=1e-4, max_order=5)
+    assert auto.stats["order_2_periods"] >= 3
+    assert auto.stats["steps"] < 0.7 * high.stats["steps"]
+    assert error(auto) < error(high)
+    tight = model.simulate(t_end=t1, t_eval=times, rtol=1e-8, atol=1e-8)
+    own = model.simulate(t_end=t1, t_eval=times, rtol=1e-8, atol=1e-8, max_order=5)
+    assert tight.stats["order_trials"] == 1 and tight.stats["order_2_periods"] == 0
+    assert tight.stats["steps"] < 1.05 * own.stats["steps"]
+    assert error(tight) < 3 * error(own) + 1e-6

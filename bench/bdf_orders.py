@@ -5,7 +5,9 @@
 For an svZeroDSolver configuration: svZeroDSolver at its step (timed) and at its step /
 ``--refine`` (the reference), then the import on the compiled functions through CVODE with
 the default path's tolerances (``cvode.tolerances``) at each ``--rtol`` (atol the same), once
-with the order left to CVODE and once capped at 2; wall time of the solver run alone
+with the order left to CVODE (``5``), once capped at 2 and once with the default path's
+automatic choice between the two by whole periods (``auto``; the periods it ran capped at 2
+in the last column); wall time of the solver run alone
 (breakpoints stop it as on the default path; outputs at svZeroDSolver's times), its steps,
 error test failures, and the error over the last cycle relative to each quantity's peak
 (worst quantity), as ``bench/svzerod_compare.py`` measures it. The Jacobian's lightly damped
@@ -79,25 +81,26 @@ def main(argv=None) -> int:
 
     print(f"svZeroDSolver: {base.wall:.3f} s, max error {worst(base.values):.2e}")
     print(f"{'rtol':>8s} {'order':>5s} {'CVODE s':>8s} {'steps':>8s} {'netf':>6s} {'mean h':>9s} "
-          f"{'max err':>9s} {'/svZ time':>9s}")
+          f"{'max err':>9s} {'/svZ time':>9s} {'at q<=2':>7s}")
     s = cvode.solver(f)
     s.checks(None, 0, ())
     breaks = events.of(model).breakpoints(model, c, 0.0, imp.t_end, values)
     max_step = imp.period / 100.0  # the default path's
     for rtol in args.rtol:
-        for order in (5, 2):
+        for order in (5, 2, None):
             start = time.perf_counter()
             s.start(c, 0.0, y0, imp.t_end, *cvode.tolerances(rtol, rtol), max_step,
-                    breaks=breaks, max_order=order)
+                    breaks=breaks, max_order=order,
+                    period=imp.period if stability.order_two_may_pay(f, 0.0, y0, c) else None)
             out, _, _ = s.advance(imp.t_end, base.t)
             wall = time.perf_counter() - start
             st = s.stats()
             sol = cvode.Solution(base.t, out.T, st["nfev"], st["njev"], st["nlu"], "")
             res = model.result_of(sol, c, values)
             err = worst({n: imp.names.values(res, n) for n in imp.names})
-            print(f"{rtol:8.0e} {order:5d} {wall:8.3f} {st['steps']:8d} "
+            print(f"{rtol:8.0e} {order or 'auto':>5} {wall:8.3f} {st['steps']:8d} "
                   f"{st['error_test_failures']:6d} {imp.t_end / st['steps']:9.2e} {err:9.2e} "
-                  f"{wall / base.wall:9.2f}")
+                  f"{wall / base.wall:9.2f} {st['order_2_periods']:7d}")
     return 0
 
 

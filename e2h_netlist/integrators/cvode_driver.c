@@ -114,6 +114,9 @@ int CVodeSetMaxNumSteps(void *mem, long mxsteps);
 int CVodeSetMaxHnilWarns(void *mem, int mxhnil);
 int CVodeSetStopTime(void *mem, sunrealtype tstop);
 int CVodeSetMaxOrd(void *mem, int maxord);
+int CVodeGetLastOrder(void *mem, int *q);
+int CVodeGetLastStep(void *mem, sunrealtype *h);
+int CVodeGetErrWeights(void *mem, N_Vector w);
 int CVodeRootInit(void *mem, int nrtfn, CVRootFn g);
 int CVodeGetRootInfo(void *mem, int *rootsfound);
 int CVodeSetNoInactiveRootWarn(void *mem);
@@ -143,9 +146,12 @@ enum { E2H_FULL = 0, E2H_DONE = 1, E2H_VIOLATION = 3, E2H_SLIDING = 4 };
 #define E2H_PHASES 32    /* phase points a period at which a trial is compared */
 #define TRIAL_SLACK 0.03 /* a trial gives up once this fraction of a period's cost behind */
 #define TRIAL_EARLY 0.07 /* ... or this much in its first EARLY_PHASES phase points */
-#define EARLY_PHASES 4
+#define EARLY_PHASES 8
 #define TRIAL_WIN 0.9    /* a trial wins when its period costs at most this fraction */
 #define LOW_ORDER 2      /* the A-stable cap a trial tries */
+#define GUESS_LIMIT 4.0  /* no trial of order 2 where it is guessed this many times dearer */
+#define BDF2_ERROR (2.0 / 9.0) /* BDF2's error constant: h^3 y''' 2/9 */
+#define STEP_BIAS 6.0    /* CVODE's safety factor on the error when it chooses a step */
 
 typedef struct {
     int n, nnz, kind, initialised;
@@ -205,6 +211,9 @@ typedef struct {
     double now_cost[E2H_PHASES + 1]; /* the same, of the current period */
     int phase_next, have_last;
     long n_trials, low_periods;
+    double guess, guess_ratio; /* order 2's steps a period, guessed from the high orders' */
+    long steps_start;          /* the run's steps at the current period's start */
+    N_Vector dky, ewt;
 } e2h_cvode;
 static void on_error(int line, const char *func, const char *file, const char *msg,
                      SUNErrCode code, void *data, SUNContext ctx)
@@ -298,6 +307,8 @@ void e2h_cvode_free(e2h_cvode *h)
     if (h->a) SUNMatDestroy(h->a);
     if (h->y) N_VDestroy(h->y);
     if (h->work) N_VDestroy(h->work);
+    if (h->dky) N_VDestroy(h->dky);
+    if (h->ewt) N_VDestroy(h->ewt);
     if (h->ctx) SUNContext_Free(&h->ctx);
     free(h->c); free(h->pos); free(h->perm); free(h->ybuf); free(h->dbuf); free(h->bad_y);
     free(h->csc_rows); free(h->csc_colptr);
@@ -357,7 +368,9 @@ e2h_cvode *e2h_cvode_new(int n, int nc, e2h_rhs_fn rhs, e2h_jac_fn jac, int nnz,
     }
     h->y = N_VNew_Serial(n, h->ctx);
     h->work = N_VNew_Serial(n, h->ctx);
-    if (!h->y || !h->work) { snprintf(why, (size_t)why_len, "N_VNew_Serial failed"); goto fail; }
+    h->dky = N_VNew_Serial(n, h->ctx);
+    h->ewt = N_VNew_Serial(n, h->ctx);
+    if (!h->y || !h->work || !h->dky || !h->ewt) { snprintf(why, (size_t)why_len, "N_VNew_Serial failed"); goto fail; }
     if (kind == E2H_DENSE) {
         h->a = SUNDenseMatrix(n, n, h->ctx);
         if (h->a) {
@@ -575,7 +588,34 @@ int e2h_cvode_set_order(e2h_cvode *h, int max_order, double period, double t0)
     h->cost_start = 0.0;
     h->phase_next = 1;
     h->n_trials = h->low_periods = 0;
+    h->guess = 0.0;
+    h->guess_ratio = 0.0;
+    h->steps_start = 0;
     return CVodeSetMaxOrd(h->mem, h->q_high);
+}
+
+/* The steps order 2 would take for the last step's span, guessed from the third
+   derivative of the high orders' history (its WRMS norm in the run's error weights):
+   order 2's error test passes where STEP_BIAS 2/9 h2^3 |y'''| <= 1. Where the high orders
+   ring at their stability limit the ringing inflates y''' and the guess errs high (on
+   the patient model 0104_0001 at rtol 1e-4 twelvefold); where they are held by accuracy
+   it is close (the same model at rtol 1e-8: 141,000 steps a period guessed, 129,000
+   taken). Below order 3 there is no third derivative: a step counts as one. */
+static double low_steps(e2h_cvode *h, double t)
+{
+    int q = 0;
+    double step = 0.0;
+    CVodeGetLastOrder(h->mem, &q);
+    CVodeGetLastStep(h->mem, &step);
+    if (q < 3 || CVodeGetDky(h->mem, t, 3, h->dky) != 0 || CVodeGetErrWeights(h->mem, h->ewt))
+        return 1.0;
+    const double *v = N_VGetArrayPointer(h->dky), *w = N_VGetArrayPointer(h->ewt);
+    double sum = 0.0;
+    for (int k = 0; k < h->n; ++k) sum += (v[k] * w[k]) * (v[k] * w[k]);
+    double d3 = sqrt(sum / (h->n > 0 ? h->n : 1));
+    if (!(d3 > 0.0) || !isfinite(d3)) return 1.0;
+    double h2 = cbrt(1.0 / (STEP_BIAS * BDF2_ERROR * d3));
+    return fabs(step) / h2;
 }
 
 /* The work of the run so far: Newton iterations (a right-hand side call and a linear
@@ -616,12 +656,13 @@ static void choose_order(e2h_cvode *h, double t)
     while (h->phase_next <= E2H_PHASES
            && t >= h->period_start + h->period * h->phase_next / E2H_PHASES - eps)
         h->now_cost[h->phase_next++] = cost;
+    if (!h->low && !h->trial) h->guess += low_steps(h, t);
     if (h->trial) {
         int j = (int)((t - h->period_start) / h->period * E2H_PHASES) + 1;
         if (j > E2H_PHASES) j = E2H_PHASES;
         if (j < 1) j = 1;
-        double slack = j <= EARLY_PHASES ? TRIAL_EARLY : TRIAL_SLACK;
-        if (cost > h->last[j] + slack * h->last[E2H_PHASES]) {  /* behind: give up */
+        if (cost > TRIAL_WIN * h->last[E2H_PHASES]
+            || (j > EARLY_PHASES && cost > h->last[j] + TRIAL_SLACK * h->last[E2H_PHASES])) {
             set_low(h, !h->low);
             h->trial = 0;
             h->next_trial = h->period_index + 1 + h->backoff;
@@ -644,6 +685,14 @@ static void choose_order(e2h_cvode *h, double t)
         memcpy(h->last, h->now_cost, sizeof h->last);
         h->have_last = 1;
     }
+    {
+        long now[7];
+        counts(h, now);
+        long steps = now[0] + h->earlier[0];
+        if (!h->low) h->guess_ratio = h->guess / (double)(steps - h->steps_start > 0 ? steps - h->steps_start : 1);
+        h->steps_start = steps;
+        h->guess = 0.0;
+    }
     if (h->low) ++h->low_periods;
     ++h->period_index;
     h->cost_start += cost;
@@ -652,7 +701,8 @@ static void choose_order(e2h_cvode *h, double t)
     h->phase_next = 1;
     h->now_cost[0] = 0.0;
     if (h->have_last && h->period_index >= h->next_trial
-        && h->period_end + 2 * h->period <= h->t_stop + eps) {
+        && h->period_end + 2 * h->period <= h->t_stop + eps
+        && (h->low || h->guess_ratio < GUESS_LIMIT)) {
         ++h->n_trials;
         h->trial = 1;
         set_low(h, !h->low);

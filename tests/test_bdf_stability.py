@@ -124,8 +124,9 @@ def test_jacobian_matches_finite_differences_along_the_run():
 def test_default_path_chooses_order_two_on_patient_model():
     """The automatic choice (stability.py): at rtol 1e-4 the run tries order 2 in its third
     period, keeps it, and lands closer to a finely resolved run than CVODE's own orders, in
-    a fraction of their steps; at rtol 1e-8, where order 2 needs far more steps, its trial
-    is given up early and the run costs about what CVODE's own choice costs."""
+    a fraction of their steps; at rtol 1e-8, where order 2 needs far more steps (as its
+    steps guessed from the high orders' history say), no trial is run and the run is CVODE's
+    own, step for step."""
     import e2h_netlist as e2h
     from e2h_netlist.importers import import_svzerod
 
@@ -146,6 +147,6 @@ def test_default_path_chooses_order_two_on_patient_model():
     assert error(auto) < error(high)
     tight = model.simulate(t_end=t1, t_eval=times, rtol=1e-8, atol=1e-8)
     own = model.simulate(t_end=t1, t_eval=times, rtol=1e-8, atol=1e-8, max_order=5)
-    assert tight.stats["order_trials"] == 1 and tight.stats["order_2_periods"] == 0
-    assert tight.stats["steps"] < 1.05 * own.stats["steps"]
-    assert error(tight) < 3 * error(own) + 1e-6
+    assert tight.stats["order_trials"] == 0 and tight.stats["order_2_periods"] == 0
+    assert tight.stats["steps"] == own.stats["steps"]
+    np.testing.assert_array_equal(tight.y, own.y)

@@ -1,4 +1,4 @@
-"""Which BDF orders stay stable on a circuit's lightly damped modes at a given step.
+"""Which BDF orders stay stable on a circuit's lightly damped modes, and when order 2 pays.
 
 BDF of orders 1 and 2 is A-stable; orders 3, 4 and 5 are only A(alpha)-stable (alpha =
 86.0, 73.4 and 51.8 degrees): an eigenvalue of the Jacobian closer to the imaginary axis
@@ -10,14 +10,54 @@ lower modes' bands reach 4e-2 s). CVODE's order selection looks at accuracy alon
 keeps the high orders and its error test holds the step at their stability limit, whatever
 the tolerance: 174,000 steps at rtol 1e-4, 195,000 at 1e-8, and at 1e-4 the ringing, amplified
 up to the error test's level, costs accuracy (1e-2 of the peaks) as well as time. Capped at
-order 2 (A-stable) the same run takes 45,000 steps to 4.5e-4.
+order 2 (A-stable) the same run takes 45,000 steps to 4.5e-4. CVODE's own stability limit
+detection (``CVodeSetStabLimDet``) does not get there: it lowers the order one at a time,
+to orders 4 and 3 that are unstable too, and the order climbs back; on the same model it
+took 208,000-305,000 steps at rtol 1e-8 to 1e-4 and was less accurate at every tolerance
+(2.3e-3 at 1e-5 where CVODE's own orders reach 6.6e-4 and order 2 1.1e-4).
 
-Which order wins depends on the tolerance: at the default one (rtol 1e-8) order 2 needs
-1.3 million steps for the accuracy asked, and the high orders at their stability limit are
-the cheapest; the run cannot tell in advance (a trial at a period's start sees the systolic
-upstroke, where order 2 needs the smaller steps, not the diastole where it wins 4-fold), so
-the default path leaves the order to CVODE. ``Solver.start(max_order=...)`` caps it, and
-``bench/bdf_orders.py`` measures both side by side; :func:`unstable` gives the bands.
+Which cap wins depends on the tolerance and cannot be told from the circuit alone: at rtol
+1e-8 order 2 needs 1.3 million steps for the accuracy asked, and the high orders at their
+stability limit are the cheapest; a trial of order 2 over a phase of a period misjudges (a
+period's phases differ: the systolic upstroke is not the diastole). Whole periods do compare,
+so the default path chooses by them, in the driver (``choose_order`` in cvode_driver.c),
+for a run of a netlist with a ``period``:
+
+1. Only where order 2 can pay at all: some mode of the Jacobian at the start lies outside
+   order 3's stable sector (:func:`order_two_may_pay`, found once per parameter set; a
+   circuit of more than EIGEN_LIMIT states is taken as such), and the run spans at least
+   five periods (``cvode.TRIAL_PERIODS``: a trial needs a measured period before it and two
+   after it to pay). Elsewhere the run is CVODE's own, step for step.
+2. Period 0 is the start's transient, no measure. Period 1, at CVODE's own orders, records
+   its cost (Newton iterations and LU factorisations) at 32 phase points, and a guess of
+   the steps order 2 would take (its error test on the high orders' third derivative). Where
+   that guess is below four times the steps taken, period 2 tries order 2 (a restart:
+   CVODE keeps an order above a lowered cap). The guess errs high where the high orders
+   ring at their limit (the ringing inflates the derivative: twelvefold on 0104_0001 at rtol
+   1e-4) and is close where they are held by accuracy (141,000 steps a period guessed at
+   rtol 1e-8, 129,000 taken), so it skips only trials that are hopeless.
+3. The trial gives up, back to the high orders, as soon as it cannot win (its cost above
+   0.9 of the measured period's) or, after the first quarter period, as soon as it is 3 %
+   of a period behind at the same phase. The first quarter is the switch's own transient:
+   order 2 first follows the ringing the high orders held at their error test's level, until
+   it has decayed. A trial that holds on for the whole period and costs at most 0.9 of the
+   measured one wins, and order 2 stays; another trial of the other cap follows four
+   periods later (eight, sixteen ... after each lost one), so that a choice made early is
+   revisited.
+
+Both caps meet the error test at every step, so the choice changes what a run costs, not
+what it promises; order 2 is kept only where it took fewer steps for the same local error,
+and the choice was at least as accurate as CVODE's own orders at every tolerance measured
+(the patient model at rtol 1e-8 to 1e-3 against a finely resolved run; the L-C branch of
+tests/test_max_order.py against its exact solution at 1e-8 to 1e-4). Order 2 throughout is
+not: on that branch at rtol 1e-8 it errs by 1.7e-6 where the high orders err by 4.3e-7 (more
+steps, each with its local error), and the choice does not take it there.
+On 0104_0001 at rtol 1e-4 the run takes 69,000 steps (order 2 from period 2) against
+176,000, at 4.4e-4 against 9.8e-3; at rtol 1e-8 it is CVODE's own (no trial: order 2
+guessed 6.7 times as dear). ``result.stats`` counts the ``order_trials`` and the
+``order_2_periods``; ``max_order=`` (``simulate``, ``periodic_steady_state``, ``e2h-simulate
+--max-order``) fixes the cap instead. ``bench/bdf_orders.py`` measures the caps and the
+choice side by side; :func:`unstable` gives the bands.
 """
 from __future__ import annotations
 

@@ -599,8 +599,9 @@ def _trial_period(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarra
                   values: dict[str, float] | None) -> float | None:
     """The period by which the driver chooses the highest order automatically, or None
     where it keeps CVODE's own: a run of fewer than TRIAL_PERIODS periods has no room for a
-    trial and the gain after it, and a circuit without modes that make orders 3-5 unstable
-    has nothing to gain (``stability.order_two_may_pay``; found once per parameter set)."""
+    measured period, a trial and enough periods after it to repay a lost one, and a circuit
+    without modes that make orders 3-5 unstable has nothing to gain
+    (``stability.order_two_may_pay``; found once per parameter set)."""
     period = model.netlist.period_value(values if values is not None else model.parameters)
     if period is None or t1 - t0 < TRIAL_PERIODS * period * (1.0 - 1e-9):
         return None

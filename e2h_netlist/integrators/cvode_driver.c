@@ -146,7 +146,7 @@ enum { E2H_FULL = 0, E2H_DONE = 1, E2H_VIOLATION = 3, E2H_SLIDING = 4 };
 #define E2H_PHASES 32    /* phase points a period at which a trial is compared */
 #define TRIAL_SLACK 0.03 /* a trial gives up once this fraction of a period's cost behind */
 #define TRIAL_EARLY 0.07 /* ... or this much in its first EARLY_PHASES phase points */
-#define EARLY_PHASES 8
+#define EARLY_PHASES 4
 #define TRIAL_WIN 0.9    /* a trial wins when its period costs at most this fraction */
 #define LOW_ORDER 2      /* the A-stable cap a trial tries */
 #define GUESS_LIMIT 4.0  /* no trial of order 2 where it is guessed this many times dearer */
@@ -582,8 +582,7 @@ int e2h_cvode_set_order(e2h_cvode *h, int max_order, double period, double t0)
     h->period_start = t0;
     h->period_end = t0 + period;
     h->period_index = 0;
-    h->next_trial = 2;  /* period 0 is the initial state's transient: period 1 the first
-                           measure */
+    h->next_trial = 1;
     h->backoff = 4;
     h->cost_start = 0.0;
     h->phase_next = 1;
@@ -638,17 +637,20 @@ static void set_low(e2h_cvode *h, int low)
 
 /* The automatic choice of the highest order, after each accepted step (at t).
 
-   Whole periods are compared, never phases of one period. Period 0 (the initial state's
-   transient) is no measure; each later period run in the current mode (the incumbent:
-   CVODE's own orders at first) records its cost (run_cost) at E2H_PHASES phase points.
-   From period 2 on, where two whole periods remain after it to gain from the verdict, a
-   period tries the other cap (a trial). It gives up, back to the incumbent, as soon as
-   its cost is TRIAL_SLACK of a whole period behind the incumbent's at the same phase
-   (TRIAL_EARLY in its first EARLY_PHASES phase points: order 2 first follows the
-   ringing that the high orders held at their error test's level, until it has decayed),
-   so that a losing trial costs a few percent of one period; it wins if its whole period
-   costs at most TRIAL_WIN of the incumbent's, and becomes the incumbent. The next trial
-   follows `backoff` periods later, doubled after each lost one. */
+   Whole periods are compared, never phases of one period. Each period run in the current
+   mode (the incumbent: CVODE's own orders at first) records its cost (run_cost) at
+   E2H_PHASES phase points and, at the high orders, a guess of the steps order 2 would
+   take (low_steps). From period 1 on, where two whole periods remain after it to gain
+   from the verdict, a period tries the other cap (a trial); order 2 only where it was
+   guessed less than GUESS_LIMIT times as dear (the guess errs high, never much low: this
+   skips the hopeless trials alone). The trial gives up, back to the incumbent, as soon
+   as it cannot win any more (its cost past TRIAL_WIN of the incumbent's whole period) or
+   is TRIAL_SLACK of that period behind the incumbent at the same phase (TRIAL_EARLY in
+   its first EARLY_PHASES phase points: order 2 first follows the ringing that the high
+   orders held at their error test's level, until it has decayed), so that a lost trial
+   costs a few percent of a period; it wins if its whole period costs at most TRIAL_WIN of
+   the incumbent's, and becomes the incumbent. The other cap is tried again `backoff`
+   periods later, twice as late after each lost trial. */
 static void choose_order(e2h_cvode *h, double t)
 {
     double cost = run_cost(h) - h->cost_start;
@@ -661,8 +663,9 @@ static void choose_order(e2h_cvode *h, double t)
         int j = (int)((t - h->period_start) / h->period * E2H_PHASES) + 1;
         if (j > E2H_PHASES) j = E2H_PHASES;
         if (j < 1) j = 1;
+        double slack = j <= EARLY_PHASES ? TRIAL_EARLY : TRIAL_SLACK;
         if (cost > TRIAL_WIN * h->last[E2H_PHASES]
-            || (j > EARLY_PHASES && cost > h->last[j] + TRIAL_SLACK * h->last[E2H_PHASES])) {
+            || cost > h->last[j] + slack * h->last[E2H_PHASES]) {
             set_low(h, !h->low);
             h->trial = 0;
             h->next_trial = h->period_index + 1 + h->backoff;
@@ -681,7 +684,7 @@ static void choose_order(e2h_cvode *h, double t)
             h->backoff *= 2;
         }
         h->next_trial = h->period_index + 1 + h->backoff;
-    } else if (h->period_index >= 1) {
+    } else {
         memcpy(h->last, h->now_cost, sizeof h->last);
         h->have_last = 1;
     }

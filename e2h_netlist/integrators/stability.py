@@ -26,24 +26,23 @@ for a run of a netlist with a ``period``:
 1. Only where order 2 can pay at all: some mode of the Jacobian at the start lies outside
    order 3's stable sector (:func:`order_two_may_pay`, found once per parameter set; a
    circuit of more than EIGEN_LIMIT states is taken as such), and the run spans at least
-   five periods (``cvode.TRIAL_PERIODS``: a trial needs a measured period before it and two
-   after it to pay). Elsewhere the run is CVODE's own, step for step.
-2. Period 0 is the start's transient, no measure. Period 1, at CVODE's own orders, records
-   its cost (Newton iterations and LU factorisations) at 32 phase points, and a guess of
-   the steps order 2 would take (its error test on the high orders' third derivative). Where
-   that guess is below four times the steps taken, period 2 tries order 2 (a restart:
-   CVODE keeps an order above a lowered cap). The guess errs high where the high orders
-   ring at their limit (the ringing inflates the derivative: twelvefold on 0104_0001 at rtol
-   1e-4) and is close where they are held by accuracy (141,000 steps a period guessed at
-   rtol 1e-8, 129,000 taken), so it skips only trials that are hopeless.
+   five periods (``cvode.TRIAL_PERIODS``: a measured period, a trial, and periods after it
+   to repay a lost trial). Elsewhere the run is CVODE's own, step for step.
+2. Period 0, at CVODE's own orders, records its cost (Newton iterations and LU
+   factorisations) at 32 phase points, and a guess of the steps order 2 would take (its
+   error test on the high orders' third derivative). Where that guess is below four times
+   the steps taken, period 1 tries order 2 (a restart: CVODE keeps an order above a lowered
+   cap). The guess errs high where the high orders ring at their limit (the ringing
+   inflates the derivative: twelvefold on 0104_0001 at rtol 1e-4) and is close where they
+   are held by accuracy (141,000 steps a period guessed at rtol 1e-8, 129,000 taken), so
+   it skips only trials that are hopeless. Period 0 holds the start's transient: a
+   reference it inflates is lenient, and the choice made on it is revisited (3).
 3. The trial gives up, back to the high orders, as soon as it cannot win (its cost above
-   0.9 of the measured period's) or, after the first quarter period, as soon as it is 3 %
-   of a period behind at the same phase. The first quarter is the switch's own transient:
-   order 2 first follows the ringing the high orders held at their error test's level, until
-   it has decayed. A trial that holds on for the whole period and costs at most 0.9 of the
-   measured one wins, and order 2 stays; another trial of the other cap follows four
-   periods later (eight, sixteen ... after each lost one), so that a choice made early is
-   revisited.
+   0.9 of the measured period's) or is 3 % of a period behind at the same phase (7 % in
+   its first eighth: order 2 first follows the ringing the high orders held at their
+   error test's level, until it has decayed). A trial that holds on for the whole period
+   and costs at most 0.9 of the measured one wins, and order 2 stays; the other cap is
+   tried again four periods later (eight, sixteen ... after each lost trial).
 
 Both caps meet the error test at every step, so the choice changes what a run costs, not
 what it promises; order 2 is kept only where it took fewer steps for the same local error,
@@ -52,9 +51,11 @@ and the choice was at least as accurate as CVODE's own orders at every tolerance
 tests/test_max_order.py against its exact solution at 1e-8 to 1e-4). Order 2 throughout is
 not: on that branch at rtol 1e-8 it errs by 1.7e-6 where the high orders err by 4.3e-7 (more
 steps, each with its local error), and the choice does not take it there.
-On 0104_0001 at rtol 1e-4 the run takes 69,000 steps (order 2 from period 2) against
-176,000, at 4.4e-4 against 9.8e-3; at rtol 1e-8 it is CVODE's own (no trial: order 2
-guessed 6.7 times as dear). ``result.stats`` counts the ``order_trials`` and the
+On 0104_0001 at rtol 1e-4 the run takes 58,000 steps (order 2 from period 1) against
+176,000, at 4.3e-4 of the peaks against 1.05e-2; at rtol 1e-8 it is CVODE's own, step for
+step (no trial: order 2 guessed 6.7 times as dear). A lost trial costs more than its own
+steps where the high orders ring: back at them, the run first rebuilds the ringing that
+order 2 damped (the L-C branch at rtol 1e-8: 84,000 steps against CVODE's own 68,000). ``result.stats`` counts the ``order_trials`` and the
 ``order_2_periods``; ``max_order=`` (``simulate``, ``periodic_steady_state``, ``e2h-simulate
 --max-order``) fixes the cap instead. ``bench/bdf_orders.py`` measures the caps and the
 choice side by side; :func:`unstable` gives the bands.

@@ -122,7 +122,7 @@ def test_jacobian_matches_finite_differences_along_the_run():
 
 
 def test_default_path_chooses_order_two_on_patient_model():
-    """The automatic choice (stability.py): at rtol 1e-4 the run tries order 2 in its third
+    """The automatic choice (stability.py): at rtol 1e-4 the run tries order 2 in its second
     period, keeps it, and lands closer to a finely resolved run than CVODE's own orders, in
     a fraction of their steps; at rtol 1e-8, where order 2 needs far more steps (as its
     steps guessed from the high orders' history say), no trial is run and the run is CVODE's

@@ -114,6 +114,9 @@ int CVodeSetMaxNumSteps(void *mem, long mxsteps);
 int CVodeSetMaxHnilWarns(void *mem, int mxhnil);
 int CVodeSetStopTime(void *mem, sunrealtype tstop);
 int CVodeSetMaxOrd(void *mem, int maxord);
+int CVodeGetLastOrder(void *mem, int *q);
+int CVodeGetLastStep(void *mem, sunrealtype *h);
+int CVodeGetErrWeights(void *mem, N_Vector w);
 int CVodeRootInit(void *mem, int nrtfn, CVRootFn g);
 int CVodeGetRootInfo(void *mem, int *rootsfound);
 int CVodeSetNoInactiveRootWarn(void *mem);
@@ -140,6 +143,15 @@ enum { E2H_FULL = 0, E2H_DONE = 1, E2H_VIOLATION = 3, E2H_SLIDING = 4 };
 #define CHATTER_ROOTS 8  /* sign changes in a row, each within chatter_span of the last */
 #define CRAWL_STEPS 2000 /* steps after a chattering switch that may stay within its span */
 #define NUDGE_ULPS 8     /* a restart at a breakpoint starts this many ulps past it */
+#define E2H_PHASES 32    /* phase points a period at which a trial is compared */
+#define TRIAL_SLACK 0.03 /* a trial gives up once this fraction of a period's cost behind */
+#define TRIAL_EARLY 0.07 /* ... or this much in its first EARLY_PHASES phase points */
+#define EARLY_PHASES 4
+#define TRIAL_WIN 0.9    /* a trial wins when its period costs at most this fraction */
+#define LOW_ORDER 2      /* the A-stable cap a trial tries */
+#define GUESS_LIMIT 4.0  /* no trial of order 2 where it is guessed this many times dearer */
+#define BDF2_ERROR (2.0 / 9.0) /* BDF2's error constant: h^3 y''' 2/9 */
+#define STEP_BIAS 6.0    /* CVODE's safety factor on the error when it chooses a step */
 
 typedef struct {
     int n, nnz, kind, initialised;
@@ -186,6 +198,22 @@ typedef struct {
     SUNMatrix a;
     SUNLinearSolver ls;
     char message[512];
+    /* the choice of the highest order (see choose_order) */
+    int order_auto, q_high;
+    int low;           /* capped at LOW_ORDER now */
+    int trial;         /* the current period tries the other cap */
+    int order_down;    /* the cap fell below CVODE's order: restart after this step */
+    double period, period_start, period_end;
+    long period_index, next_trial, backoff;
+    double cost_start;               /* the run's cost at the current period's start */
+    double last[E2H_PHASES + 1];     /* the incumbent's last whole period: its cost up to
+                                        each phase point k / E2H_PHASES */
+    double now_cost[E2H_PHASES + 1]; /* the same, of the current period */
+    int phase_next, have_last;
+    long n_trials, low_periods;
+    double guess, guess_ratio; /* order 2's steps a period, guessed from the high orders' */
+    long steps_start;          /* the run's steps at the current period's start */
+    N_Vector dky, ewt;
 } e2h_cvode;
 static void on_error(int line, const char *func, const char *file, const char *msg,
                      SUNErrCode code, void *data, SUNContext ctx)
@@ -279,6 +307,8 @@ void e2h_cvode_free(e2h_cvode *h)
     if (h->a) SUNMatDestroy(h->a);
     if (h->y) N_VDestroy(h->y);
     if (h->work) N_VDestroy(h->work);
+    if (h->dky) N_VDestroy(h->dky);
+    if (h->ewt) N_VDestroy(h->ewt);
     if (h->ctx) SUNContext_Free(&h->ctx);
     free(h->c); free(h->pos); free(h->perm); free(h->ybuf); free(h->dbuf); free(h->bad_y);
     free(h->csc_rows); free(h->csc_colptr);
@@ -338,7 +368,9 @@ e2h_cvode *e2h_cvode_new(int n, int nc, e2h_rhs_fn rhs, e2h_jac_fn jac, int nnz,
     }
     h->y = N_VNew_Serial(n, h->ctx);
     h->work = N_VNew_Serial(n, h->ctx);
-    if (!h->y || !h->work) { snprintf(why, (size_t)why_len, "N_VNew_Serial failed"); goto fail; }
+    h->dky = N_VNew_Serial(n, h->ctx);
+    h->ewt = N_VNew_Serial(n, h->ctx);
+    if (!h->y || !h->work || !h->dky || !h->ewt) { snprintf(why, (size_t)why_len, "N_VNew_Serial failed"); goto fail; }
     if (kind == E2H_DENSE) {
         h->a = SUNDenseMatrix(n, n, h->ctx);
         if (h->a) {
@@ -537,11 +569,147 @@ int e2h_cvode_start(e2h_cvode *h, const double *c, int nc, double t0, const doub
     return CVodeSetStopTime(h->mem, piece_end(h));
 }
 
-/* The highest BDF order (1 to 5) of the run just started (Solver.start sets it for every
-   run): see stability.py for why a run may cap it. */
-int e2h_cvode_set_max_order(e2h_cvode *h, int q)
+/* The highest BDF order of the run just started (Solver.start sets it for every run):
+   max_order 1 to 5, a fixed cap; 0, the automatic choice between CVODE's own (up to 5) and
+   order 2 by whole periods of length `period` from t0 (choose_order; no period: up to 5).
+   See stability.py for why a run may cap it. */
+int e2h_cvode_set_order(e2h_cvode *h, int max_order, double period, double t0)
 {
-    return CVodeSetMaxOrd(h->mem, q);
+    h->order_auto = max_order <= 0 && period > 0.0;
+    h->q_high = max_order <= 0 ? 5 : max_order;
+    h->low = h->trial = h->have_last = h->order_down = 0;
+    h->period = period;
+    h->period_start = t0;
+    h->period_end = t0 + period;
+    h->period_index = 0;
+    h->next_trial = 1;
+    h->backoff = 4;
+    h->cost_start = 0.0;
+    h->phase_next = 1;
+    h->n_trials = h->low_periods = 0;
+    h->guess = 0.0;
+    h->guess_ratio = 0.0;
+    h->steps_start = 0;
+    return CVodeSetMaxOrd(h->mem, h->q_high);
+}
+
+/* The steps order 2 would take for the last step's span, guessed from the third
+   derivative of the high orders' history (its WRMS norm in the run's error weights):
+   order 2's error test passes where STEP_BIAS 2/9 h2^3 |y'''| <= 1. Where the high orders
+   ring at their stability limit the ringing inflates y''' and the guess errs high (on
+   the patient model 0104_0001 at rtol 1e-4 twelvefold); where they are held by accuracy
+   it is close (the same model at rtol 1e-8: 141,000 steps a period guessed, 129,000
+   taken). Below order 3 there is no third derivative: a step counts as one. */
+static double low_steps(e2h_cvode *h, double t)
+{
+    int q = 0;
+    double step = 0.0;
+    CVodeGetLastOrder(h->mem, &q);
+    CVodeGetLastStep(h->mem, &step);
+    if (q < 3 || CVodeGetDky(h->mem, t, 3, h->dky) != 0 || CVodeGetErrWeights(h->mem, h->ewt))
+        return 1.0;
+    const double *v = N_VGetArrayPointer(h->dky), *w = N_VGetArrayPointer(h->ewt);
+    double sum = 0.0;
+    for (int k = 0; k < h->n; ++k) sum += (v[k] * w[k]) * (v[k] * w[k]);
+    double d3 = sqrt(sum / (h->n > 0 ? h->n : 1));
+    if (!(d3 > 0.0) || !isfinite(d3)) return 1.0;
+    double h2 = cbrt(1.0 / (STEP_BIAS * BDF2_ERROR * d3));
+    return fabs(step) / h2;
+}
+
+/* The work of the run so far: Newton iterations (a right-hand side call and a linear
+   solve each) and LU factorisations, the same for either order's steps. */
+static double run_cost(e2h_cvode *h)
+{
+    long now[7];
+    counts(h, now);
+    return (double)(now[1] + h->earlier[1]) + (double)(now[3] + h->earlier[3]);
+}
+
+/* Cap the order at LOW_ORDER (low) or at the run's own cap. CVODE keeps an order above a
+   lowered cap until it restarts, so a lowered cap asks the driver for a restart. */
+static void set_low(e2h_cvode *h, int low)
+{
+    h->low = low;
+    CVodeSetMaxOrd(h->mem, low ? LOW_ORDER : h->q_high);
+    if (low) h->order_down = 1;
+}
+
+/* The automatic choice of the highest order, after each accepted step (at t).
+
+   Whole periods are compared, never phases of one period. Each period run in the current
+   mode (the incumbent: CVODE's own orders at first) records its cost (run_cost) at
+   E2H_PHASES phase points and, at the high orders, a guess of the steps order 2 would
+   take (low_steps). From period 1 on, where two whole periods remain after it to gain
+   from the verdict, a period tries the other cap (a trial); order 2 only where it was
+   guessed less than GUESS_LIMIT times as dear (the guess errs high, never much low: this
+   skips the hopeless trials alone). The trial gives up, back to the incumbent, as soon
+   as it cannot win any more (its cost past TRIAL_WIN of the incumbent's whole period) or
+   is TRIAL_SLACK of that period behind the incumbent at the same phase (TRIAL_EARLY in
+   its first EARLY_PHASES phase points: order 2 first follows the ringing that the high
+   orders held at their error test's level, until it has decayed), so that a lost trial
+   costs a few percent of a period; it wins if its whole period costs at most TRIAL_WIN of
+   the incumbent's, and becomes the incumbent. The other cap is tried again `backoff`
+   periods later, twice as late after each lost trial. */
+static void choose_order(e2h_cvode *h, double t)
+{
+    double cost = run_cost(h) - h->cost_start;
+    double eps = 1e-9 * h->period;
+    while (h->phase_next <= E2H_PHASES
+           && t >= h->period_start + h->period * h->phase_next / E2H_PHASES - eps)
+        h->now_cost[h->phase_next++] = cost;
+    if (!h->low && !h->trial) h->guess += low_steps(h, t);
+    if (h->trial) {
+        int j = (int)((t - h->period_start) / h->period * E2H_PHASES) + 1;
+        if (j > E2H_PHASES) j = E2H_PHASES;
+        if (j < 1) j = 1;
+        double slack = j <= EARLY_PHASES ? TRIAL_EARLY : TRIAL_SLACK;
+        if (cost > TRIAL_WIN * h->last[E2H_PHASES]
+            || cost > h->last[j] + slack * h->last[E2H_PHASES]) {
+            set_low(h, !h->low);
+            h->trial = 0;
+            h->next_trial = h->period_index + 1 + h->backoff;
+            h->backoff *= 2;
+        }
+    }
+    if (t < h->period_end - eps) return;
+    /* a whole period done */
+    if (h->trial) {
+        h->trial = 0;
+        if (cost <= TRIAL_WIN * h->last[E2H_PHASES]) {  /* the trial won */
+            memcpy(h->last, h->now_cost, sizeof h->last);
+            h->backoff = 4;
+        } else {
+            set_low(h, !h->low);
+            h->backoff *= 2;
+        }
+        h->next_trial = h->period_index + 1 + h->backoff;
+    } else {
+        memcpy(h->last, h->now_cost, sizeof h->last);
+        h->have_last = 1;
+    }
+    {
+        long now[7];
+        counts(h, now);
+        long steps = now[0] + h->earlier[0];
+        if (!h->low) h->guess_ratio = h->guess / (double)(steps - h->steps_start > 0 ? steps - h->steps_start : 1);
+        h->steps_start = steps;
+        h->guess = 0.0;
+    }
+    if (h->low) ++h->low_periods;
+    ++h->period_index;
+    h->cost_start += cost;
+    while (h->period_end <= t + eps) h->period_end += h->period;  /* a step past several */
+    h->period_start = h->period_end - h->period;
+    h->phase_next = 1;
+    h->now_cost[0] = 0.0;
+    if (h->have_last && h->period_index >= h->next_trial
+        && h->period_end + 2 * h->period <= h->t_stop + eps
+        && (h->low || h->guess_ratio < GUESS_LIMIT)) {
+        ++h->n_trials;
+        h->trial = 1;
+        set_low(h, !h->low);
+    }
 }
 
 /* After a root return at t: count the switches found, mask the chattering ones. */
@@ -603,6 +771,9 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
             h->steps_since_progress = 0;
         }
         if (!passes(h, t, z)) return E2H_VIOLATION;
+        h->order_down = 0;
+        if (h->order_auto) choose_order(h, t);
+        int down = h->order_down;
         if (capacity > 0) {
             step_times[*n_steps] = t;
             copy_out(h, z, step_states + (size_t)*n_steps * n);
@@ -632,11 +803,16 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
                 }
                 rflag = restart(h, t_on);
                 ++h->n_restarts;
+            } else if (down) {
+                rflag = restart(h, t);
             } else {  /* a kink: on to the next stop, with the history */
                 while (h->next_break < h->n_breaks && h->breaks[h->next_break] <= t)
                     ++h->next_break;
                 rflag = CVodeSetStopTime(h->mem, piece_end(h));
             }
+            if (rflag != 0) return rflag;
+        } else if (down) {
+            int rflag = restart(h, t);
             if (rflag != 0) return rflag;
         }
     }
@@ -661,7 +837,8 @@ void e2h_cvode_state(e2h_cvode *h, double *y)
 
 /* steps, rhs calls, Jacobians, LU factorisations, error test and convergence failures,
    switching-function calls, stops at located switches, switches masked as chattering,
-   stops at breakpoints, the chattering switch that holds the solver (-1: none), restarts */
+   stops at breakpoints, the chattering switch that holds the solver (-1: none), restarts,
+   trials of the automatic choice of the order, periods ended capped at LOW_ORDER */
 void e2h_cvode_stats(e2h_cvode *h, long *out)
 {
     counts(h, out);
@@ -671,4 +848,6 @@ void e2h_cvode_stats(e2h_cvode *h, long *out)
     out[9] = h->n_breaks_hit;
     out[10] = h->chattering;
     out[11] = h->n_restarts;
+    out[12] = h->n_trials;
+    out[13] = h->low_periods;
 }

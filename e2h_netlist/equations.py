@@ -40,7 +40,7 @@ import sympy as sp
 from . import expressions as ex
 from . import symbolic
 from .analysis import Chain, Structure, Verdict
-from .elements import INFINITY, Role
+from .elements import INFINITY, MODE, Role
 
 
 ZERO = sp.Integer(0)
@@ -73,6 +73,10 @@ class Equations:
     # the slopes of laws' functions, each assigned just after its law: assignment number
     # (from 1) -> [(symbol, expression)]; Jacobian entries and Newton steps use them
     slopes: dict[int, list[tuple[sp.Symbol, sp.Expr]]] = field(default_factory=dict)
+    # the elements whose laws are locked to a discrete mode (``ElementKind.modes``):
+    # (element, its mode, a run-time constant; the index of its state; its switching
+    # function, in t, the states and the constants)
+    modes: list[tuple[str, sp.Symbol, int, sp.Expr]] = field(default_factory=list)
 
     @property
     def z(self) -> list[sp.Symbol]:
@@ -147,6 +151,7 @@ class _Derivation:
         self.driven_laws: dict[str, sp.Expr] = {}  # and the other quantity of its law
         self.signal_rates: dict[sp.Symbol, sp.Expr] = {}
         self.signal_definitions: dict[sp.Symbol, sp.Expr] = {}
+        self.mode: dict[str, sp.Expr] = {}  # the mode of each element locked to one
 
     # --- expressions ---------------------------------------------------------------
     def sympy(self, expr: ex.Expression):
@@ -189,6 +194,10 @@ class _Derivation:
                 values[fname] = self.sympy(el.fields[fname])
             elif fspec.default is not None:
                 values[fname] = sp.Float(fspec.default)
+        if el.kind.modes:
+            if name not in self.mode:  # a run-time constant (1 until a run sets it)
+                self.mode[name] = self.prog.assign(f"mode_{name}", sp.Integer(1), always=True)
+            values[MODE] = self.mode[name]
         return values
 
     # --- the derivation -------------------------------------------------------------
@@ -321,6 +330,13 @@ class _Derivation:
             a, b = el.nodes
             rhs.append(el.kind.derivative(self.fields[name], self.x[name], self.Q[name],
                                           self.P[a] - self.P[b]))
+        modes = []
+        for i, name in enumerate(s.states):
+            el = net.elements[name]
+            if el.kind.modes:
+                a, b = el.nodes
+                modes.append((name, self.mode[name], i, el.kind.mode_switch(
+                    self.fields[name], self.x[name], self.P[a] - self.P[b])))
         volumes = {}
         for name, el in net.elements.items():
             v = el.kind.volume(self.fields[name], self.x.get(name, self.fixed.get(name)))
@@ -349,7 +365,7 @@ class _Derivation:
             pressures={n: self.P[n] for n in net.nodes}, flows={n: self.Q[n] for n in net.elements},
             volumes=volumes, tables=self.tables, positive=positive, driven=dict(s.driven),
             blocks=self.blocks, jac_assignments=jac_prog.assignments, slopes=slopes,
-            bound_outputs=bound_outputs)
+            bound_outputs=bound_outputs, modes=modes)
 
     # --- what pressure-fixing and flow-fixing elements fix ------------------------------
     def forest_across(self, node) -> sp.Expr:

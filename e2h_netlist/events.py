@@ -96,6 +96,8 @@ class Events:
     times: list[tuple[Linear, sp.Expr]] = field(default_factory=list)  # a t + b = s
     switches: list[sp.Expr] = field(default_factory=list)  # g(t, y, c): a sign change each
     owners: list[str] = field(default_factory=list)  # the element (or signal) of each
+    # laws locked to a mode: (element, index of its mode in c, of its state, of its switch)
+    modes: list[tuple[str, int, int, int]] = field(default_factory=list)
     _numeric: object = None
     _last: tuple | None = None  # (constants, values) of the last parameter set
 
@@ -314,6 +316,10 @@ def collect(prog: Program) -> Events:
             events.switches.append(d)
             # the derivation names its quantities Q_<element>, G_<element>, sig_<signal> ...
             events.owners.append(owner.partition("_")[2] or owner)
+    for name, mode, state, switch in eq.modes:  # each kind says where its mode may change
+        events.modes.append((name, prog.c.index(mode), state, len(events.switches)))
+        events.switches.append(inline(switch))
+        events.owners.append(name)
     return events
 
 

@@ -31,7 +31,7 @@ def runtime_of(prog: Program, with_events: bool = True) -> Runtime:
     index = {sym: i for i, sym in enumerate(prog.c)}
     constant_checks = [(el, fname, index.get(expr), float(expr) if expr.is_number else None)
                        for el, fname, expr in prog.constant_checks]
-    breaks, owners, switch_source, solver, band = None, [], "", None, None
+    breaks, owners, switch_source, solver, band, modes = None, [], "", None, None, []
     if with_events:
         if eq.x:  # (a circuit without a state has nothing to integrate)
             solver = cvode.linear_solver(len(eq.x), prog.jac_rows, prog.jac_cols)
@@ -45,11 +45,11 @@ def runtime_of(prog: Program, with_events: bool = True) -> Runtime:
             breaks = FrozenBreaks([Knots(tab.knots, tab.span, tab.wrap_jumps)
                                    for tab in ev.tables], len(ev.wraps), len(ev.times),
                                   len(ev.nested), source, name, [index[s] for s in symbols])
-        owners = list(ev.owners)
+        owners, modes = list(ev.owners), list(ev.modes)
         switch_source = events.c_switch_source(prog, ev.switches) if ev.switches else ""
     return Runtime(eq.name, list(eq.states), list(eq.parameters), len(prog.c), prog.jac_rows,
                    prog.jac_cols, list(prog.output_names), list(prog.checks), constant_checks,
-                   len(eq.blocks), breaks, owners, switch_source, solver, band)
+                   len(eq.blocks), breaks, owners, switch_source, solver, band, modes=modes)
 
 
 def _runs_on_math(f: Any) -> bool:

@@ -26,7 +26,7 @@ import numpy as np
 
 from . import cache
 
-RUNTIME_FORMAT = 2  # bumped when the fields below change meaning
+RUNTIME_FORMAT = 3  # bumped when the fields below change meaning
 
 
 @dataclass
@@ -175,6 +175,44 @@ class Switches:
         self.pointer = ctypes.cast(f, ctypes.c_void_p).value
         self.n = n
 
+    def values(self, t: float, y: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """The switching functions at (t, y) under the constants c."""
+        out = np.empty(max(self.n, 1))
+        y = np.ascontiguousarray(y, dtype=float)
+        c = np.ascontiguousarray(c, dtype=float)
+        self._f(float(t), y.ctypes.data, c.ctypes.data, out.ctypes.data)
+        return out[:self.n]
+
+
+def settle_modes(model: Any, modes: Sequence[tuple[str, int, int, int]],
+                 values_of: Callable[[float, np.ndarray, np.ndarray], Any], t: float,
+                 y: np.ndarray, c: np.ndarray, located: Sequence[int] | None) -> bool:
+    """Set the mode of every law locked to one (``ElementKind.modes``) for going on from
+    (t, y), in ``c``, and its state, in ``y`` (both in place); whether anything changed.
+
+    ``modes``: (element, index of its mode in c, of its state, of its switching function)
+    for each; ``values_of(t, y, c)``: the switching functions' values; ``located``: the
+    switching functions located at t (None: a run's start, the modes from the state alone).
+    Each kind decides its next mode from its switching function's value in each of its
+    modes (:meth:`ElementKind.next_mode`), in the order of the elements, each seeing the
+    modes decided before it."""
+    changed = False
+    found = set() if located is None else {int(i) for i in located}
+    for name, ci, si, gi in modes:
+        kind = model.netlist.elements[name].kind
+        mode = int(round(c[ci]))
+        trial = np.array(c, dtype=float)
+        values = []
+        for k in range(len(kind.modes)):
+            trial[ci] = k
+            values.append(float(np.asarray(values_of(t, y, trial), dtype=float)[gi]))
+        new = kind.next_mode(None if located is None else mode, values, gi in found)
+        x = kind.mode_state(new, float(y[si]))
+        if new != mode or x != y[si]:
+            changed = True
+        c[ci], y[si] = float(new), x
+    return changed
+
 
 @dataclass
 class SwitchNames:
@@ -183,6 +221,8 @@ class SwitchNames:
 
     switches: list[int]
     owners: list[str]
+    # laws locked to a mode: (element, index of its mode in c, of its state, of its switch)
+    modes: list[tuple[str, int, int, int]] = field(default_factory=list)
 
 
 class ReadyEvents:
@@ -193,7 +233,8 @@ class ReadyEvents:
     scipy run asks for it (``python_of``)."""
 
     def __init__(self, rt: Runtime, compiled: bool, python_of: Callable[[], Any]) -> None:
-        self.events = SwitchNames(list(range(len(rt.owners))), list(rt.owners))
+        self.events = SwitchNames(list(range(len(rt.owners))), list(rt.owners),
+                                  [tuple(m) for m in rt.modes])
         self.c = Switches(rt.name, rt.switch_source, len(rt.owners)) \
             if compiled and rt.owners else None
         self._python_of = python_of
@@ -238,6 +279,8 @@ class Runtime:
     # for the band solver, the states' ordering and bandwidths (cvode._band_order's)
     linear_solver: int | None = None
     band_order: tuple | None = None
+    # laws locked to a mode: (element, index of its mode in c, of its state, of its switch)
+    modes: list[tuple[str, int, int, int]] = field(default_factory=list)
     format: int = RUNTIME_FORMAT
 
     @property

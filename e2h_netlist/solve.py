@@ -260,7 +260,7 @@ class Model:
         try:
             with np.errstate(all="ignore"):
                 return scipy_path.run(self, c, t0, t_end, y_start, t_eval, rtol, atol, method,
-                                      max_step, dense_output, fun, jac, values)
+                                      max_step, dense_output, fun, jac, values, live=cl)
         except (ValueError, ArithmeticError) as exc:  # e.g. NaN at the very first point
             raise failures.solver_error(self, c, guard, None, str(exc)) from None
         except scipy_path.StepFailed as exc:

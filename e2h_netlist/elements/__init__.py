@@ -10,8 +10,8 @@ import inspect
 import pkgutil
 from typing import Any
 
-from .base import (DEPENDS_WORDS, PARAMETERS, RESISTANCE, STATE, TIME, Bound, ElementKind, Field,
-                   FieldProblem, Role, infinity)
+from .base import (DEPENDS_WORDS, MODE, PARAMETERS, RESISTANCE, STATE, TIME, Bound, ElementKind,
+                   Field, FieldProblem, Role, infinity)
 
 
 def _discover() -> dict[str, ElementKind]:
@@ -31,8 +31,8 @@ def _discover() -> dict[str, ElementKind]:
 
 ELEMENT_KINDS: dict[str, ElementKind] = _discover()  # type name -> the kind, alphabetically
 
-__all__ = ["DEPENDS_WORDS", "ELEMENT_KINDS", "INFINITY", "PARAMETERS", "RESISTANCE", "STATE",
-           "TIME", "Bound",
+__all__ = ["DEPENDS_WORDS", "ELEMENT_KINDS", "INFINITY", "MODE", "PARAMETERS", "RESISTANCE",
+           "STATE", "TIME", "Bound",
            "ElementKind", "Field", "FieldProblem", "Role"]
 
 

@@ -23,7 +23,7 @@ closed valve's backward resistance) is looked up when first asked for (PEP 562).
 from __future__ import annotations
 
 from abc import ABC
-from collections.abc import Collection, Mapping
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 from enum import Enum
 from typing import TYPE_CHECKING, Any, ClassVar, Literal
@@ -100,6 +100,10 @@ class Bound:
 
 Values = Mapping[str, "sp.Expr"]  # the sympy value of each field, defaults filled in
 
+# The key under which a kind with discrete modes (``ElementKind.modes``) finds its mode in
+# the values its laws are given: a run-time constant (0, 1 ...) that the integrators set
+MODE = "mode"
+
 
 def infinity() -> Any:
     """sympy's ``oo``: the resistance where no flow passes (a singleton: test it with ``is``)."""
@@ -138,6 +142,9 @@ class ElementKind(ABC):
     can_be_driven: ClassVar[bool] = False
     bounds: ClassVar[tuple[Bound, ...]] = ()
     example: ClassVar[str] = ""  # one netlist line, for documentation
+    # the discrete modes of a law locked between events (an inertial valve: closed, open),
+    # mode k being the number k its laws read as ``f[MODE]``; () for a law without
+    modes: ClassVar[tuple[str, ...]] = ()
 
     # --- values ------------------------------------------------------------------------
     def field_problems(self, given: Collection[str]) -> list[FieldProblem]:
@@ -196,6 +203,27 @@ class ElementKind(ABC):
         of its law from that one's time derivative ``rate`` (a capacitor's flow from the
         rate of its pressure across, an inductor's pressure across from its flow's)."""
         raise NotImplementedError(f"a {self.type} cannot be driven by sources")
+
+    # --- a law locked to a discrete mode between events (``modes``) ------------------
+    # Discontinuity locking: where a law jumps at its own state (a valve that closes when
+    # its flow stops), comparisons evaluated live at every Newton iterate can leave no
+    # implicit step a solution. Its laws then read the mode ``f[MODE]`` instead, the
+    # integrators locate where the mode must change (:meth:`mode_switch`) and restart there
+    # in the mode :meth:`next_mode` gives, the state set by :meth:`mode_state`.
+    def mode_switch(self, f: Values, x: sp.Expr, across: sp.Expr) -> sp.Expr:
+        """The switching function in the mode ``f[MODE]``: where it changes sign the mode
+        may have to change."""
+        raise NotImplementedError(f"a {self.type} has no modes")
+
+    def next_mode(self, mode: int | None, values: Sequence[float], located: bool) -> int:
+        """The mode to go on in at a (re)start: from ``mode`` (None: at a run's start, from
+        the state alone), ``values[k]`` the switching function's value in mode k at the
+        state, ``located`` whether this element's switch was located just now."""
+        raise NotImplementedError(f"a {self.type} has no modes")
+
+    def mode_state(self, mode: int, x: float) -> float:
+        """The state on going on in ``mode`` (from the state ``x``)."""
+        return x
 
     def volume(self, f: Values, x: sp.Expr | None) -> sp.Expr | None:
         """The volume the element holds, for those that hold one."""

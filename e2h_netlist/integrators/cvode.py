@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from .. import cache, failures
+from ..runtime import settle_modes
 from ..errors import Issue, NetlistError, SimulationError
 from ..results import SPARSE_FROM
 from . import stability
@@ -46,7 +47,7 @@ MAX_STEPS = 500_000  # per output time; a run that needs more has gone wrong
 STEP_CHUNK = 4096  # solver steps returned per call when the caller wants every step ...
 STEP_BUFFER = 1 << 21  # ... at most this many doubles of states a call (16 MB)
 CHATTER_SPAN = 1e-7  # of the run's length: switches this close in a row are chattering
-DONE, VIOLATION, SLIDING = 1, 3, 4  # e2h_cvode_advance's returns beside 0 (call again)
+DONE, VIOLATION, SLIDING, MODES = 1, 3, 4, 5  # e2h_cvode_advance's returns beside 0 (call again)
 STAT_KEYS = ("steps", "nfev", "njev", "nlu", "error_test_failures", "convergence_failures",
              "switch_calls", "switches", "chattering", "breakpoints", "sliding", "restarts",
              "order_trials", "order_2_periods")
@@ -202,6 +203,9 @@ def _declare(driver: ctypes.CDLL) -> None:
             ("e2h_cvode_advance", [vp, d, i, vp, vp, vp, i, vp, vp, vp, vp, vp, vp], i),
             ("e2h_cvode_set_order", [vp, i, d, d], i),
             ("e2h_cvode_state", [vp, vp], None),
+            ("e2h_cvode_use_modes", [vp, i], None),
+            ("e2h_cvode_pending", [vp, vp, vp], i),
+            ("e2h_cvode_set_modes", [vp, vp, i, vp], None),
             ("e2h_cvode_bad_point", [vp, vp, vp], i),
             ("e2h_cvode_stats", [vp, vp], None),
             ("e2h_cvode_message", [vp], ctypes.c_char_p),
@@ -351,6 +355,10 @@ class Solver:
         self._before = np.empty(n)
         self._checked = None  # the outputs pointer the checks were set up with
         self.t0 = 0.0
+        # laws locked to a mode: modes(t, y, located) sets them at each restart, returning
+        # the constants and the state to go on from (None: no such law)
+        self._modes: Any = None
+        self._found = np.zeros(max(self.n_switches, 1), dtype=np.intc)
 
     def __del__(self):
         h, self._h = getattr(self, "_h", None), None
@@ -387,11 +395,13 @@ class Solver:
               atol: float, max_step: float | None, max_steps: int = MAX_STEPS,
               breaks: tuple[np.ndarray, np.ndarray] | None = None,
               chatter_span: float | None = None, max_order: int | None = 5,
-              period: float | None = None) -> None:
+              period: float | None = None, modes: Any = None) -> None:
         """``breaks``: (times, jumps) of :meth:`events.Events.breakpoints`; ``max_order``:
         the highest BDF order (1 to 5), or None for the automatic choice between CVODE's
         own and order 2 by whole periods of length ``period`` from t0 (without a period:
-        CVODE's own); :mod:`stability` says why and when a cap pays."""
+        CVODE's own); :mod:`stability` says why and when a cap pays. ``modes``: for laws
+        locked to a mode, modes(t, y, located) -> (c, y) at each restart (``located``: the
+        indexes of the switches located there, empty after a breakpoint)."""
         c = np.ascontiguousarray(c, dtype=float)
         y0 = np.ascontiguousarray(y0, dtype=float)
         if c.shape != (self.n_constants,) or y0.shape != (self.n,):
@@ -410,6 +420,8 @@ class Solver:
                                             j.ctypes.data, float(chatter_span))
         if flag != 0:
             raise self._fail(flag, t0, y0)
+        self._modes = modes
+        self._driver.e2h_cvode_use_modes(self._h, int(modes is not None))
         order = 0 if max_order is None else int(max_order)
         if self._driver.e2h_cvode_set_order(self._h, order, float(period or 0.0),
                                             float(t0)) != 0:
@@ -456,9 +468,23 @@ class Solver:
                 raise self._fail(flag, self._t_reached.value, y_fail)
             if flag == DONE:
                 break
+            if flag == MODES:
+                self._set_modes()
         if not steps:
             return out, None, None
         return out, np.concatenate(chunks_t), np.concatenate(chunks_y)
+
+    def _set_modes(self) -> None:
+        """Before a restart: the modes of the locked laws, and the state, set by ``modes``."""
+        t = ctypes.c_double()
+        root = self._driver.e2h_cvode_pending(self._h, ctypes.byref(t), self._found.ctypes.data)
+        y = np.empty(self.n)
+        self._driver.e2h_cvode_state(self._h, y.ctypes.data)
+        located = np.flatnonzero(self._found[:self.n_switches]) if root else np.zeros(0, int)
+        c, y = self._modes(t.value, y, located)
+        c = np.ascontiguousarray(c, dtype=float)
+        y = np.ascontiguousarray(y, dtype=float)
+        self._driver.e2h_cvode_set_modes(self._h, c.ctypes.data, self.n_constants, y.ctypes.data)
 
     def stats(self) -> dict[str, int]:
         """Counts of the current run."""
@@ -576,6 +602,17 @@ def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: 
     f = model.functions
     if int(f.n) == 0:
         return _stateless(model, c, t0, t1, max_step, times, steps, values)
+    locked = ev.events.modes
+    modes = None
+    if locked:  # laws locked to a mode: its switches are needed, and the run's own c
+        switches = True
+        c, y0 = np.array(c, dtype=float), np.array(y0, dtype=float)
+        values_of = ev.c.values
+        settle_modes(model, locked, values_of, t0, y0, c, None)
+
+        def modes(t, y, located):
+            settle_modes(model, locked, values_of, t, y, c, located)
+            return c, y
     s = solver(f, switches=ev.c if switches else None)
     if checked:
         found = model.__dict__.get("_checked_outputs")
@@ -587,7 +624,7 @@ def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: 
     period = None if max_order is not None else _trial_period(model, c, t0, t1, y0, values)
     s.start(c, t0, y0, t1, *tolerances(rtol, atol, factor), max_step,
             breaks=ev.breakpoints(model, c, t0, t1, values), max_order=max_order,
-            period=period)
+            period=period, modes=modes)
     out, step_t, step_y = s.advance(t1, [t1] if times is None else times, steps)
     return out, step_t, step_y, s.stats()
 

@@ -139,7 +139,7 @@ typedef void (*e2h_jac_fn)(double t, const double *y, const double *c, double *v
 
 enum { E2H_DENSE = 0, E2H_SPARSE = 1, E2H_BAND = 2 };
 /* e2h_cvode_advance's own returns, beside CVODE's negative flags */
-enum { E2H_FULL = 0, E2H_DONE = 1, E2H_VIOLATION = 3, E2H_SLIDING = 4 };
+enum { E2H_FULL = 0, E2H_DONE = 1, E2H_VIOLATION = 3, E2H_SLIDING = 4, E2H_MODES = 5 };
 #define CHATTER_ROOTS 8  /* sign changes in a row, each within chatter_span of the last */
 #define CRAWL_STEPS 2000 /* steps after a chattering switch that may stay within its span */
 #define NUDGE_ULPS 8     /* a restart at a breakpoint starts this many ulps past it */
@@ -186,6 +186,11 @@ typedef struct {
     int *jumps;        /* restart at breaks[k] (1) or only stop there (0) */
     int n_breaks, next_break;
     double t_stop;
+    /* laws locked to a mode: at each restart the caller sets the modes (in c) and the state */
+    int modes;         /* return E2H_MODES before each restart */
+    int pending;       /* a restart at t_pending waits for the caller's modes */
+    int pending_root;  /* ... after a located switch (found holds which) */
+    double t_pending;
     /* checks */
     e2h_rhs_fn outputs;
     int n_out, n_positive, n_bounded;
@@ -544,6 +549,7 @@ int e2h_cvode_start(e2h_cvode *h, const double *c, int nc, double t0, const doub
     h->crawl_steps = h->steps_since_progress = 0;
     h->max_steps = max_steps;
     h->n_root_stops = h->n_chatter = h->n_breaks_hit = h->n_restarts = 0;
+    h->pending = 0;
     for (int k = 0; k < 7; ++k) h->earlier[k] = 0;
     for (int i = 0; i < h->n_roots; ++i) {
         h->masked[i] = h->burst[i] = 0;
@@ -750,6 +756,12 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
     double t = 0.0;
     size_t n = (size_t)h->n;
     *n_steps = 0;
+    if (h->pending) {  /* the caller has set the modes and the state: restart */
+        h->pending = 0;
+        int rflag = restart(h, h->t_pending);
+        ++h->n_restarts;
+        if (rflag != 0) return rflag;
+    }
     while (capacity <= 0 || *n_steps < capacity) {
         double *z = N_VGetArrayPointer(h->y);
         *t_before = *t_reached;
@@ -801,6 +813,13 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
                         ++*done;
                     }
                 }
+                if (h->modes) {  /* the caller sets the modes, then advances again */
+                    h->pending = 1;
+                    h->pending_root = flag == CV_ROOT_RETURN;
+                    h->t_pending = t_on;
+                    *t_reached = t_on;
+                    return E2H_MODES;
+                }
                 rflag = restart(h, t_on);
                 ++h->n_restarts;
             } else if (down) {
@@ -817,6 +836,27 @@ int e2h_cvode_advance(e2h_cvode *h, double t_end, int n_out, const double *times
         }
     }
     return E2H_FULL;
+}
+
+/* Laws locked to a mode (on: 1): e2h_cvode_advance returns E2H_MODES before each restart,
+   for the caller to set the modes (e2h_cvode_set_modes) and advance again. */
+void e2h_cvode_use_modes(e2h_cvode *h, int on) { h->modes = on; h->pending = 0; }
+
+/* At an E2H_MODES return: the time of the restart, and whether it follows located switches
+   (1, found[i] for each switching function) or a breakpoint (0). */
+int e2h_cvode_pending(const e2h_cvode *h, double *t, int *found)
+{
+    *t = h->t_pending;
+    for (int i = 0; i < h->n_roots; ++i) found[i] = h->pending_root ? h->found[i] : 0;
+    return h->pending_root;
+}
+
+/* Set the constants (the modes among them) and the state the pending restart starts from. */
+void e2h_cvode_set_modes(e2h_cvode *h, const double *c, int nc, const double *y)
+{
+    memcpy(h->c, c, sizeof(double) * (size_t)nc);
+    double *z = N_VGetArrayPointer(h->y);
+    for (int k = 0; k < h->n; ++k) z[k] = y[h->perm ? h->perm[k] : k];
 }
 
 /* The last point of the run where the right-hand side was not finite: 1 and (t, y) there,

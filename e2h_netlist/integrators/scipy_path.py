@@ -27,6 +27,7 @@ from scipy.integrate import BDF, LSODA, OdeSolution, Radau
 from scipy.optimize import brentq
 
 from .. import events, failures
+from ..runtime import settle_modes
 from .cvode import CHATTER_SPAN, CheckFailed, Sliding, Solution
 
 SOLVERS = {"BDF": BDF, "Radau": Radau, "LSODA": LSODA}
@@ -90,9 +91,11 @@ def _jumps(fun: Callable, dense: Any, t: float, h: float, rtol: float, atol: flo
 def run(model: Any, c: np.ndarray, t0: float, t_end: float, y0: np.ndarray,
         t_eval: np.ndarray | None, rtol: float, atol: float, method: str,
         max_step: float, dense_output: bool, fun: Callable, jac: Callable,
-        values: dict[str, float] | None = None) -> Solution:
+        values: dict[str, float] | None = None, live: list | None = None) -> Solution:
     """One run of ``model`` with scipy's ``method``; the result like ``solve_ivp``'s.
 
+    ``live``: the list of constants that ``fun`` and ``jac`` read, where the modes of laws
+    locked to one are set at every (re)start (``ElementKind.modes``; a copy of c if None).
     Raises :class:`CheckFailed` (a step left the domain), :class:`Sliding` (a switch that
     chatters holds the solver) or :class:`StepFailed` (the solver stopped)."""
     model.functions.forget()  # implicit clusters: Newton from this run's start alone
@@ -102,8 +105,17 @@ def run(model: Any, c: np.ndarray, t0: float, t_end: float, y0: np.ndarray,
     # end) is stepped over, as a new scipy solver, unlike CVODE, starts without history
     bounds = [t0, *breaks[jumps].tolist(), t_end]
     g = ev.python
-    cl = list(c)
+    cl = live if live is not None else list(c)
     n_sw = len(ev.events.switches)
+    locked = ev.events.modes
+    mode_switches = {gi for *_, gi in locked}
+
+    def settle(t, y, located):
+        """The modes for going on from (t, y), in cl, and the state, in y (in place)."""
+        cm = np.array(cl, dtype=float)
+        settle_modes(model, locked, lambda ts, ys, cs: g(ts, list(ys), list(cs)), t, y, cm,
+                     located)
+        cl[:] = cm.tolist()
     span = CHATTER_SPAN * (t_end - t0)
     times = np.asarray(t_eval, dtype=float) if t_eval is not None else None
     out = np.empty((len(times), len(y0))) if times is not None else None
@@ -120,6 +132,7 @@ def run(model: Any, c: np.ndarray, t0: float, t_end: float, y0: np.ndarray,
     y = np.array(y0, dtype=float)
     t = t0
     cls = SOLVERS[method]
+    located: list[int] | None = None  # a run's start: the modes from the state alone
 
     def switches(ts, ys):
         return np.asarray(g(ts, list(ys), cl), dtype=float) if n_sw else np.zeros(0)
@@ -131,6 +144,9 @@ def run(model: Any, c: np.ndarray, t0: float, t_end: float, y0: np.ndarray,
         last_root = np.full(n_sw, -np.inf)
         crawl_from, crawl_steps, crawl_index = None, 0, -1
         while t < b:
+            if locked:
+                settle(t, y, located)
+            located = []
             solver = cls(fun, t, y, b, rtol=rtol, atol=atol, jac=jac, max_step=max_step)
             with np.errstate(all="ignore"):
                 g_old = switches(t, y)
@@ -169,7 +185,8 @@ def run(model: Any, c: np.ndarray, t0: float, t_end: float, y0: np.ndarray,
                         except ValueError:  # no bracket on the interpolant: at its end
                             roots.append((t_new, i))
                     t_root, first = min(roots)
-                    if not _jumps(fun, dense, t_root, t_new - t_old, rtol, atol):
+                    if not {i for _, i in roots} & mode_switches and \
+                            not _jumps(fun, dense, t_root, t_new - t_old, rtol, atol):
                         # continuous there (an ideal valve opening): the solver's error
                         # control handles the kink, as the CVODE driver goes on with its
                         # history; no restart
@@ -178,6 +195,7 @@ def run(model: Any, c: np.ndarray, t0: float, t_end: float, y0: np.ndarray,
                     # the far side of the switch, where the new law holds
                     t_new = min(t_new, t_root + 4 * np.finfo(float).eps * max(1.0, abs(t_root)))
                     y_new = dense(t_new)
+                    located = [int(i) for t_i, i in roots if t_i <= t_new]
                     for t_i, i in roots:
                         if t_i - t_root <= span:
                             burst[i] = burst[i] + 1 if t_root - last_root[i] <= span else 1

@@ -75,8 +75,8 @@ class Equations:
     slopes: dict[int, list[tuple[sp.Symbol, sp.Expr]]] = field(default_factory=dict)
     # the elements whose laws are locked to a discrete mode (``ElementKind.modes``):
     # (element, its mode, a run-time constant; the index of its state; its switching
-    # function, in t, the states and the constants)
-    modes: list[tuple[str, sp.Symbol, int, sp.Expr]] = field(default_factory=list)
+    # function and the mode its state alone calls for, in the assigned symbols)
+    modes: list[tuple[str, sp.Symbol, int, sp.Expr, sp.Expr]] = field(default_factory=list)
 
     @property
     def z(self) -> list[sp.Symbol]:
@@ -335,8 +335,9 @@ class _Derivation:
             el = net.elements[name]
             if el.kind.modes:
                 a, b = el.nodes
-                modes.append((name, self.mode[name], i, el.kind.mode_switch(
-                    self.fields[name], self.x[name], self.P[a] - self.P[b])))
+                f, x, across = self.fields[name], self.x[name], self.P[a] - self.P[b]
+                modes.append((name, self.mode[name], i, el.kind.mode_switch(f, x, across),
+                              el.kind.mode_of_state(f, x, across)))
         volumes = {}
         for name, el in net.elements.items():
             v = el.kind.volume(self.fields[name], self.x.get(name, self.fixed.get(name)))

@@ -316,7 +316,7 @@ def collect(prog: Program) -> Events:
             events.switches.append(d)
             # the derivation names its quantities Q_<element>, G_<element>, sig_<signal> ...
             events.owners.append(owner.partition("_")[2] or owner)
-    for name, mode, state, switch in eq.modes:  # each kind says where its mode may change
+    for name, mode, state, switch, _ in eq.modes:  # each kind says where its mode may change
         events.modes.append((name, prog.c.index(mode), state, len(events.switches)))
         events.switches.append(inline(switch))
         events.owners.append(name)

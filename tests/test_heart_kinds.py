@@ -13,7 +13,7 @@ import sympy as sp
 
 import e2h_netlist as e2h
 from e2h_netlist.analysis import analyse
-from e2h_netlist.elements import ELEMENT_KINDS
+from e2h_netlist.elements import ELEMENT_KINDS, MODE
 from e2h_netlist.errors import NetlistError
 from e2h_netlist.importers import import_svzerod
 
@@ -75,14 +75,30 @@ def test_inertial_valve_closing_is_located_as_a_switch():
 
 
 def test_inertial_valve_law_and_checks():
+    """The law in each mode (open 1, closed 0), its switching function, and the mode it
+    goes on in: from the state at a start, and from its mode at a restart."""
     k = ELEMENT_KINDS["inertial_valve"]
-    x, a = sp.symbols("x a", real=True)
+    x, a, m = sp.symbols("x a m", real=True)
     L, R = sp.symbols("L R", positive=True)
-    rate = k.derivative({"L": L, "R": R}, x, k.flow({"L": L, "R": R}, x), a)
-    assert sp.simplify(rate.subs({x: 2, a: -1}) - (-1 - 2 * R) / L) == 0  # open: flowing
-    assert sp.simplify(rate.subs({x: -1e-30, a: 3}) - (3 + 1e-30 * R) / L) == 0  # opening
-    assert rate.subs({x: 0, a: -1}) == 0 and rate.subs({x: -1e-30, a: 0}) == 0  # closed
-    assert k.flow({}, x).subs(x, -1e-30) == 0 and k.flow({}, x).subs(x, 2) == 2
+    f = {"L": L, "R": R, MODE: m}
+    rate = k.derivative(f, x, k.flow(f, x), a)
+    assert sp.simplify(rate.subs(m, 1) - (a - R * x) / L) == 0  # open: inductor and R
+    assert rate.subs(m, 0) == 0 and k.flow(f, x).subs(m, 0) == 0  # closed: frozen, no flow
+    assert k.flow(f, x).subs(m, 1) == x
+    g = k.mode_switch(f, x, a)
+    assert g.subs(m, 1) == x and g.subs(m, 0) == a  # the flow open, the pressure closed
+    closed, opened = k.modes.index("closed"), k.modes.index("open")
+    # values: the switching function in each mode, (pressure across, flow)
+    assert k.next_mode(None, [-1.0, 0.0], False) == closed  # a start: no flow, no push
+    assert k.next_mode(None, [-1.0, 2.0], False) == opened  # flowing: open
+    assert k.next_mode(None, [0.5, 0.0], False) == opened  # pushed: open
+    assert k.next_mode(opened, [-1.0, 3e-19], True) == closed  # its flow's fall located
+    assert k.next_mode(opened, [-1.0, 3e-19], False) == opened  # still flowing forward
+    assert k.next_mode(closed, [-1.0, 4e-19], False) == closed  # held, whatever Q reads
+    assert k.next_mode(closed, [0.0, 0.0], True) == opened  # its pressure's rise located
+    assert k.next_mode(closed, [0.0, 0.0], False) == closed
+    assert k.next_mode(closed, [2.0, 0.0], False) == opened  # a jump of the pressure
+    assert k.mode_state(closed, -1e-18) == 0.0 and k.mode_state(opened, 0.25) == 0.25
     assert [p.code for p in k.value_problems({"R": -1.0, "q0": -2.0})] == \
         ["negative-resistance", "negative-valve-flow"]
     assert k.value_problems({"R": 0.0, "q0": 0.0}) == []

@@ -18,6 +18,7 @@ circuit's module is unchanged by this.
 """
 from __future__ import annotations
 
+import dataclasses
 import inspect
 from collections.abc import Sequence
 
@@ -220,4 +221,29 @@ class PythonGenerator(CodeGenerator):
 
 def module_source(net: Netlist, prog: Program) -> str:
     """The whole module text; deterministic (same netlist, same bytes)."""
-    return PythonGenerator(net, prog).source()
+    return PythonGenerator(net, _live_modes(prog)).source()
+
+
+def _live_modes(prog: Program) -> Program:
+    """``prog`` with the mode of every law locked to one (``ElementKind.modes``) replaced by
+    the mode its state calls for, evaluated live: the module runs solve_ivp, without the
+    events that set the modes in the library's runs (docs/events.md)."""
+    eq = prog.eq
+    if not eq.modes:
+        return prog
+    live = {mode: expr for _, mode, _, _, expr in eq.modes}
+    if prog.steps is None:  # inlined: the live modes too, through the derivation's line
+        constant = set(eq.p) | {sym for sym, _ in prog.constants}
+        value: dict = {}
+        for sym, expr in eq.assignments:
+            if sym not in constant:
+                value[sym] = expr.xreplace(value)
+        live = {mode: sp.sympify(expr).xreplace(value) for mode, expr in live.items()}
+
+    def sub(exprs):
+        return [sp.sympify(e).xreplace(live) for e in exprs]
+
+    return dataclasses.replace(
+        prog, rhs=sub(prog.rhs), jac_values=sub(prog.jac_values), outputs=sub(prog.outputs),
+        blocks=[(first, sub(exprs)) for first, exprs in prog.blocks],
+        steps=None if prog.steps is None else [(sym, sub([e])[0]) for sym, e in prog.steps])

@@ -225,6 +225,11 @@ class ElementKind(ABC):
         """The state on going on in ``mode`` (from the state ``x``)."""
         return x
 
+    def mode_of_state(self, f: Values, x: sp.Expr, across: sp.Expr) -> sp.Expr:
+        """The mode the state alone calls for, as an expression: the law as it reads where
+        it is printed without the integrators that lock it (the standalone module)."""
+        raise NotImplementedError(f"a {self.type} has no modes")
+
     def volume(self, f: Values, x: sp.Expr | None) -> sp.Expr | None:
         """The volume the element holds, for those that hold one."""
         return None

@@ -85,3 +85,8 @@ class InertialValve(ElementKind):
 
     def mode_state(self, mode: int, x: float) -> float:
         return 0.0 if mode == CLOSED else x
+
+    def mode_of_state(self, f: Values, x: sp.Expr, across: sp.Expr) -> sp.Expr:
+        import sympy as sp
+
+        return sp.Piecewise((OPEN, sp.Gt(x, 0)), (OPEN, sp.Gt(across, 0)), (CLOSED, True))

@@ -67,6 +67,117 @@ def test_inertial_valve_closes_when_its_flow_stops_and_stays_shut(backend):
     assert res.Q["V"][-1] == pytest.approx(q_exact[-1], rel=1e-8)
 
 
+VALVE_ON_A_SINE = """
+name: valve_on_a_sine
+parameters: {L: 0.05, A: 10.0, P1: 4.0, w: 6.283185307179586}
+elements:
+  up: {type: pressure_source, nodes: [a, ground], P: A*sin(w*t)}
+  V: {type: inertial_valve, nodes: [a, b], L: L}
+  down: {type: pressure_source, nodes: [b, ground], P: P1}
+"""
+
+
+def _sine_valve_exact(t, L=0.05, A=10.0, P1=4.0, w=2 * math.pi):
+    """L dQ/dt = A sin(w t) - P1 while open: it opens where the drop turns positive, at
+    t_o = asin(P1/A)/w in each period, Q = A/(L w) (cos w t_o - cos w t) - P1 (t - t_o)/L
+    from there, and closes where that falls back to 0 (t_c, found by brentq on the formula);
+    shut from the start (the drop is -P1 there) and between t_c and the next opening."""
+    from scipy.optimize import brentq
+
+    period = 2 * math.pi / w
+    t_o = math.asin(P1 / A) / w
+
+    def q(s):
+        return A / (L * w) * (np.cos(w * t_o) - np.cos(w * (s + t_o))) - P1 / L * s
+
+    open_for = brentq(q, 0.26 * period, 0.99 * period)  # t_c - t_o
+    phase = np.mod(np.asarray(t, dtype=float) - t_o, period)
+    before = np.asarray(t, dtype=float) < t_o
+    return np.where((phase < open_for) & ~before, q(phase), 0.0), t_o, t_o + open_for, period
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("rtol", [1e-6, 1e-8, 1e-10])
+def test_inertial_valve_on_a_sine_opens_and_closes_at_the_exact_times(backend, rtol):
+    """Between a sinusoidal pressure and a constant one, over three periods: its flow at two
+    output times only (one in a shut phase: exactly 0; one open), at 581, and at the
+    solver's own steps, against the exact solution; the steps stop at every exact opening
+    and closing time, and the flow is exactly 0 while shut. CVODE on the C backend, scipy's
+    BDF on numpy's: the mode of the valve is set at every restart by either."""
+    model = e2h.compile(e2h.load(VALVE_ON_A_SINE), backend=backend)
+    method = "CVODE" if backend == "c" else "BDF"
+    _, t_o, t_c, period = _sine_valve_exact(0.0)
+    scale = 30.0 * rtol if backend == "c" else 200.0 * rtol  # of the peak flow
+    peak = np.max(_sine_valve_exact(np.linspace(0, 1, 2001))[0])
+    for t_end in (2.9, 2.3):  # the valve shut there, and open
+        res = model.simulate(t_end=t_end, t_eval=[0.0, t_end], rtol=rtol, atol=1e-2 * rtol,
+                             method=method)
+        exact = _sine_valve_exact(res.t)[0]
+        assert res.Q["V"][0] == 0.0 and exact[0] == 0.0
+        if exact[-1] == 0.0:
+            assert res.Q["V"][-1] == 0.0
+        else:
+            assert abs(res.Q["V"][-1] - exact[-1]) <= scale * peak
+    t = np.linspace(0, 2.9, 581)
+    res = model.simulate(t_end=2.9, t_eval=t, rtol=rtol, atol=1e-2 * rtol, method=method)
+    exact = _sine_valve_exact(t)[0]
+    assert np.max(np.abs(res.Q["V"] - exact)) <= scale * peak
+    shut = exact == 0.0
+    assert shut.sum() > 200 and np.all(res.Q["V"][shut] == 0.0)
+    steps = model.simulate(t_end=2.9, rtol=rtol, atol=1e-2 * rtol, method=method)
+    # the opening is where the sources' drop turns positive: exact; the closing where the
+    # flow falls to 0: within the flow's error over its slope there
+    slope = abs(10.0 * math.sin(2 * math.pi * t_c) - 4.0) / 0.05
+    for k in range(3):
+        assert np.min(np.abs(steps.t - (t_o + k * period))) < 1e-9
+        assert np.min(np.abs(steps.t - (t_c + k * period))) < 2 * scale * peak / slope + 1e-9
+    exact = _sine_valve_exact(steps.t)[0]
+    assert np.max(np.abs(steps.Q["V"] - exact)) <= scale * peak
+    # at a located closing the step ends on its far side, a few ulps of time past Q = 0
+    assert np.min(steps.Q["V"]) > -1e-11 * peak
+
+
+def test_inertial_valve_on_a_sine_both_backends_agree():
+    """CVODE (C backend) and scipy's BDF (numpy backend), each at rtol 1e-10, agree."""
+    t = np.linspace(0, 2.9, 291)
+    runs = [e2h.compile(e2h.load(VALVE_ON_A_SINE), backend=b).simulate(
+        t_end=2.9, t_eval=t, rtol=1e-10, atol=1e-12, method=m)
+        for b, m in (("c", "CVODE"), ("numpy", "BDF"))]
+    peak = np.max(runs[0].Q["V"])
+    assert np.max(np.abs(runs[0].Q["V"] - runs[1].Q["V"])) < 1e-8 * peak
+    assert np.array_equal(runs[0].Q["V"] == 0.0, runs[1].Q["V"] == 0.0)
+
+
+@pytest.mark.parametrize("method,rtol,atol,t_end", [
+    ("CVODE", 1e-6, 1e-12, 0.5), ("CVODE", 1e-8, 1e-12, None), ("CVODE", 1e-10, 1e-12, 0.5),
+    ("CVODE", 1e-8, 1e-8, 0.7), ("BDF", 1e-6, 1e-8, None)])
+def test_closed_loop_with_coronaries_at_two_output_times(method, rtol, atol, t_end):
+    """svZeroDSolver's closedLoopHeart_withCoronaries, imported, with only two output times:
+    schedules on which CVODE stopped with repeated convergence failures and scipy's BDF
+    with a step below the spacing of floats, when the valves' laws were evaluated live at
+    every Newton iterate (a tricuspid valve closed since t = 0 left at Q = 4e-19 against a
+    negative pressure across: no implicit step out). Each now runs, and its end state
+    agrees with a run at rtol 1e-10 and 581 output times."""
+    import os
+
+    imp = import_svzerod(os.path.join(os.path.dirname(__file__), "svzerod_cases",
+                                      "closedLoopHeart_withCoronaries.json"))
+    t_end = imp.t_end if t_end is None else t_end
+    backend = "c" if method == "CVODE" else "numpy"
+    model = e2h.compile(imp.netlist, backend=backend)
+    res = model.simulate(t_end=t_end, t_eval=[0.0, t_end], rtol=rtol, atol=atol,
+                         method=method)
+    ref_model = model if backend == "c" else e2h.compile(imp.netlist, backend="c")
+    ref = ref_model.simulate(t_end=t_end, t_eval=np.linspace(0.0, t_end, 581), rtol=1e-10,
+                             atol=1e-12, method="CVODE")
+    for name in res.P:
+        p = ref.P[name]
+        assert abs(res.P[name][-1] - p[-1]) <= 3e3 * rtol * np.max(np.abs(p)) + 1e-9, name
+    for name in res.V:
+        v = ref.V[name]
+        assert abs(res.V[name][-1] - v[-1]) <= 3e3 * rtol * np.max(np.abs(v)) + 1e-9, name
+
+
 def test_inertial_valve_closing_is_located_as_a_switch():
     """The closing is a state event (docs/events.md): CVODE stops there."""
     model = e2h.compile(_valve_between_sources(), backend="c")

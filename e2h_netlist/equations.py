@@ -50,7 +50,7 @@ ZERO = sp.Integer(0)
 class Equations:
     name: str
     states: list[str]
-    state_kinds: list[str]  # "pressure", "flow" or "volume"
+    state_kinds: list[str]  # "pressure", "flow", "volume", or a further state's name
     x: list[sp.Symbol]  # state symbols
     parameters: list[str]
     p: list[sp.Symbol]  # parameter symbols
@@ -122,6 +122,13 @@ class _Program:
         sym = symbolic.symbol(name)
         self.assignments.append((sym, expr))
         return sym
+
+
+def state_kind(net, state: str) -> str:
+    """What a state is: its element kind's ``state`` ("pressure", "flow", "volume"), or the
+    name of an element's further state (``element:radius`` is "radius")."""
+    element, _, sub = state.partition(":")
+    return sub or net.elements[element].kind.state
 
 
 def derive(verdict: Verdict) -> Equations:
@@ -299,15 +306,24 @@ class _Derivation:
                 for letter, e in el.kind.bound_outputs(self.fields[name], self.Q[name],
                                                        self.P[a] - self.P[b]).items():
                     bound_outputs[f"{letter}[{name}]"] = e
-        rhs = []
+        rates = {}
         for name in s.states:
+            if name not in net.elements:  # an element's further state: its rate is below
+                continue
             el = net.elements[name]
             a, b = el.nodes
-            rhs.append(el.kind.derivative(self.fields[name], self.x[name], self.Q[name],
-                                          self.P[a] - self.P[b]))
+            rate = el.kind.derivative(self.fields[name], self.state_of(name), self.Q[name],
+                                      self.P[a] - self.P[b])
+            if el.kind.internal_states:
+                rates.update({name if sub == el.kind.state else f"{name}:{sub}": r
+                              for sub, r in rate.items()})
+            else:
+                rates[name] = rate
+        rhs = [rates[name] for name in s.states]
         volumes = {}
         for name, el in net.elements.items():
-            v = el.kind.volume(self.fields[name], self.x.get(name, self.fixed.get(name)))
+            state = self.state_of(name)
+            v = el.kind.volume(self.fields[name], self.fixed.get(name) if state is None else state)
             if v is not None:
                 volumes[name] = v
 
@@ -317,9 +333,10 @@ class _Derivation:
         jac = _jacobian(self.prog.assignments, rhs, xs, self.blocks, jac_prog, slopes)
         initial = []
         for name in s.states:
-            el = net.elements[name]
-            fname = el.kind.initial_field
-            initial.append(self.fields[name].get(fname, ZERO))
+            element, _, sub = name.partition(":")
+            kind = net.elements[element].kind
+            fname = kind.internal_states[sub] if sub else kind.initial_field
+            initial.append(self.fields[element].get(fname, ZERO))
         positive = []
         for name, el in net.elements.items():
             for fname, fspec in el.kind.fields.items():
@@ -327,7 +344,7 @@ class _Derivation:
                     positive.append((name, fname, self.fields[name][fname]))
         return Equations(
             name=net.name, states=list(s.states),
-            state_kinds=[net.elements[n].kind.state for n in s.states], x=xs,
+            state_kinds=[state_kind(net, n) for n in s.states], x=xs,
             parameters=list(net.parameters), p=[self.par[n] for n in net.parameters], t=self.t,
             assignments=self.prog.assignments, rhs=rhs, jacobian=jac, initial=initial,
             pressures={n: self.P[n] for n in net.nodes}, flows={n: self.Q[n] for n in net.elements},
@@ -341,14 +358,23 @@ class _Derivation:
         if name in self.s.driven:
             return self.driven_law(name)
         el = self.net.elements[name]
-        return el.kind.pressure_across(self.fields[name], self.x.get(name))
+        return el.kind.pressure_across(self.fields[name], self.state_of(name))
 
     def fixed_flow(self, name) -> sp.Expr:
         """The flow of a flow-fixing element (a driven capacitor's: C d(dp)/dt)."""
         if name in self.s.driven:
             return self.driven_law(name)
         el = self.net.elements[name]
-        return el.kind.flow(self.fields[name], self.x.get(name))
+        return el.kind.flow(self.fields[name], self.state_of(name))
+
+    def state_of(self, name):
+        """An element's state symbol (None without one); for a kind with further states,
+        a mapping of each state's name (``kind.state`` included) to its symbol."""
+        kind = self.net.elements[name].kind
+        if name not in self.x or not kind.internal_states:
+            return self.x.get(name)
+        return {kind.state: self.x[name],
+                **{sub: self.x[f"{name}:{sub}"] for sub in kind.internal_states}}
 
     def driven_law(self, name) -> sp.Expr:
         """A driven element's law the other way round: its sources fix its flow (pressure

@@ -156,12 +156,13 @@ def first_violation(model: Any, t: Any, y: np.ndarray, out: np.ndarray) -> Issue
         if k is not None:
             found.append((k, _BOUND, lambda k=k, name=name, row=row, bound=bound: _element_issue(
                 net, name, bound.message.format(value=row[k], t=t[k]), code=bound.code)))
-    for i, name in enumerate(model.states):
+    for i, state in enumerate(model.states):
+        name, _, sub = state.partition(":")  # an element's further state: element:sub
         el = net.elements[name]
         k = first(~np.isfinite(y[i]))
         if k is not None:
-            found.append((k, _STATE, lambda k=k, name=name, i=i, el=el: _element_issue(
-                net, name, f"its {_STATE_WORDS.get(el.kind.state, 'state')} became {y[i][k]} "
+            found.append((k, _STATE, lambda k=k, name=name, i=i, el=el, sub=sub: _element_issue(
+                net, name, f"its {sub or _STATE_WORDS.get(el.kind.state, 'state')} became {y[i][k]} "
                            f"at t = {t[k]:.6g}", code="not-finite")))
     for idx, name in enumerate(names):
         kind, _, rest = name.partition("[")

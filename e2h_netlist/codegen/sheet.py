@@ -165,7 +165,7 @@ def readable_names(net: Netlist, prog: Program) -> dict[sp.Symbol, str]:
     for node, expr in eq.pressures.items():
         give(expr, f"P[{node}]")
     for state, kind, x in zip(eq.states, eq.state_kinds, eq.x):
-        give(x, STATE_NOTATION[kind].format(state))
+        give(x, STATE_NOTATION.get(kind, "{}").format(state))  # an element's further state
     for element, expr in eq.flows.items():
         give(expr, f"Q[{element}]")
     for sym, _ in eq.assignments:
@@ -244,9 +244,10 @@ def equations_sheet(net: Netlist, prog: Program) -> str:
             "| # | state | element | type | nodes a → b | the state is | initial value |",
             "|---|---|---|---|---|---|---|"]
     for i, (state, kind, x0) in enumerate(zip(eq.states, eq.state_kinds, eq.initial)):
-        el = net.elements[state]
-        out.append(f"| {i} | `{names[eq.x[i]]}` | {state} | {el.type} | "
-                   f"{el.nodes[0]} → {el.nodes[1]} | {STATE_MEANING[kind]} | "
+        element = state.partition(":")[0]
+        el = net.elements[element]
+        out.append(f"| {i} | `{names[eq.x[i]]}` | {element} | {el.type} | "
+                   f"{el.nodes[0]} → {el.nodes[1]} | {STATE_MEANING.get(kind, kind)} | "
                    f"`{_cell(pr.doprint(x0))}` |")
     if eq.driven:
         out += ["", "Driven by sources, these hold no state: the sources fix a capacitor's "

@@ -133,6 +133,12 @@ class ElementKind(ABC):
     state: ClassVar[StateKind | None] = None
     fields: ClassVar[dict[str, Field]] = {}
     initial_field: ClassVar[str | None] = None  # the field holding the initial state
+    # states of its own beyond ``state``, for a law that needs more than one (a chamber
+    # whose wall moves): each state's name -> the field holding its initial value. Such a
+    # kind's laws receive ``x`` as a mapping of every state's name (``state`` included)
+    # to its symbol, and its :meth:`derivative` returns one of every state's rate; the
+    # model's states are then the element's name (``state``) and ``element:name``
+    internal_states: ClassVar[dict[str, str]] = {}
     # whether sources alone may fix its state (a capacitor across pressure sources, an
     # inductor in series with flow sources): it then holds none (:meth:`driven`)
     can_be_driven: ClassVar[bool] = False
@@ -184,7 +190,8 @@ class ElementKind(ABC):
         raise NotImplementedError(f"a {self.type} has no implicit law")
 
     def derivative(self, f: Values, x: sp.Expr, flow: sp.Expr, across: sp.Expr) -> sp.Expr:
-        """d(state)/dt from the element's flow and the pressure across it."""
+        """d(state)/dt from the element's flow and the pressure across it (with
+        ``internal_states``: a mapping of every state's name to its rate)."""
         raise NotImplementedError(f"a {self.type} has no state")
 
     def bound_outputs(self, f: Values, flow: sp.Expr, across: sp.Expr) -> dict[str, sp.Expr]:

@@ -26,7 +26,7 @@ ROLES = {
     "capacitor": Role.PRESSURE, "chamber": Role.PRESSURE, "pressure_source": Role.PRESSURE,
     "inductor": Role.FLOW, "flow_source": Role.FLOW,
     "resistor": Role.RESISTIVE, "valve": Role.SWITCHING, "orifice": Role.FLOW_LAW,
-    "stenosis": Role.FLOW_LAW,
+    "stenosis": Role.FLOW_LAW, "sphere_chamber": Role.FLOW,
 }
 
 
@@ -65,15 +65,21 @@ def test_role_fields_and_example(name):
 def test_each_kind_answers_only_the_methods_of_its_role():
     f = {"R": R, "C": C, "L": L, "E": E, "U": U, "V0": V0, "P": P, "Q": Q, "CQ": CQ,
          "S": sp.Symbol("S", real=True)}
+
+    def state(k):  # a kind with further states takes a mapping of each one to its symbol
+        names = (k.state, *k.internal_states)
+        return {n: sp.Symbol(n, real=True) for n in names} if k.internal_states else x
+
     calls = {
-        Role.PRESSURE: lambda k: k.pressure_across(f, x),
-        Role.FLOW: lambda k: k.flow(f, x),
+        Role.PRESSURE: lambda k: k.pressure_across(f, state(k)),
+        Role.FLOW: lambda k: k.flow(f, state(k)),
         Role.RESISTIVE: lambda k: k.resistance(f, True),
         Role.FLOW_LAW: lambda k: k.flow_of_pressures(f, dp),
         Role.IMPLICIT: lambda k: k.residual(f, q, dp),
     }
     calls[Role.SWITCHING] = calls[Role.RESISTIVE]
     for kind in ELEMENT_KINDS.values():
+        f.update({n: sp.Symbol(n, real=True) for n in kind.fields if n not in f})
         for role, call in calls.items():
             if role is kind.role or {role, kind.role} == {Role.RESISTIVE, Role.SWITCHING}:
                 call(kind)

@@ -39,6 +39,7 @@ import math
 import os
 import re
 from dataclasses import dataclass, field
+from fractions import Fraction
 
 import numpy as np
 import yaml
@@ -56,6 +57,10 @@ _RESERVED = {"t", "pi", "e", "P", "sin", "cos", "tan", "exp", "log", "sqrt", "ab
 PRESSURE, VOLUME, TIME, FLOW = (1, 0, 0), (0, 1, 0), (0, 0, 1), (0, 1, -1)
 RESISTANCE, COMPLIANCE, INERTANCE = (1, -1, 1), (-1, 1, 0), (1, -1, 2)
 STENOSIS, ELASTANCE, PER_PRESSURE, NONE = (1, -2, 2), (1, -1, 0), (-1, 0, 0), (0, 0, 0)
+# the spherical chamber's: a length is volume^(1/3), a density pressure·time²/length²
+_THIRD = Fraction(1, 3)
+LENGTH, SPEED, RATE = (0, _THIRD, 0), (0, _THIRD, -1), (0, 0, -1)
+DENSITY, VISCOSITY = (1, -2 * _THIRD, 2), (1, 0, 1)
 
 UNIT_SYSTEMS = {  # --units NAME: the netlist's unit system; svZeroDSolver models are CGS
     "cgs": ("dyn/cm**2", "cm**3", "s"),
@@ -134,7 +139,10 @@ class NameMap:
     def values(self, result, svz_name: str) -> np.ndarray:
         """The svZeroDSolver result ``svz_name`` from one of our results, in its units."""
         e = self.entry(svz_name)
-        table = {"P": result.P, "Q": result.Q, "V": result.V}[e.kind]
+        if e.kind == "X":  # a state of an element with more than one (its name element:sub)
+            table = dict(zip(result.states, result.y))
+        else:
+            table = {"P": result.P, "Q": result.Q, "V": result.V}[e.kind]
         total = 0.0
         for name, sign in e.terms.items():
             total = total + sign * np.asarray(table[name], dtype=float)
@@ -409,6 +417,7 @@ class _Translator:
         self._factor_cache = {}
         self.period = None
         self.rc_vessels = []
+        self.sphere_initial = []               # (element, field, svZeroDSolver name, dim)
 
     # ---- helpers ----
     def fail(self, message, block: _Block | None = None):
@@ -776,7 +785,8 @@ class _Translator:
                                    "outlet_vessels, or inlet_blocks and outlet_blocks")
             links += [(u, name) for u in ins] + [(name, d) for d in outs]
         for i, c in enumerate(cfg.get("chambers") or []):
-            extra = {"activation_function": c.get("activation_function")}
+            extra = {"activation_function": c.get("activation_function"),
+                     "material": c.get("material")}
             self.add_block(c.get("name"), c.get("type"), c.get("values", {}), "chamber",
                            f"chambers[{i}]", extra)
         for i, v in enumerate(cfg.get("valves") or []):
@@ -1133,11 +1143,63 @@ class _Translator:
         self.balances.append((list(b.ins), list(b.outs), {el: 1.0}))
         self.chamber_blocks.append(b)
 
+    def sphere_chamber(self, b: _Block):
+        """ChamberSphere (svZeroDSolver 3.2, ``ChamberSphere.cpp`` with its ``SphereMaterial``):
+        a spherical wall of density rho, thickness thick0 and reference radius radius0 moved
+        by the pressure, ``P_in = P_out``, ``Q_in − Q_out = dV/dt = 4π(radius0 + r)² v``: a
+        ``sphere_chamber`` element from the node to ground, its activation rate
+        ``alpha_max·f + alpha_min·(1 − f)`` a signal (once the period is known), its
+        material's constants its W1, W2 (mooney_rivlin) or C0..C3 (exponential)."""
+        self.ports(b, 1, 1)
+        self.has_chamber = True
+        node = b.ins[0]
+        self.merge(node, b.outs[0])
+        el = _ident(b.name)
+        fields = {k: self.parameter(b, k, self.number(b, k, dim)) for k, dim in (
+            ("rho", DENSITY), ("thick0", LENGTH), ("radius0", LENGTH), ("eta", VISCOSITY),
+            ("sigma_max", PRESSURE))}
+        for k in ("rho", "thick0", "radius0"):
+            if not self.values[fields[k]] > 0:
+                self.fail(f"{k} must be positive, got {self.values[fields[k]]:g}", b)
+        if self.values[fields["eta"]] < 0:
+            self.fail(f"eta must not be negative, got {self.values[fields['eta']]:g}", b)
+        material = b.extra.get("material")
+        laws = {"mooney_rivlin": {"W1": PRESSURE, "W2": PRESSURE},
+                "exponential": {"C0": PRESSURE, "C1": NONE, "C2": PRESSURE, "C3": NONE}}
+        if not isinstance(material, dict) or material.get("type") not in laws:
+            self.fail("its material must be an object with a 'type', mooney_rivlin (W1, W2) or "
+                      "exponential (C0, C1, C2, C3)", b)
+        wanted = laws[material["type"]]
+        for key in material:
+            if key != "type" and not key.startswith("_") and key not in wanted:
+                self.fail(f"material {material['type']!r}: unknown value {key!r}", b)
+        mat = _Block(b.name, b.type, material, b.where)
+        for key, dim in wanted.items():
+            fields[key] = self.parameter(b, key, self.number(mat, key, dim))
+        self.element(el, "sphere_chamber", node, GROUND, b, **fields)  # A: chamber_law
+        for fname, svz, dim in (("v0", "volume", VOLUME), ("radius_init", "radius", LENGTH),
+                                ("velo_init", "velo", SPEED), ("tau_init", "tau", PRESSURE)):
+            self.sphere_initial.append((el, fname, f"{svz}:{b.name}", dim))
+        self.internal_names[f"volume:{b.name}"] = ("V", el)
+        for sub, dim in (("radius", LENGTH), ("velo", SPEED), ("tau", PRESSURE)):
+            self.internal_names[f"{sub}:{b.name}"] = ("X", (f"{el}:{sub}", dim))
+        self.internal_names[f"stress:{b.name}"] = (
+            "-", "the wall stress S is no netlist result (it is tau + S_el(lambda) + the "
+                 "viscous stress, of the element's states: docs/svzerod-import.md)")
+        self.balances.append((list(b.ins), list(b.outs), {el: 1.0}))
+        self.chamber_blocks.append(b)
+
     def chamber_law(self, b: _Block):
         """E(t) and the rest volume of a chamber, from its activation function."""
         act = self.activation(b)
         el = _ident(b.name)
-        if b.type == "LinearElastanceChamber":
+        if b.type == "ChamberSphere":
+            alpha_max = self.parameter(b, "alpha_max", self.number(b, "alpha_max", RATE))
+            alpha_min = self.parameter(b, "alpha_min", self.number(b, "alpha_min", RATE))
+            self.signals[self.pname(b, "A")] = {
+                "expr": f"{alpha_max}*{act} + {alpha_min}*(1 - {act})"}
+            self.elements[el]["A"] = self.pname(b, "A")
+        elif b.type == "LinearElastanceChamber":
             emax = self.parameter(b, "Emax", self.number(b, "Emax", ELASTANCE))
             epass = self.parameter(b, "Epass", self.number(b, "Epass", ELASTANCE))
             vrest = self.parameter(b, "Vrest", self.number(b, "Vrest", VOLUME))
@@ -1172,7 +1234,8 @@ class _Translator:
         allowed = {"half_cosine": {"t_active", "t_twitch"},
                    "piecewise_cosine": {"contract_start", "relax_start", "contract_duration",
                                         "relax_duration"},
-                   "two_hill": {"t_shift", "tau_1", "tau_2", "m1", "m2"}}
+                   "two_hill": {"t_shift", "tau_1", "tau_2", "m1", "m2"},
+                   "double_tanh": {"tsys", "tdias", "steepness"}}
         if kind not in allowed:
             self.fail(f"activation_function type {kind!r} is not supported (supported: "
                       f"{', '.join(allowed)})", b)
@@ -1185,6 +1248,12 @@ class _Translator:
             tw = self.parameter(b, "t_twitch", num("t_twitch"))
             tc = f"where(t % {period} >= {ta}, t % {period} - {ta}, 0)"
             expr = f"where({tc} <= {tw}, 0.5 - 0.5*cos(2*pi*({tc})/{tw}), 0)"
+        elif kind == "double_tanh":  # rising at tsys, falling at tdias, in t mod T
+            tsys = self.parameter(b, "tsys", num("tsys"))
+            tdias = self.parameter(b, "tdias", num("tdias"))
+            k = self.parameter(b, "steepness", num("steepness"))
+            tc = f"(t % {period})"
+            expr = (f"0.5*(1 + tanh(({tc} - {tsys})/{k}))*0.5*(1 - tanh(({tc} - {tdias})/{k}))")
         elif kind == "piecewise_cosine":  # C's fmod: negative before the first start
             cs = self.parameter(b, "contract_start", num("contract_start"))
             rs = self.parameter(b, "relax_start", num("relax_start"))
@@ -1238,14 +1307,19 @@ class _Translator:
         rmin = self.number(b, "Rmin", RESISTANCE)
         rmax = self.number(b, "Rmax", RESISTANCE)
         k = self.number(b, "Steepness", PER_PRESSURE)
-        if not 0 < rmin <= rmax:
-            self.fail(f"needs 0 < Rmin <= Rmax, got Rmin = {rmin:g}, Rmax = {rmax:g}", b)
+        if not (0 <= rmin <= rmax and rmax > 0):
+            self.fail(f"needs 0 <= Rmin <= Rmax and Rmax > 0, got Rmin = {rmin:g}, "
+                      f"Rmax = {rmax:g}", b)
         el = _ident(b.name)
-        p1, p2 = self.parameter(b, "Rmin", rmin), self.parameter(b, "Rmax", rmax)
-        pk = self.parameter(b, "Steepness", k)
+        p2, pk = self.parameter(b, "Rmax", rmax), self.parameter(b, "Steepness", k)
         self.element(el, "resistor", a, z, b)
-        self.templates[el] = {"R": (f"0.5*({p2} + {p1}) + 0.5*({p2} - {p1})*"
-                                    f"tanh({pk}*(P({{1}}) - P({{0}})))", (a, z))}
+        if rmin == 0:  # R = Rmax/(1 + exp(2 k dp)), which reaches 0: its flow law, exact
+            self.templates[el] = {"Q": (f"(P({{0}}) - P({{1}}))*(1 + exp(2*{pk}*(P({{0}}) - "
+                                        f"P({{1}}))))/{p2}", (a, z))}
+        else:
+            p1 = self.parameter(b, "Rmin", rmin)
+            self.templates[el] = {"R": (f"0.5*({p2} + {p1}) + 0.5*({p2} - {p1})*"
+                                        f"tanh({pk}*(P({{1}}) - P({{0}})))", (a, z))}
         self.dc.append(("TV", el, a, z, rmin, rmax, k))
         self.carry(a, el)
         self.carry(z, el)
@@ -1308,6 +1382,11 @@ class _Translator:
             state = self.steady_initialisation(nodes, state, sim)
         for el, fname, _, _ in self.initial:
             self.elements[el][fname] = float(state[el])
+        for el, fname, svz, dim in self.sphere_initial:  # missing values are 0, as there
+            v = ic.get(svz, 0.0)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                self.fail(f"initial_condition {svz!r} must be a number")
+            self.elements[el][fname] = float(v) * self.factor(dim)
 
     def given_state(self, ic) -> dict:
         """Every state's value in ``initial_condition`` (0 where it gives none)."""
@@ -1387,7 +1466,11 @@ class _Translator:
                 ia, ib = node(a), node(b)
                 dp = pressure(ia) - pressure(ib)
                 ddp = [(c, v) for c, v in ((ia, 1.0), (ib, -1.0)) if c is not None]
-                if kind in ("R", "VA", "TV"):
+                if kind == "TV" and e[4] == 0.0:  # Rmin = 0: the flow law (tanh_valve)
+                    ex = math.exp(2 * e[6] * dp)
+                    g = (1 + ex + 2 * e[6] * dp * ex) / e[5]
+                    kcl(ia, ib, dp * (1 + ex) / e[5], [(c, v * g) for c, v in ddp])
+                elif kind in ("R", "VA", "TV"):
                     if kind == "R":
                         R, dR = e[4], 0.0
                     elif kind == "VA":  # Rmin when the outlet pressure is below the inlet's
@@ -1575,6 +1658,11 @@ class _Translator:
         for svz, (kind, key) in self.internal_names.items():
             if kind == "P":
                 names.entries[svz] = NameEntry("P", {nodes[key]: 1.0}, 1.0 / fp)
+            elif kind == "-":  # none of ours: why
+                names.missing[svz] = key
+            elif kind == "X":  # a state of the element's own, by its name
+                state, dim = key
+                names.entries[svz] = NameEntry("X", {state: 1.0}, 1.0 / self.factor(dim))
             elif kind == "dV":  # the volume's change since t = 0
                 el = self.elements[key]
                 names.entries[svz] = NameEntry("V", {key: 1.0}, 1.0 / fv,
@@ -1638,8 +1726,8 @@ _REFUSED = {  # known to svZeroDSolver, refused with the reason
 _METADATA = {"density", "viscosity", "model_name"}
 
 _NAMES_INLET_NODE = {"NORMAL_JUNCTION", "BloodVesselJunction", "LinearElastanceChamber",
-                     "ChamberElastanceInductor"}
-_NAMES_OUTLET_NODE = {"NORMAL_JUNCTION", "LinearElastanceChamber"}
+                     "ChamberElastanceInductor", "ChamberSphere"}
+_NAMES_OUTLET_NODE = {"NORMAL_JUNCTION", "LinearElastanceChamber", "ChamberSphere"}
 
 _HANDLERS = {
     ("vessel", "BloodVessel"): _Translator.vessel,
@@ -1656,6 +1744,7 @@ _HANDLERS = {
     ("bc", "ClosedLoopRCR"): _Translator.closed_loop_rcr,
     ("chamber", "LinearElastanceChamber"): _Translator.chamber,
     ("chamber", "ChamberElastanceInductor"): _Translator.chamber,
+    ("chamber", "ChamberSphere"): _Translator.sphere_chamber,
     ("valve", "PiecewiseValve"): _Translator.piecewise_valve,
     ("valve", "ValveTanh"): _Translator.tanh_valve,
 }
@@ -1675,6 +1764,7 @@ _ALLOWED = {
     "ClosedLoopRCR": {"Rp", "C", "Rd", "closed_loop_outlet"},
     "LinearElastanceChamber": {"Emax", "Epass", "Vrest"},
     "ChamberElastanceInductor": {"Emax", "Emin", "Vrd", "Vrs", "Impedance"},
+    "ChamberSphere": {"rho", "thick0", "radius0", "eta", "sigma_max", "alpha_max", "alpha_min"},
     "PiecewiseValve": {"Rmin", "Rmax"},
     "ValveTanh": {"Rmin", "Rmax", "Steepness"},
 }

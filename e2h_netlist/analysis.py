@@ -165,8 +165,9 @@ def analyse(net: Netlist) -> Verdict:
         role[name] = Role.PRESSURE  # its pressure across is fixed: L times the sources' rate
     states = [name for name, el in net.elements.items() if el.kind.state
               and name not in driven_capacitors and name not in driven_inductors]
-    states = [s for name in states  # each followed by its element's further states
-              for s in [name] + [f"{name}:{sub}" for sub in net.elements[name].kind.internal_states]]
+    states = [state for name in states  # each followed by its element's further states
+              for state in [name] + [f"{name}:{sub}"
+                                     for sub in net.elements[name].kind.internal_states]]
 
     # pressure-fixing elements must form a forest
     forest = nx.Graph()

@@ -161,9 +161,10 @@ def first_violation(model: Any, t: Any, y: np.ndarray, out: np.ndarray) -> Issue
         el = net.elements[name]
         k = first(~np.isfinite(y[i]))
         if k is not None:
-            found.append((k, _STATE, lambda k=k, name=name, i=i, el=el, sub=sub: _element_issue(
-                net, name, f"its {sub or _STATE_WORDS.get(el.kind.state, 'state')} became {y[i][k]} "
-                           f"at t = {t[k]:.6g}", code="not-finite")))
+            what = sub or _STATE_WORDS.get(el.kind.state, "state")
+            found.append((k, _STATE, lambda k=k, name=name, i=i, what=what: _element_issue(
+                net, name, f"its {what} became {y[i][k]} at t = {t[k]:.6g}",
+                code="not-finite")))
     for idx, name in enumerate(names):
         kind, _, rest = name.partition("[")
         if kind not in ("P", "Q", "V"):

@@ -54,8 +54,8 @@ def symbol(element: Element) -> str:
     if kind.role is Role.PRESSURE:
         return {"pressure": "capacitor", "volume": "chamber"}.get(kind.state or "",
                                                                    "pressure_source")
-    if kind.role is Role.FLOW:
-        return "inductor" if kind.state == "flow" else "flow_source"
+    if kind.role is Role.FLOW:  # a chamber whose volume fixes its flow: a chamber
+        return {"flow": "inductor", "volume": "chamber"}.get(kind.state or "", "flow_source")
     return {Role.RESISTIVE: "resistor", Role.SWITCHING: "valve", Role.FLOW_LAW: "flow_law",
             Role.IMPLICIT: "implicit"}[kind.role]
 

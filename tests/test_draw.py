@@ -27,6 +27,7 @@ EVERY_KIND = """
       Cf: {type: capacitor, nodes: [f, ground], C: 1}
       F1: {type: flow_source, nodes: [ground, f], Q: s}
       S1: {type: stenosis, nodes: [f, ground], R: 1, S: 0.1}
+      SC: {type: sphere_chamber, nodes: [c, ground], rho: 1, thick0: 0.1, radius0: 1}
 """
 
 
@@ -35,7 +36,7 @@ def test_every_kind_has_the_symbol_of_its_role():
     assert {el.type for el in net.elements.values()} == set(ELEMENT_KINDS)
     expected = {"src": "pressure_source", "Ra": "resistor", "V1": "valve", "Cc": "capacitor",
                 "L1": "inductor", "Ch": "chamber", "O1": "flow_law", "Cf": "capacitor",
-                "F1": "flow_source", "S1": "flow_law"}
+                "F1": "flow_source", "S1": "flow_law", "SC": "chamber"}
     assert {name: draw.symbol(el) for name, el in net.elements.items()} == expected
 
 

@@ -160,3 +160,17 @@ def test_names_and_refusals():
         mutate(cfg)
         with pytest.raises(NetlistError, match=expected):
             import_svzerod(cfg)
+
+
+def test_units_mmhg_converts_the_wall_and_maps_back():
+    """--units mmHg: every value converted by its dimension (a density, lengths, a
+    viscosity, stresses, a rate), the results mapped back to CGS: the same run."""
+    t = np.linspace(0.0, 2.0, 81)
+    out = []
+    for units in (None, "mmHg"):
+        imp = import_svzerod(case("chamber_sphere_exponential"), units=units)
+        res = e2h.compile(imp.netlist, backend="c").simulate(
+            t_end=2.0, t_eval=t, rtol=1e-10, atol=1e-14 if units else 1e-12)
+        out.append({n: imp.names.values(res, n) for n in imp.names})
+    for n, ref in out[0].items():  # measured: at most 8e-11
+        assert np.max(np.abs(out[1][n] - ref)) <= 1e-8 * max(peak(ref), 1e-300), n

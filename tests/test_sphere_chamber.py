@@ -137,3 +137,29 @@ def test_refusals(change, culprit):
 def test_an_inverted_wall_is_refused():
     with pytest.raises(e2h.NetlistError, match="radius_init must exceed -radius0"):
         e2h.load(netlist(initial="radius_init: -0.06"))
+
+
+def test_units_check_and_convert_its_fields():
+    """A density in kg/m^3 and lengths in cm become the netlist's mmHg, ml, s (a length is
+    ml^(1/3), a density mmHg s^2/ml^(2/3)); an area where a length belongs is refused."""
+    text = textwrap.dedent("""\
+        name: sphere_units
+        units: {pressure: mmHg, volume: ml, time: s}
+        parameters:
+          rho: {value: 1060, unit: kg/m**3}
+          d0: {value: 1, unit: cm}
+          r0: {value: 3, unit: cm}
+          W1: {value: 1e4, unit: Pa}
+        elements:
+          src: {type: pressure_source, nodes: [s, ground], P: 8}
+          Rin: {type: resistor, nodes: [s, lv], R: 0.01}
+          LV: {type: sphere_chamber, nodes: [lv, ground], rho: rho, thick0: d0, radius0: r0,
+               W1: W1}
+        """)
+    p = e2h.load(text).resolve_parameters()
+    assert p["rho"] == pytest.approx(1.06 / 1333.22387415, rel=1e-9)  # g/cm^3 over dyn/cm^2
+    assert p["d0"] == pytest.approx(1.0) and p["r0"] == pytest.approx(3.0)
+    assert p["W1"] == pytest.approx(1e4 / 133.322387415, rel=1e-9)
+    with pytest.raises(e2h.NetlistError, match="thick0 of a sphere_chamber needs a "
+                                               r"volume\*\*\(1/3\)"):
+        e2h.load(text.replace("{value: 1, unit: cm}", "{value: 1, unit: cm**2}"))

@@ -95,7 +95,7 @@ class SphereChamber(ElementKind):
     }
     initial_field = "v0"
     internal_states = {"radius": "radius_init", "velo": "velo_init", "tau": "tau_init"}
-    example = ("LV: {type: sphere_chamber, nodes: [lv, ground], rho: 1e3, thick0: 0.01, "
+    example = ("sac: {type: sphere_chamber, nodes: [ventricle, ground], rho: 1e3, thick0: 0.01, "
                "radius0: 0.05, eta: 10, W1: 1e4, W2: 40, sigma_max: 1.85e5, A: act}")
 
     def value_problems(self, values: Mapping[str, float]) -> list[FieldProblem]:

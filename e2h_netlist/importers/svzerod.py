@@ -21,8 +21,10 @@ The initial state is the config's ``initial_condition`` or, when ``steady_initia
 mean of its samples and the outlets' capacitances removed.
 
 A stenosis coefficient gives a ``stenosis`` element, a tanh valve a resistor whose R depends
-on the pressures at its ends (docs/netlist-format.md; where they meet at compliance-free
-nodes the core solves the implicit algebra). The netlist the import loads carries the name
+on the pressures at its ends (with Rmin = 0, where that R reaches 0, the same law as its
+flow), a ChamberSphere a ``sphere_chamber``, whose wall's radius, velocity and active stress
+are states of its own (docs/netlist-format.md; where they meet at compliance-free nodes the
+core solves the implicit algebra). The netlist the import loads carries the name
 map (``Netlist.result_names``), so that every result of a model compiled from it answers
 ``res.svzerod("flow:A:B")``.
 

@@ -1,0 +1,8 @@
+# A spherical chamber's wall must start at a positive radius: radius_init > -radius0.
+# code: wall-inverted
+# culprit: sac
+name: sphere
+elements:
+  src: {type: pressure_source, nodes: [s, ground], P: 8000}
+  Rin: {type: resistor, nodes: [s, v], R: 1e6}
+  sac: {type: sphere_chamber, nodes: [v, ground], rho: 1e3, thick0: 0.01, radius0: 0.05, radius_init: -0.06}  # <-

@@ -174,3 +174,58 @@ def test_units_mmhg_converts_the_wall_and_maps_back():
         out.append({n: imp.names.values(res, n) for n in imp.names})
     for n, ref in out[0].items():  # measured: at most 8e-11
         assert np.max(np.abs(out[1][n] - ref)) <= 1e-8 * max(peak(ref), 1e-300), n
+
+
+def tanh_valve_config(rmin):
+    """FLOW (pulsatile, forward and back) -> vessel -> ValveTanh -> vessel -> RCR."""
+    t = list(np.linspace(0.0, 1.0, 11))
+    return {
+        "simulation_parameters": {"number_of_cardiac_cycles": 3,
+                                  "number_of_time_pts_per_cardiac_cycle": 201,
+                                  "steady_initial": False},
+        "initial_condition": {"pressure_all": 4000.0, "pressure_c:OUT": 4000.0},
+        "boundary_conditions": [
+            {"bc_name": "IN", "bc_type": "FLOW",
+             "bc_values": {"t": t, "Q": [float(5 + 20 * np.sin(2 * np.pi * x)) for x in t]}},
+            {"bc_name": "OUT", "bc_type": "RCR",
+             "bc_values": {"Rp": 100.0, "C": 1e-3, "Rd": 1000.0, "Pd": 0.0}}],
+        "vessels": [
+            {"vessel_id": 0, "vessel_name": "v0", "boundary_conditions": {"inlet": "IN"},
+             "zero_d_element_type": "BloodVessel",
+             "zero_d_element_values": {"R_poiseuille": 50.0, "C": 1e-4}},
+            {"vessel_id": 1, "vessel_name": "v1", "boundary_conditions": {"outlet": "OUT"},
+             "zero_d_element_type": "BloodVessel",
+             "zero_d_element_values": {"R_poiseuille": 50.0, "C": 1e-4}}],
+        "valves": [{"type": "ValveTanh", "name": "valve",
+                    "params": {"Rmin": rmin, "Rmax": 1e5, "Steepness": 0.005,
+                               "upstream_block": "v0", "downstream_block": "v1"}}],
+    }
+
+
+def test_tanh_valve_with_rmin_zero_is_its_flow_law():
+    """Rmin = 0: R = Rmax/(1 + exp(2 k dp)) reaches 0, so the valve is written as its flow
+    dp (1 + exp(2 k dp))/Rmax, the same law; the run compared as every live case (its last
+    cycle). With steady_initial it is refused by name."""
+    cfg = tanh_valve_config(0.0)
+    imp = import_svzerod(cfg)
+    el = imp.mapping["elements"]["valve"]
+    assert "R" not in el and el["Q"].startswith("(P(")
+    runs = [run_svzerod(cfg, imp, k) for k in (1, 2, 4)]
+    ref = runs[-1]
+    model = e2h.compile(imp.netlist, backend="c")
+    res = model.simulate(t_end=imp.t_end, t_eval=ref.t, rtol=RTOL, atol=1e-12, method="CVODE")
+    last = ref.t >= imp.t_end - imp.period - 1e-9
+    flows = 0
+    for n in ref.values:
+        a, b, c = (r.values[n][last] for r in runs)
+        tol = 2.0 * refined_error_estimate(a, b, c) + 100 * RTOL * peak(c)
+        assert norm(imp.names.values(res, n)[last] - c) <= tol, n
+        flows += n.startswith("flow:valve")
+    assert flows == 1
+    # the valve passes backflow only through Rmax's limit, as svZeroDSolver's law says
+    q = imp.names.values(res, "flow:valve:v1")
+    assert q.min() < 0 < q.max()
+    steady = tanh_valve_config(0.0)
+    steady["simulation_parameters"]["steady_initial"] = True
+    with pytest.raises(NetlistError, match="block 'valve' .*Rmin = 0 is not supported"):
+        import_svzerod(steady)

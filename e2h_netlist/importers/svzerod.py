@@ -420,6 +420,7 @@ class _Translator:
         self.period = None
         self.rc_vessels = []
         self.sphere_initial = []               # (element, field, svZeroDSolver name, dim)
+        self.tanh_rmin_zero = []               # ValveTanh blocks with Rmin = 0
 
     # ---- helpers ----
     def fail(self, message, block: _Block | None = None):
@@ -1322,7 +1323,10 @@ class _Translator:
             p1 = self.parameter(b, "Rmin", rmin)
             self.templates[el] = {"R": (f"0.5*({p2} + {p1}) + 0.5*({p2} - {p1})*"
                                         f"tanh({pk}*(P({{1}}) - P({{0}})))", (a, z))}
-        self.dc.append(("TV", el, a, z, rmin, rmax, k))
+        if rmin == 0:  # its R reaches 0: not in the steady iteration's nodal form
+            self.tanh_rmin_zero.append(b)
+        else:
+            self.dc.append(("TV", el, a, z, rmin, rmax, k))
         self.carry(a, el)
         self.carry(z, el)
 
@@ -1380,6 +1384,11 @@ class _Translator:
                       "supported: its steady iteration runs the chambers' activation; set "
                       "\"steady_initial\": false and give an initial_condition")
         state = self.given_state(ic)
+        if sim["steady_initial"] and self.tanh_rmin_zero:
+            self.fail("with steady_initial (svZeroDSolver's default) Rmin = 0 is not supported: "
+                      "its resistance reaches 0, which the import's repetition of the steady "
+                      "iteration (on node pressures) does not take; set \"steady_initial\": "
+                      "false and give an initial_condition", self.tanh_rmin_zero[0])
         if sim["steady_initial"]:
             state = self.steady_initialisation(nodes, state, sim)
         for el, fname, _, _ in self.initial:
@@ -1468,11 +1477,7 @@ class _Translator:
                 ia, ib = node(a), node(b)
                 dp = pressure(ia) - pressure(ib)
                 ddp = [(c, v) for c, v in ((ia, 1.0), (ib, -1.0)) if c is not None]
-                if kind == "TV" and e[4] == 0.0:  # Rmin = 0: the flow law (tanh_valve)
-                    ex = math.exp(2 * e[6] * dp)
-                    g = (1 + ex + 2 * e[6] * dp * ex) / e[5]
-                    kcl(ia, ib, dp * (1 + ex) / e[5], [(c, v * g) for c, v in ddp])
-                elif kind in ("R", "VA", "TV"):
+                if kind in ("R", "VA", "TV"):
                     if kind == "R":
                         R, dR = e[4], 0.0
                     elif kind == "VA":  # Rmin when the outlet pressure is below the inlet's

@@ -20,6 +20,11 @@ and goes on from the other side (restarted at order one where the right-hand sid
   rootfinding (or scipy's events) locates each one and the run restarts there. A condition
   on time alone that is not of the simple forms above is a switching function too.
 
+- **Modes**: a law locked to a discrete mode between events (an inertial valve, open or
+  closed: ``ElementKind.modes``, ``Equations.modes``) reads its mode as a run-time
+  constant; its switching function in that mode is one of the above, and the integrators
+  set the mode (``runtime.settle_modes``) at every start and restart (docs/events.md).
+
 Every comparison lives in a ``Piecewise`` condition (:mod:`e2h_netlist.symbolic` turns
 every non-smooth function of the expression language into one), so this module finds them
 all by walking the right-hand side; the element kinds need not be asked.

@@ -35,6 +35,12 @@
    switched equations crosses), the run ends with E2H_SLIDING and the switch's index in the
    stats, rather than crawling on without end.
 
+   Laws locked to a mode (an inertial valve, open or closed; docs/events.md): the modes are
+   entries of the constants c. With e2h_cvode_use_modes on, each restart waits for the
+   caller: e2h_cvode_advance returns E2H_MODES there, the caller reads where and which
+   switches were located (e2h_cvode_pending), sets the modes and the state
+   (e2h_cvode_set_modes) and advances again, which restarts first.
+
    The failure checks (every state and output finite, the listed outputs positive or
    above their bounds) run here at every solver step on one buffer of outputs, so that a run's
    memory is what it returns: the states at the output times (and at the steps only when

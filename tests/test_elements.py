@@ -16,8 +16,8 @@ import yaml
 import e2h_netlist as e2h
 import e2h_netlist.elements as elements
 from e2h_netlist.elements.stenosis import StenosisFlow
-from e2h_netlist.elements import (ELEMENT_KINDS, INFINITY, PARAMETERS, STATE, TIME, ElementKind,
-                                  Role)
+from e2h_netlist.elements import (ELEMENT_KINDS, INFINITY, MODE, PARAMETERS, STATE, TIME,
+                                  ElementKind, Role)
 
 x, q, dp = sp.symbols("x q dp", real=True)  # real, as the derivation makes them
 R, Rc, C, L, E, U, V0, P, Q, CQ = sp.symbols("R R_closed C L E U V0 P Q CQ", positive=True)
@@ -65,7 +65,8 @@ def test_role_fields_and_example(name):
 
 def test_each_kind_answers_only_the_methods_of_its_role():
     f = {"R": R, "C": C, "L": L, "E": E, "U": U, "V0": V0, "P": P, "Q": Q, "CQ": CQ,
-         "S": sp.Symbol("S", real=True), "Kp": sp.Symbol("Kp"), "Kv": sp.Symbol("Kv")}
+         "S": sp.Symbol("S", real=True), "Kp": sp.Symbol("Kp"), "Kv": sp.Symbol("Kv"),
+         MODE: sp.Symbol("m")}  # a kind locked to a mode reads it there (the derivation's)
 
     def state(k):  # a kind with further states takes a mapping of each one to its symbol
         names = (k.state, *k.internal_states)

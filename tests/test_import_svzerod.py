@@ -129,6 +129,9 @@ LIVE = [
     ("pressure_vessel_crl", (1, 2, 4)),
     ("chamber_tanh_valve", (1, 2, 4)),
     ("chamber_inductor", (1, 2, 4)),
+    ("chamber_inductor_exponential", (4, 8, 16)),  # the pressure between its inductor and
+    # the aortic valve (L/Rmax far below a step once the valve shuts) converges four-fold per
+    # halving only from step / 4 on (at 1, 2, 4 its differences are 8.8, then 7.3)
     ("chamber_tanh_implicit", (1, 2, 4)),        # a tanh valve into a compliance-free node
     ("pulsatileFlow_CStenosis_steadyPressure", (1, 2, 4)),  # a stenosis with R = 0
     ("pressure_crl", (1, 2, 4)),                 # a capacitor across a pressure source
@@ -459,6 +462,28 @@ def test_closed_loop_heart_with_coronaries_matches_svzerodsolver():
     assert imp.mapping["elements"]["LCA_Pim"]["P"] == "CLH_iml*P(CLH__P_LV)"
     assert imp.mapping["elements"]["RCA_Pim"]["P"] == "CLH_imr*P(CLH__P_RV)"
     assert len(ref.values) == 44
+
+
+def test_exponential_chamber_law_and_its_refusals():
+    """ChamberElastanceInductorExponential: the chamber's law is its exponential one, and a
+    value of ChamberElastanceInductor's that it has not (svZeroDSolver refuses it too), or a
+    missing one, is one error naming the block."""
+    with open(case("chamber_inductor_exponential")) as fh:
+        cfg = json.load(fh)
+    imp = import_svzerod(cfg)
+    (el,) = [e for e in imp.mapping["elements"].values() if e["type"] == "exponential_chamber"]
+    assert el["Kv"] == "ventricle_Kxv" and el["V0"] == "ventricle_Vaso"
+    assert el["E"] == "ventricle_act*ventricle_Emax"
+    assert el["Kp"] == "(1 - ventricle_act)*ventricle_Kxp"
+    for mutate, expected in (
+            (lambda v: v.update(Emin=0.06), "unknown or unsupported value 'Emin'"),
+            (lambda v: v.pop("Kxv"), "missing value 'Kxv'")):
+        bad = json.loads(json.dumps(cfg))
+        mutate(bad["chambers"][0]["values"])
+        with pytest.raises(NetlistError) as info:
+            import_svzerod(bad)
+        assert "block 'ventricle' (ChamberElastanceInductorExponential)" in str(info.value)
+        assert expected in str(info.value)
 
 
 def test_steady_initial_with_a_chamber_is_refused():

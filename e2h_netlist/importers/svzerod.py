@@ -1304,14 +1304,15 @@ class _Translator:
             for n in b.outs:
                 self.merge(node, n)
             extra_out = {}
-        else:  # ChamberElastanceInductor: the inductor leads from the chamber to its outlet
+        else:  # ChamberElastanceInductor(Exponential): an inductor from the chamber out
             self.ports(b, None, 1)
             L = self.number(b, "Impedance", INERTANCE)
             if L < 0:
                 self.fail("Impedance (its inductance) must not be negative", b)
             self.inductor(b, "L", node, b.outs[0], L, "Impedance")
         el = _ident(f"{b.name}")
-        self.element(el, "chamber", node, GROUND, b)  # E, V0 once the period is known
+        kind = "exponential_chamber" if b.type in _EXPONENTIAL_CHAMBERS else "chamber"
+        self.element(el, kind, node, GROUND, b)  # its law's fields once the period is known
         self.initial.append((el, "v0", "internal", f"Vc:{b.name}"))
         self.internal_names[f"Vc:{b.name}"] = ("V", el)
         self.balances.append((list(b.ins), list(b.outs), {el: 1.0}))
@@ -1327,6 +1328,13 @@ class _Translator:
             vrest = self.parameter(b, "Vrest", self.number(b, "Vrest", VOLUME))
             self.signals[self.pname(b, "E")] = {"expr": f"{epass} + {emax}*{act}"}
             self.elements[el].update(E=self.pname(b, "E"), V0=vrest)
+        elif b.type in _EXPONENTIAL_CHAMBERS:  # A(t) Emax (V - Vaso) + (1 - A) Kxp (e^.. - 1)
+            emax = self.parameter(b, "Emax", self.number(b, "Emax", ELASTANCE))
+            kxp = self.parameter(b, "Kxp", self.number(b, "Kxp", PRESSURE))
+            kxv = self.parameter(b, "Kxv", self.number(b, "Kxv", PER_VOLUME))
+            vaso = self.parameter(b, "Vaso", self.number(b, "Vaso", VOLUME))
+            self.elements[el].update(E=f"{act}*{emax}", Kp=f"(1 - {act})*{kxp}", Kv=kxv,
+                                     V0=vaso)
         else:
             emax = self.parameter(b, "Emax", self.number(b, "Emax", ELASTANCE))
             emin = self.parameter(b, "Emin", self.number(b, "Emin", ELASTANCE))
@@ -1849,8 +1857,12 @@ _HEART_ELASTANCE = (
 # name) and svZeroDSolver itself never reads: they change nothing
 _METADATA = {"density", "viscosity", "model_name"}
 
+# ChamberElastanceInductor with an exponential passive law (an atrium): its translation is
+# ChamberElastanceInductor's but for the chamber's kind and law (Translator.chamber_law)
+_EXPONENTIAL_CHAMBERS = {"ChamberElastanceInductorExponential"}
+
 _NAMES_INLET_NODE = {"NORMAL_JUNCTION", "BloodVesselJunction", "LinearElastanceChamber",
-                     "ChamberElastanceInductor"}
+                     "ChamberElastanceInductor", *_EXPONENTIAL_CHAMBERS}
 _NAMES_OUTLET_NODE = {"NORMAL_JUNCTION", "LinearElastanceChamber"}
 
 _HANDLERS = {
@@ -1871,6 +1883,7 @@ _HANDLERS = {
     ("closed_loop", "ClosedLoopHeartAndPulmonary"): _Translator.heart,
     ("chamber", "LinearElastanceChamber"): _Translator.chamber,
     ("chamber", "ChamberElastanceInductor"): _Translator.chamber,
+    ("chamber", "ChamberElastanceInductorExponential"): _Translator.chamber,
     ("valve", "PiecewiseValve"): _Translator.piecewise_valve,
     ("valve", "ValveTanh"): _Translator.tanh_valve,
 }
@@ -1892,6 +1905,7 @@ _ALLOWED = {
     "ClosedLoopCoronaryRight": {"Ra", "Ram", "Rv", "Ca", "Cim"},
     "LinearElastanceChamber": {"Emax", "Epass", "Vrest"},
     "ChamberElastanceInductor": {"Emax", "Emin", "Vrd", "Vrs", "Impedance"},
+    "ChamberElastanceInductorExponential": {"Emax", "Impedance", "Kxp", "Kxv", "Vaso"},
     "PiecewiseValve": {"Rmin", "Rmax"},
     "ValveTanh": {"Rmin", "Rmax", "Steepness"},
 }

@@ -133,7 +133,8 @@ class _BeatMap:
     def __init__(self, model, c, values, period, method, rtol, atol, max_order=None):
         self.model, self.c, self.values, self.period = model, c, values, period
         self.method, self.rtol, self.atol = method, rtol, atol
-        self.max_order = max_order  # CVODE's cap (None: its automatic choice)
+        self.max_order = max_order  # CVODE's cap (None: its automatic choice ...)
+        self.orders = None  # ... by one period after another: cvode.BeatOrders
         self.beats = 0
         # the coarse levels looser than the run's own tolerance (a level no looser would
         # only integrate a start twice at the same tolerance)
@@ -166,7 +167,7 @@ class _BeatMap:
             out, _, _, st = cvode.beat(model, c, t0, t1, y, rtol, atol, self.period / 100.0,
                                        t_eval, values=self.values, checked=sampled,
                                        factor=CVODE_FACTOR, switches=not coarse,
-                                       max_order=self.max_order)
+                                       max_order=self.max_order, orders=self.orders)
         except cvode.CvodeError as exc:
             raise cvode.failure(model, c, t0, y, exc) from None
         except cvode.CheckFailed as exc:
@@ -245,6 +246,7 @@ def periodic_steady_state(model: PeriodicModel, params: dict[str, float] | None 
     beat_map = _BeatMap(model, c, values, period, method, rtol * tighten, atol * tighten,
                         max_order)
     beat_map.watch = _Progress(model, tol, max_beats)
+    beat_map.orders = cvode.BeatOrders() if method == "CVODE" else None
     y = model.start_vector(y0, c)
     if not accelerate:
         y, sol, change = _brute_force(model, beat_map, y, tol, max_beats, progress)
@@ -295,8 +297,8 @@ class _Progress:
         self.scale = None
 
     def add(self, beats: int, y: np.ndarray, y_next: np.ndarray) -> None:
-        if self.scale is None:
-            self.scale = _scale(y)
+        if self.scale is None:  # (the first end too: a start from rest has no scale)
+            self.scale = _scale(np.maximum(np.abs(y), np.abs(y_next)))
         change = float(np.max(np.abs(y_next - y) / self.scale))
         self.best.append(min(change, self.best[-1]) if self.best else change)
         if len(self.best) <= STALL_WINDOW or self.best[-1] < self.tol:

@@ -201,6 +201,8 @@ def _declare(driver: ctypes.CDLL) -> None:
             ("e2h_cvode_start", [vp, vp, i, d, vp, d, d, d, lng, d, i, vp, vp, d], i),
             ("e2h_cvode_advance", [vp, d, i, vp, vp, vp, i, vp, vp, vp, vp, vp, vp], i),
             ("e2h_cvode_set_order", [vp, i, d, d], i),
+            ("e2h_cvode_resume_order", [vp, d, d, i, vp], i),
+            ("e2h_cvode_order_state", [vp, vp], None),
             ("e2h_cvode_state", [vp, vp], None),
             ("e2h_cvode_bad_point", [vp, vp, vp], i),
             ("e2h_cvode_stats", [vp, vp], None),
@@ -350,6 +352,7 @@ class Solver:
         self._stats = (ctypes.c_long * len(STAT_KEYS))()
         self._before = np.empty(n)
         self._checked = None  # the outputs pointer the checks were set up with
+        self._orders: BeatOrders | None = None  # the run's carried order choice
         self.t0 = 0.0
 
     def __del__(self):
@@ -387,11 +390,13 @@ class Solver:
               atol: float, max_step: float | None, max_steps: int = MAX_STEPS,
               breaks: tuple[np.ndarray, np.ndarray] | None = None,
               chatter_span: float | None = None, max_order: int | None = 5,
-              period: float | None = None) -> None:
+              period: float | None = None, orders: "BeatOrders | None" = None) -> None:
         """``breaks``: (times, jumps) of :meth:`events.Events.breakpoints`; ``max_order``:
         the highest BDF order (1 to 5), or None for the automatic choice between CVODE's
         own and order 2 by whole periods of length ``period`` from t0 (without a period:
-        CVODE's own); :mod:`stability` says why and when a cap pays."""
+        CVODE's own); :mod:`stability` says why and when a cap pays. ``orders``: with
+        ``max_order`` None and a ``period``, the run is one period of that choice carried
+        on from the runs before it (:class:`BeatOrders`)."""
         c = np.ascontiguousarray(c, dtype=float)
         y0 = np.ascontiguousarray(y0, dtype=float)
         if c.shape != (self.n_constants,) or y0.shape != (self.n,):
@@ -411,8 +416,15 @@ class Solver:
         if flag != 0:
             raise self._fail(flag, t0, y0)
         order = 0 if max_order is None else int(max_order)
-        if self._driver.e2h_cvode_set_order(self._h, order, float(period or 0.0),
-                                            float(t0)) != 0:
+        self._orders = orders if max_order is None and period else None
+        if self._orders is not None:
+            flag = self._driver.e2h_cvode_resume_order(self._h, float(period), float(t0),
+                                                       int(orders.trial_due()),
+                                                       orders.state.ctypes.data)
+        else:
+            flag = self._driver.e2h_cvode_set_order(self._h, order, float(period or 0.0),
+                                                    float(t0))
+        if flag != 0:
             raise ValueError(f"CVODE refuses the maximum order {max_order}")
         self.t0, self._y0 = float(t0), y0
 
@@ -456,6 +468,8 @@ class Solver:
                 raise self._fail(flag, self._t_reached.value, y_fail)
             if flag == DONE:
                 break
+        if self._orders is not None:
+            self._orders.ended(self)
         if not steps:
             return out, None, None
         return out, np.concatenate(chunks_t), np.concatenate(chunks_y)
@@ -563,7 +577,8 @@ def _events_of(model: Any) -> Any:
 def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: float,
          atol: float, max_step: float | None, times: Sequence[float] | None = None,
          steps: bool = False, values: dict[str, float] | None = None, checked: bool = False,
-         factor: float | None = None, switches: bool = True, max_order: int | None = None
+         factor: float | None = None, switches: bool = True, max_order: int | None = None,
+         orders: "BeatOrders | None" = None
          ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, dict[str, int]]:
     """One run of ``model`` from (t0, y0) to t1 with the constants ``c``, stopping at its
     breakpoints and switches: the state at ``times`` (default: t1 alone) and, with
@@ -571,7 +586,8 @@ def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: 
     failure checks, else :class:`CheckFailed`. ``factor``: see :func:`tolerances`;
     ``switches=False``: the switches are stepped over (breakpoints still stop the run);
     ``max_order``: the highest BDF order, None for the automatic choice by the netlist's
-    periods (:mod:`stability`)."""
+    periods (:mod:`stability`); ``orders``: a run of one period that carries that choice
+    on from the runs before it (:class:`BeatOrders`: a periodic steady state's beats)."""
     ev = _events_of(model)
     f = model.functions
     if int(f.n) == 0:
@@ -584,26 +600,88 @@ def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: 
         s.checks(f.outputs_pointer, f.n_outputs, *found)
     else:
         s.checks(None, 0, ())
-    period = None if max_order is not None else _trial_period(model, c, t0, t1, y0, values)
+    period = None if max_order is not None else _trial_period(model, c, t0, t1, y0, values,
+                                                              orders is not None)
+    if orders is not None:
+        orders.level(rtol)
     s.start(c, t0, y0, t1, *tolerances(rtol, atol, factor), max_step,
             breaks=ev.breakpoints(model, c, t0, t1, values), max_order=max_order,
-            period=period)
+            period=period, orders=orders)
     out, step_t, step_y = s.advance(t1, [t1] if times is None else times, steps)
     return out, step_t, step_y, s.stats()
 
 
 TRIAL_PERIODS = 5  # a run this many periods long or longer may try order 2 (stability.py)
+BEAT_BACKOFF = 4  # beats between a trial and the next, twice as many after each lost one
+ORDER_STATE = 32 + 4  # doubles of the driver's carried choice (E2H_ORDER_STATE)
+
+
+class BeatOrders:
+    """The automatic choice of the highest order (:mod:`stability`) carried across runs
+    of one period each: the beats of a periodic steady state search, each from its own
+    start. A single period has no room for the driver's measured period and trial, but the
+    search's beats are whole periods in a row: the first beat at a tolerance is measured
+    at the incumbent cap (CVODE's own at first), the next tries the other one, given up
+    as soon as it falls behind (``choose_order`` in cvode_driver.c), and the cheaper stays
+    for the beats after it; the other is tried again BEAT_BACKOFF beats later, twice as
+    late after each lost trial. A tolerance of its own (a coarse beat's) measures anew
+    and keeps the incumbent. Without it, a circuit whose high orders are unstable on a
+    lightly damped mode has every beat at CVODE's own orders: their error test holds the
+    step at the edge of the unstable band and the mode ringing at the test's level, some
+    1e3 times the tolerance, by an amount that jumps with the start (a beat map too noisy
+    to converge on; the L-C branch of tests/test_max_order.py), where order 2 lets the
+    mode decay as it does.
+    """
+
+    def __init__(self) -> None:
+        # the driver's state (e2h_cvode_resume_order): incumbent, measured, guess, costs
+        self.state = np.zeros(ORDER_STATE)
+        self.rtol: float | None = None
+        self.beats = 0  # beats at this tolerance
+        self.next_trial = 1
+        self.backoff = BEAT_BACKOFF
+        self._trial = False
+
+    def level(self, rtol: float) -> None:
+        """The next run's tolerance: a new one measures its own costs."""
+        if rtol != self.rtol:
+            self.rtol, self.beats, self.next_trial = rtol, 0, 1
+            self.state[1:] = 0.0  # the incumbent stays; its costs are measured anew
+
+    def trial_due(self) -> bool:
+        self._trial = bool(self.state[1]) and self.beats >= self.next_trial
+        return self._trial
+
+    def ended(self, solver: "Solver") -> None:
+        """Read the choice back from a run just ended."""
+        before = self.state[0]
+        solver._driver.e2h_cvode_order_state(solver._h, self.state.ctypes.data)
+        self.beats += 1
+        if self._trial and solver.stats()["order_trials"] == 0:
+            self.next_trial = self.beats  # the driver found order 2 hopeless this time
+        elif self._trial:
+            self.backoff = BEAT_BACKOFF if self.state[0] != before else 2 * self.backoff
+            self.next_trial = self.beats + self.backoff
+        self._trial = False
+
 
 
 def _trial_period(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray,
-                  values: dict[str, float] | None) -> float | None:
+                  values: dict[str, float] | None, carried: bool = False) -> float | None:
     """The period by which the driver chooses the highest order automatically, or None
     where it keeps CVODE's own: a run of fewer than TRIAL_PERIODS periods has no room for a
     measured period, a trial and enough periods after it to repay a lost one, and a circuit
     without modes that make orders 3-5 unstable has nothing to gain
-    (``stability.order_two_may_pay``; found once per parameter set)."""
+    (``stability.order_two_may_pay``; found once per parameter set). ``carried``: the run
+    is one period of a choice carried across runs (:class:`BeatOrders`), whose length
+    is the runs'."""
     period = model.netlist.period_value(values if values is not None else model.parameters)
-    if period is None or t1 - t0 < TRIAL_PERIODS * period * (1.0 - 1e-9):
+    if period is None:
+        return None
+    if carried:
+        if abs(t1 - t0 - period) > 1e-9 * period:
+            return None
+    elif t1 - t0 < TRIAL_PERIODS * period * (1.0 - 1e-9):
         return None
     memo = model.__dict__.setdefault("_order_two_may_pay", {})
     key = np.asarray(c, dtype=float).tobytes()

@@ -46,6 +46,7 @@
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <float.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -591,6 +592,41 @@ int e2h_cvode_set_order(e2h_cvode *h, int max_order, double period, double t0)
     h->guess_ratio = 0.0;
     h->steps_start = 0;
     return CVodeSetMaxOrd(h->mem, h->q_high);
+}
+
+/* The automatic choice carried across runs of one period each (the beats of a periodic
+   steady state search, each from its own start): state[] holds what choose_order keeps
+   from period to period, E2H_ORDER_STATE doubles: the incumbent cap (1: LOW_ORDER), whether
+   a whole period of it was measured, order 2's guessed steps per step taken in it, and its
+   cost at each phase point (last[]). This run is one period of the incumbent, or, with
+   `trial` (and a measured period; an order-2 trial only where it was guessed less than
+   GUESS_LIMIT times as dear), of the other cap, given up as choose_order gives one up.
+   e2h_cvode_order_state reads the state back after the run. */
+#define E2H_ORDER_STATE (E2H_PHASES + 4)
+int e2h_cvode_resume_order(e2h_cvode *h, double period, double t0, int trial,
+                           const double *state)
+{
+    int flag = e2h_cvode_set_order(h, 0, period, t0);
+    if (flag != 0) return flag;
+    h->low = state[0] != 0.0;
+    h->have_last = state[1] != 0.0;
+    h->guess_ratio = state[2];
+    if (h->have_last) memcpy(h->last, state + 3, sizeof h->last);
+    h->next_trial = LONG_MAX;  /* within the run no trial begins: the caller decides */
+    h->trial = trial && h->have_last && (h->low || h->guess_ratio < GUESS_LIMIT);
+    if (h->trial) {
+        ++h->n_trials;
+        h->low = !h->low;
+    }
+    return CVodeSetMaxOrd(h->mem, h->low ? LOW_ORDER : h->q_high);
+}
+
+void e2h_cvode_order_state(const e2h_cvode *h, double *state)
+{
+    state[0] = h->low;
+    state[1] = h->have_last;
+    state[2] = h->guess_ratio;
+    memcpy(state + 3, h->last, sizeof h->last);
 }
 
 /* The steps order 2 would take for the last step's span, guessed from the third

@@ -621,21 +621,28 @@ class BeatOrders:
     of one period each: the beats of a periodic steady state search, each from its own
     start. A single period has no room for the driver's measured period and trial, but the
     search's beats are whole periods in a row: the first beat at a tolerance is measured
-    at the incumbent cap (CVODE's own at first), the next tries the other one, given up
-    as soon as it falls behind (``choose_order`` in cvode_driver.c), and the cheaper stays
-    for the beats after it; the other is tried again BEAT_BACKOFF beats later, twice as
-    late after each lost trial. A tolerance of its own (a coarse beat's) measures anew
-    and keeps the incumbent. Without it, a circuit whose high orders are unstable on a
-    lightly damped mode has every beat at CVODE's own orders: their error test holds the
-    step at the edge of the unstable band and the mode ringing at the test's level, some
-    1e3 times the tolerance, by an amount that jumps with the start (a beat map too noisy
-    to converge on; the L-C branch of tests/test_max_order.py), where order 2 lets the
-    mode decay as it does.
+    at the incumbent cap, the next tries the other one, given up as soon as it falls
+    behind (``choose_order`` in cvode_driver.c), and the cheaper stays for the beats after
+    it; the other is tried again BEAT_BACKOFF beats later, twice as late after each lost
+    trial. A tolerance of its own (a coarse beat's) measures anew and keeps the incumbent.
+
+    Why, and why order 2 is the first incumbent: at CVODE's own orders a circuit whose
+    high orders are unstable on a lightly damped mode has the error test hold the step at
+    the edge of the unstable band once the start excites the mode, and the mode ringing at
+    the test's level, 1e2 to 1e4 times the tolerance, by an amount that jumps with the
+    start; or, from a start that hardly excites it, steps over the band at the stable
+    large steps and is accurate. The beat map is then too noisy to converge on (the L-C
+    branch of tests/test_max_order.py: changes of 1e-4 to 1 a beat at every tolerance).
+    Order 2 (A-stable) lets the mode decay as it does; a trial of the high orders that
+    falls into the ringing gives up within a few percent of a beat, after which order 2
+    damps what it excited. Where the high orders are cheaper for the whole beat (held at
+    their limit by accuracy, or stepping over the band) they win their trial and stay.
     """
 
     def __init__(self) -> None:
         # the driver's state (e2h_cvode_resume_order): incumbent, measured, guess, costs
         self.state = np.zeros(ORDER_STATE)
+        self.state[0] = 1.0  # order 2 first (see above)
         self.rtol: float | None = None
         self.beats = 0  # beats at this tolerance
         self.next_trial = 1

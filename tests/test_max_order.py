@@ -154,3 +154,47 @@ def test_command_line(tmp_path, capsys):
     code = cli.simulate_main([str(path), "--t-end", "2", "--method", "BDF", "--max-order", "2"])
     err = capsys.readouterr().err
     assert code != 0 and "max_order caps CVODE" in err and "Traceback" not in err
+
+
+def periodic_exact(t: np.ndarray, rb: float = RB) -> np.ndarray:
+    """[P(a), P(b), Q(Lb)] of the periodic state alone (the particular solution), for a
+    side branch of resistance ``rb``."""
+    a = np.array([[-1 / (ROUT * CA), 0, -1 / CA], [0, 0, 1 / CB], [1 / L, -1 / L, -rb / L]])
+    b = np.array([Q0 / CA, 0.0, 0.0])
+    phasor = np.linalg.solve(2j * np.pi / T * np.eye(3) - a, b)
+    return -np.linalg.solve(a, b)[:, None] + np.imag(phasor[:, None] * np.exp(2j * np.pi / T * t))
+
+
+@pytest.mark.parametrize("rb", [RB, RB / 2])  # the mode damped by 10 /s and by 5 /s
+@pytest.mark.parametrize("tol", [1e-6, 1e-4])
+def test_periodic_steady_state_at_its_defaults(rb, tol):
+    # CVODE's own orders, held at their stability limit by the ringing the start excites,
+    # made a beat map too noisy to converge on; the choice carried across the beats
+    # (cvode.BeatOrders) finds the periodic state, to tol, in a handful of beats
+    m = e2h.compile(e2h.load(TEXT.replace(f"Rb: {RB}", f"Rb: {rb}")))
+    beat = m.periodic_steady_state(tol=tol)
+    assert beat.change < tol and beat.beats <= 12
+    ref = periodic_exact(np.asarray(beat.t), rb)
+    for k, node in ((0, "a"), (1, "b")):
+        assert np.max(np.abs(beat.P[node] - ref[k])) < tol * np.max(np.abs(ref[k]))
+    assert np.max(np.abs(beat.Q["Lb"] - ref[2])) < tol * np.max(np.abs(ref[0])) * np.sqrt(CB / L)
+
+
+def test_a_search_from_rest_that_cannot_converge_says_by_how_much():
+    # a capacitor filled and never emptied gains Q0 a beat: from rest (every state 0) the
+    # change is measured against the first beat's scale, not against a zero start
+    text = f"""
+name: filling
+period: {T}
+parameters: {{Q0: {Q0}}}
+signals:
+  inflow: "Q0*(1 + sin(2*pi*t))"
+elements:
+  src: {{type: flow_source, nodes: [ground, a], Q: inflow}}
+  Cap: {{type: capacitor, nodes: [a, ground], C: 1.0, p0: 0}}
+"""
+    m = e2h.compile(e2h.load(text))
+    with pytest.raises(e2h.SimulationError, match="not converging") as exc:
+        m.periodic_steady_state()
+    change = float(str(exc.value).split("still changes by ")[1].split(" a beat")[0])
+    assert 1e-3 < change < 10.0  # Q0 / C a beat, against the largest state's scale

@@ -27,7 +27,9 @@ for a run of a netlist with a ``period``:
    order 3's stable sector (:func:`order_two_may_pay`, found once per parameter set; a
    circuit of more than EIGEN_LIMIT states is taken as such), and the run spans at least
    five periods (``cvode.TRIAL_PERIODS``: a measured period, a trial, and periods after it
-   to repay a lost trial). Elsewhere the run is CVODE's own, step for step.
+   to repay a lost trial). Elsewhere the run is CVODE's own, step for step; the beats of
+   a periodic steady state, one period each, carry the choice from beat to beat instead
+   (``cvode.BeatOrders``: order 2 first, CVODE's own tried against it on the next beat).
 2. Period 0, at CVODE's own orders, records its cost (Newton iterations and LU
    factorisations) at 32 phase points, and a guess of the steps order 2 would take (its
    error test on the high orders' third derivative). Where that guess is below four times

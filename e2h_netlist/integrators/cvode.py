@@ -624,7 +624,9 @@ class BeatOrders:
     at the incumbent cap, the next tries the other one, given up as soon as it falls
     behind (``choose_order`` in cvode_driver.c), and the cheaper stays for the beats after
     it; the other is tried again BEAT_BACKOFF beats later, twice as late after each lost
-    trial. A tolerance of its own (a coarse beat's) measures anew and keeps the incumbent.
+    trial; at half order 2's cost, not the driver's 0.9, for the high orders (see
+    ``e2h_cvode_resume_order``). Each tolerance (a coarse beat's, the run's own) starts
+    anew at order 2.
 
     Why, and why order 2 is the first incumbent: at CVODE's own orders a circuit whose
     high orders are unstable on a lightly damped mode has the error test hold the step at
@@ -642,7 +644,6 @@ class BeatOrders:
     def __init__(self) -> None:
         # the driver's state (e2h_cvode_resume_order): incumbent, measured, guess, costs
         self.state = np.zeros(ORDER_STATE)
-        self.state[0] = 1.0  # order 2 first (see above)
         self.rtol: float | None = None
         self.beats = 0  # beats at this tolerance
         self.next_trial = 1
@@ -650,10 +651,12 @@ class BeatOrders:
         self._trial = False
 
     def level(self, rtol: float) -> None:
-        """The next run's tolerance: a new one measures its own costs."""
+        """The next run's tolerance: a new one begins at order 2 and measures anew (the
+        high orders may step over a band at one tolerance and be held in it at the next)."""
         if rtol != self.rtol:
             self.rtol, self.beats, self.next_trial = rtol, 0, 1
-            self.state[1:] = 0.0  # the incumbent stays; its costs are measured anew
+            self.state[:] = 0.0
+            self.state[0] = 1.0
 
     def trial_due(self) -> bool:
         self._trial = bool(self.state[1]) and self.beats >= self.next_trial

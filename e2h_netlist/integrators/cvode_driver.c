@@ -149,6 +149,7 @@ enum { E2H_FULL = 0, E2H_DONE = 1, E2H_VIOLATION = 3, E2H_SLIDING = 4 };
 #define TRIAL_EARLY 0.07 /* ... or this much in its first EARLY_PHASES phase points */
 #define EARLY_PHASES 4
 #define TRIAL_WIN 0.9    /* a trial wins when its period costs at most this fraction */
+#define BEAT_HIGH_WIN 0.5 /* ... the high orders' trial against order 2 from beat to beat */
 #define LOW_ORDER 2      /* the A-stable cap a trial tries */
 #define GUESS_LIMIT 4.0  /* no trial of order 2 where it is guessed this many times dearer */
 #define BDF2_ERROR (2.0 / 9.0) /* BDF2's error constant: h^3 y''' 2/9 */
@@ -213,6 +214,7 @@ typedef struct {
     int phase_next, have_last;
     long n_trials, low_periods;
     double guess, guess_ratio; /* order 2's steps a period, guessed from the high orders' */
+    double win;                /* the fraction a trial wins at: TRIAL_WIN, or BEAT_HIGH_WIN */
     long steps_start;          /* the run's steps at the current period's start */
     N_Vector dky, ewt;
 } e2h_cvode;
@@ -591,6 +593,7 @@ int e2h_cvode_set_order(e2h_cvode *h, int max_order, double period, double t0)
     h->guess = 0.0;
     h->guess_ratio = 0.0;
     h->steps_start = 0;
+    h->win = TRIAL_WIN;
     return CVodeSetMaxOrd(h->mem, h->q_high);
 }
 
@@ -600,7 +603,12 @@ int e2h_cvode_set_order(e2h_cvode *h, int max_order, double period, double t0)
    a whole period of it was measured, order 2's guessed steps per step taken in it, and its
    cost at each phase point (last[]). This run is one period of the incumbent, or, with
    `trial` (and a measured period; an order-2 trial only where it was guessed less than
-   GUESS_LIMIT times as dear), of the other cap, given up as choose_order gives one up.
+   GUESS_LIMIT times as dear), of the other cap, given up as choose_order gives one up; the
+   high orders' trial wins at BEAT_HIGH_WIN of order 2's cost, not TRIAL_WIN: held at the
+   edge of their unstable band their beats ring at the error test's level, noisier than
+   order 2's at the same tolerance (70 times on an L-C branch whose high orders cost 0.6 of
+   order 2's beat), so they must pay clearly; where they step over the band (15 times
+   cheaper) or are held there by accuracy (0104_0001's fine beats: 5 times) they do.
    e2h_cvode_order_state reads the state back after the run. */
 #define E2H_ORDER_STATE (E2H_PHASES + 4)
 int e2h_cvode_resume_order(e2h_cvode *h, double period, double t0, int trial,
@@ -616,6 +624,7 @@ int e2h_cvode_resume_order(e2h_cvode *h, double period, double t0, int trial,
     h->trial = trial && h->have_last && (h->low || h->guess_ratio < GUESS_LIMIT);
     if (h->trial) {
         ++h->n_trials;
+        if (h->low) h->win = BEAT_HIGH_WIN;
         h->low = !h->low;
     }
     return CVodeSetMaxOrd(h->mem, h->low ? LOW_ORDER : h->q_high);
@@ -700,7 +709,7 @@ static void choose_order(e2h_cvode *h, double t)
         if (j > E2H_PHASES) j = E2H_PHASES;
         if (j < 1) j = 1;
         double slack = j <= EARLY_PHASES ? TRIAL_EARLY : TRIAL_SLACK;
-        if (cost > TRIAL_WIN * h->last[E2H_PHASES]
+        if (cost > h->win * h->last[E2H_PHASES]
             || cost > h->last[j] + slack * h->last[E2H_PHASES]) {
             set_low(h, !h->low);
             h->trial = 0;
@@ -712,7 +721,7 @@ static void choose_order(e2h_cvode *h, double t)
     /* a whole period done */
     if (h->trial) {
         h->trial = 0;
-        if (cost <= TRIAL_WIN * h->last[E2H_PHASES]) {  /* the trial won */
+        if (cost <= h->win * h->last[E2H_PHASES]) {  /* the trial won */
             memcpy(h->last, h->now_cost, sizeof h->last);
             h->backoff = 4;
         } else {

@@ -675,7 +675,6 @@ class BeatOrders:
         self._trial = False
 
 
-
 def _trial_period(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray,
                   values: dict[str, float] | None, carried: bool = False) -> float | None:
     """The period by which the driver chooses the highest order automatically, or None

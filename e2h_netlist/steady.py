@@ -439,6 +439,11 @@ INVARIANT_RCOND = 1e-9  # singular values of the scaled right-hand sides below t
 SPREAD = 0.05  # the states the right-hand side is sampled at: the start +- this, relative
 FD_STEP = 1e-4  # finite-difference step of :func:`monodromy`, relative to each state's scale
 NEAR = 100  # a Newton step below this times tol: its beat may well be the last, sampled
+SHRINK = 0.5  # a step after a rejected one reaches at most this times as far ...
+BACKTRACKS = 2  # ... and after this many rejected in a row Anderson's search takes over
+CROSS = 10  # a coarse beat this many times TRUST above its error makes secants with finer ones
+GOOD = 0.5  # a step whose beat changes less than this times the last beat's ...
+GROW = 2.0  # ... lets the next reach this times as far
 
 
 def invariants(model: PeriodicModel, c: np.ndarray, y: np.ndarray, period: float
@@ -595,18 +600,21 @@ class _Shooting:
 
 
 def _newton(model, beat_map, y, tol, max_beats, progress, jac):
-    """Quasi-Newton shooting on the beat map, safeguarded as :func:`_accelerated` is.
+    """Quasi-Newton shooting on the beat map, safeguarded by a trust region.
 
     From the start, each beat's residual gives a Newton step through the model's Jacobian
     (:class:`_Shooting`, corrected by each beat's secant), held to REACH times the beat's
     change. A start whose beat does not change less than the one it came from means the
-    model misled: Anderson's search (:func:`_accelerated`, with its own start-up) takes
-    over from the last beat kept, as it does when the model shows no contracting periodic
-    state. The first beat is coarse (``beat_map.coarse[0]``) when it is far from the
-    periodic state, its step correcting all but its own error; every beat after it runs
-    at the run's own tolerance. Converged: the beat's change is below tol (1 - rho), rho
-    the slowest contraction the model shows, and the Newton step (the model's distance
-    to the periodic state) below tol.
+    step went beyond where the model holds (far from the periodic state the beat map is
+    far from linear): its secant still corrects the model along that step, and a shorter
+    step (at most SHRINK times the one rejected) is tried from the beat kept. After
+    BACKTRACKS such steps in a row, or when the model shows no contracting periodic
+    state, Anderson's search (:func:`_accelerated`, with its own start-up) takes over
+    from the last beat kept. The first beat is coarse (``beat_map.coarse[0]``) when it is
+    far from the periodic state, its step correcting all but its own error; every beat
+    after it runs at the run's own tolerance. Converged: the beat's change is below
+    tol (1 - rho), rho the slowest contraction the model shows, and the Newton step (the
+    model's distance to the periodic state) below tol.
     """
     shooting = _Shooting(model, beat_map, y, jac)
     if shooting.contraction() >= 1.0:  # no contracting periodic state in that model
@@ -615,35 +623,51 @@ def _newton(model, beat_map, y, tol, max_beats, progress, jac):
     final = len(beat_map.coarse)
     level = 0  # index into beat_map.coarse; final: the run's own tolerance
     base = None  # the last beat kept: (beat end, change)
-    prev = None  # the last beat: (z, residual, level), for the secant
+    prev = None  # the last beat kept: (z, residual, level, its secant spans levels)
     z = np.zeros(shooting.Q.shape[1])  # y = y_start + scale * Q z
     y_start = y
     change = np.inf
     near = False  # the last step was small: this beat may well be the last
+    size = np.inf  # the last step's size (relative, as relative_change)
+    radius = np.inf  # the trust region: how far a step may reach (relative)
+    rejected = 0  # steps rejected in a row
     while True:
         if beat_map.beats >= max_beats:
             raise _too_many(model, max_beats, change, tol)
         g, sol, change = _trial_beat(beat_map, y, level == final and near, level, progress,
                                      base is not None, change)
+        r = None if g is None else shooting.residual(y, g)
         if base is not None and (g is None or change >= base[1]):
-            # the model misled: a new search, with its own start-up, watched from its
-            # own first beat
-            beat_map.watch = _Progress(model, tol, max_beats)
-            return _accelerated(model, beat_map, base[0], tol, max_beats, progress)
-        r = shooting.residual(y, g)
-        if prev is not None and prev[2] == level:
-            shooting.update(z - prev[0], r - prev[1])
-        if level < final and change < TRUST * beat_map.coarse[level][0]:
-            level, prev = final, None  # within the coarse beat's own error: again, finer
-            continue
-        prev = (z, r, level)
-        base = (g, change)
-        dz, size = shooting.step(r)
-        if size > REACH * change:
-            dz, size = dz * (REACH * change / size), REACH * change
-        if (level == final and size < tol
-                and change < tol * (1.0 - min(shooting.contraction(), RHO_MAX))):
-            return y, _sampled(beat_map, y, sol, change, progress), change
+            # the step went beyond where the model holds: its secant corrects the model,
+            # and a shorter one is tried from the beat kept
+            rejected += 1
+            if rejected > BACKTRACKS:  # a new search, watched from its own first beat
+                beat_map.watch = _Progress(model, tol, max_beats)
+                return _accelerated(model, beat_map, base[0], tol, max_beats, progress)
+            if r is not None and (prev[2] == level or prev[3]):
+                shooting.update(z - prev[0], r - prev[1])
+            z, radius, change = prev[0], SHRINK * size, base[1]
+            dz, size = shooting.step(prev[1])
+        else:
+            if base is not None and rejected == 0 and change < GOOD * base[1]:
+                radius = max(radius, GROW * size)  # the model held that far: trust it more
+            rejected = 0
+            if prev is not None and (prev[2] == level or prev[3]):
+                shooting.update(z - prev[0], r - prev[1])
+            if level < final and change < TRUST * beat_map.coarse[level][0]:
+                level, prev = final, None  # within the coarse beat's own error: again, finer
+                continue
+            # a coarse beat's secant with a finer one: where its change is far above its error
+            prev = (z, r, level, level < final
+                    and change > CROSS * TRUST * beat_map.coarse[level][0])
+            base = (g, change)
+            dz, size = shooting.step(r)
+            if (level == final and size < tol
+                    and change < tol * (1.0 - min(shooting.contraction(), RHO_MAX))):
+                return y, _sampled(beat_map, y, sol, change, progress), change
+        reach = min(radius, REACH * change)
+        if size > reach:
+            dz, size = dz * (reach / size), reach
         level = final
         z = z + dz
         y = y_start + scale * (shooting.Q @ z)

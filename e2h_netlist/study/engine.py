@@ -136,27 +136,45 @@ def output_value(beat, output: Output) -> float:
 
 
 def run_one(model, spec: WorkerSpec, run: int, params: dict[str, float],
-            start_state: np.ndarray | None = None) -> dict:
+            start_state: np.ndarray | None = None,
+            start_params: dict[str, float] | None = None) -> dict:
     """One run to its periodic steady state, as a row of the table (and, under STATE, that
-    state). ``start_state``: a parent's periodic state (default: the nominal one)."""
+    state). ``start_state``: a parent's periodic state (default: the nominal one), found
+    under the varied parameters ``start_params``. The start is moved by the periodic
+    state's change the beat model predicts from there (:meth:`.predict.BeatModel.start`);
+    a search that fails from that start is run again from the parent's state itself, and
+    only a run that fails from both is recorded as failed."""
     row = {"run": run, **params}
     overrides = dict(spec.base)
     overrides.update(params)
     start = time.perf_counter()
     try:
         warm = np.array(spec.y0 if start_state is None else start_state, dtype=float)
-        y0 = conserve(model, overrides, warm)
-        jac = spec.beat_model.at(overrides) if spec.beat_model is not None else None
-        beat = model.periodic_steady_state(params=overrides, tol=spec.tol, rtol=spec.rtol,
-                                           atol=spec.atol, max_beats=spec.max_beats, y0=y0,
-                                           monodromy=jac)
+        bm = spec.beat_model
+        jac = bm.at(overrides) if bm is not None else None
+
+        def search(y):
+            return model.periodic_steady_state(params=overrides, tol=spec.tol, rtol=spec.rtol,
+                                               atol=spec.atol, max_beats=spec.max_beats,
+                                               y0=conserve(model, overrides, y), monodromy=jac)
+
+        beat = None
+        if bm is not None and bm.states is not None:
+            moved = bm.start(warm, None if start_state is None
+                             else {**dict(spec.base), **(start_params or {})}, overrides)
+            try:
+                beat = search(moved)
+            except FAILURES:
+                beat = None  # the parent's own state, below
+        if beat is None:
+            beat = search(warm)
         for out in spec.outputs:
             row[out.name] = output_value(beat, out)
         row.update(status="ok", reason="", beats=int(beat.beats))
         row[STATE] = np.array(beat.y[:, 0], dtype=float)
         if spec.keep:
             row[TRACE] = Trace.of(beat, dict(spec.keep))
-    except (NetlistError, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+    except FAILURES as exc:
         for out in spec.outputs:
             row[out.name] = math.nan
         reason = str(exc) if isinstance(exc, NetlistError) else f"{type(exc).__name__}: {exc}"
@@ -164,6 +182,9 @@ def run_one(model, spec: WorkerSpec, run: int, params: dict[str, float],
     row["seconds"] = time.perf_counter() - start
     return row
 
+
+# what a run's failure raises (a bad override, a solver failure, no periodic state)
+FAILURES = (NetlistError, ArithmeticError, ValueError, np.linalg.LinAlgError)
 
 Item = tuple  # (run, params) or (run, params, ancestors: ((run, params), ...), root first)
 
@@ -177,18 +198,20 @@ def run_batch(spec: WorkerSpec, batch: list[Item]) -> list[dict]:
     states: dict[int, np.ndarray | None] = {}
     rows = []
 
-    def start_of(ancestors) -> np.ndarray | None:
-        state = None  # the nominal state
+    def start_of(ancestors) -> tuple[np.ndarray | None, dict | None]:
+        state, at = None, None  # the nominal state
         for run, params in ancestors:
             if run not in states:
-                states[run] = run_one(model, spec, run, params, state).get(STATE)
-            state = states[run]  # None for a failed parent: the nominal state
-        return state
+                states[run] = run_one(model, spec, run, params, state, at).get(STATE)
+            state, at = states[run], params
+            if state is None:  # a failed parent: the nominal state
+                at = None
+        return state, at
 
     for item in batch:
         run, params = item[0], item[1]
         ancestors = item[2] if len(item) > 2 else ()
-        row = run_one(model, spec, run, params, start_of(ancestors))
+        row = run_one(model, spec, run, params, *start_of(ancestors))
         states[run] = row.pop(STATE, None)
         rows.append(row)
     return rows

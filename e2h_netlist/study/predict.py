@@ -37,29 +37,59 @@ from .warmstart import conserve
 SECANT = 0.25  # a parameter's monodromy secant spans this many of its design's std
 SECANT_RUNS = 4  # runs per beat a parameter's secant costs, for the secants to pay
 MONODROMY_RTOL = 1e-9  # the beats of a monodromy: far below its finite-difference step
+START_REACH = 0.5  # a predicted start moves no state by more than this (relative)
 
 
 @dataclass(frozen=True, eq=False)
 class BeatModel:
     """The nominal monodromy and its secants along the varied parameters: ``at(params)``
-    predicts a run's monodromy. ``coords``: (name, logarithmic, nominal coordinate)."""
+    predicts a run's monodromy; and the periodic state's first and second derivatives
+    along each: ``start(y, from_params, params)`` moves a start from one point to
+    another. ``coords``: (name, logarithmic, nominal coordinate)."""
 
     nominal: np.ndarray
     coords: tuple[tuple[str, bool, float], ...] = ()
     slopes: np.ndarray | None = None  # (parameters, n, n)
+    states: np.ndarray | None = None  # (parameters, 2, n): d y / d x, (d2 y / d x2) / 2
+
+    def _offsets(self, params: dict[str, float] | None) -> np.ndarray:
+        """Each coordinate's distance from the nominal point (0 where not given)."""
+        out = np.zeros(len(self.coords))
+        for k, (name, log, x0) in enumerate(self.coords):
+            value = None if params is None else params.get(name)
+            if value is None:
+                continue
+            x = np.log(value) if log else value
+            if np.isfinite(x):
+                out[k] = x - x0
+        return out
 
     def at(self, params: dict[str, float]) -> np.ndarray:
         if not self.coords:
             return self.nominal
         m = self.nominal.copy()
-        for k, (name, log, x0) in enumerate(self.coords):
-            value = params.get(name)
-            if value is None:
-                continue
-            x = np.log(value) if log else value
-            if np.isfinite(x):
-                m += self.slopes[k] * (x - x0)
+        for k, d in enumerate(self._offsets(params)):
+            if d:
+                m += self.slopes[k] * d
         return m
+
+    def start(self, y: np.ndarray, from_params: dict[str, float] | None,
+              params: dict[str, float]) -> np.ndarray:
+        """``y``, the periodic state at ``from_params`` (None: the nominal point), moved
+        by the periodic state's change from there to ``params`` as the derivatives have
+        it (each parameter's, a parabola in its coordinate), the move held to START_REACH
+        (relative) for any state: a start nearer the run's periodic state, never one
+        the prediction could throw out of the physical range."""
+        if self.states is None:
+            return y
+        u, v = self._offsets(params), self._offsets(from_params)
+        move = (np.tensordot(u - v, self.states[:, 0], axes=1)
+                + np.tensordot(u * u - v * v, self.states[:, 1], axes=1))
+        scale = np.maximum(np.abs(y), 1e-3 * np.max(np.abs(y)) + 1e-300)
+        reach = float(np.max(np.abs(move) / scale))
+        if reach > START_REACH:
+            move *= START_REACH / reach
+        return y + move
 
 
 def _coordinate(values: np.ndarray, nominal: float) -> bool:
@@ -89,7 +119,7 @@ def beat_model(model, design: Design, base: dict[str, float], y: np.ndarray, run
     if not varied or runs < SECANT_RUNS * len(varied) * (n + 7) or len(design) < 2:
         return BeatModel(nominal)
     values, _ = model.resolve(base)
-    coords, slopes = [], []
+    coords, slopes, states = [], [], []
     for j, name in enumerate(varied):
         column = design.values[:, j]
         x0 = float(values[name])
@@ -98,22 +128,36 @@ def beat_model(model, design: Design, base: dict[str, float], y: np.ndarray, run
         h = SECANT * float(np.std(x))
         if not h > 0:
             continue
-        params = {**base, name: float(np.exp(np.log(x0) + h) if log else x0 + h)}
         try:
-            start = conserve(model, params, y)
-            beat = model.periodic_steady_state(params=params, tol=solver["tol"],
-                                               rtol=solver["rtol"], atol=solver["atol"],
-                                               max_beats=solver["max_beats"], y0=start,
-                                               monodromy=nominal)
-            there = monodromy(model, beat.y[:, 0], params, rtol=MONODROMY_RTOL,
-                              atol=MONODROMY_RTOL)
+            there = _periodic(model, base, name, x0, log, h, y, nominal, solver)
+            jac = monodromy(model, there, {**base, name: _value(x0, log, h)},
+                            rtol=MONODROMY_RTOL, atol=MONODROMY_RTOL)
         except NetlistError:
             continue  # no secant along this one: its runs are steered by the others
+        try:  # and on the other side, for the periodic state's curvature
+            below = _periodic(model, base, name, x0, log, -h, y, nominal, solver)
+            states.append([(there - below) / (2 * h), (there - 2 * y + below) / (2 * h * h)])
+        except NetlistError:
+            states.append([(there - y) / h, np.zeros_like(y)])
         coords.append((name, log, float(np.log(x0) if log else x0)))
-        slopes.append((there - nominal) / h)
+        slopes.append((jac - nominal) / h)
     if not coords:
         return BeatModel(nominal)
-    return BeatModel(nominal, tuple(coords), np.array(slopes))
+    return BeatModel(nominal, tuple(coords), np.array(slopes), np.array(states))
+
+
+def _value(x0: float, log: bool, h: float) -> float:
+    """The parameter's value ``h`` away from ``x0`` in its coordinate."""
+    return float(np.exp(np.log(x0) + h) if log else x0 + h)
+
+
+def _periodic(model, base, name, x0, log, h, y, nominal, solver) -> np.ndarray:
+    """The periodic state's start with ``name`` moved ``h`` in its coordinate."""
+    params = {**base, name: _value(x0, log, h)}
+    beat = model.periodic_steady_state(params=params, tol=solver["tol"], rtol=solver["rtol"],
+                                       atol=solver["atol"], max_beats=solver["max_beats"],
+                                       y0=conserve(model, params, y), monodromy=nominal)
+    return np.array(beat.y[:, 0], dtype=float)
 
 
 def parents(design: Design, nominal: dict[str, float]) -> np.ndarray:

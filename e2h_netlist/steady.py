@@ -60,6 +60,9 @@ HISTORY = 5  # secant pairs Anderson keeps (Eye2Heart: four slow modes)
 # (rtol, while the change is above): a beat's integration error (about 20 rtol) stays far
 # below the distance still to go, so the coarse beats steer as well as exact ones would
 COARSE = ((1e-5, 1e-2), (1e-7, 1e-4))
+# the quasi-Newton search's: its step corrects all but a beat's own error, so a beat may
+# be coarser the larger the change still to correct
+NEWTON_COARSE = ((1e-5, 3e-2),)
 TRUST = 100  # a coarse beat's change below this times its rtol is within its own error
 RHO_UNKNOWN = 0.5  # the slowest mode's contraction a beat, until plain beats show it ...
 RHO_MAX = 0.95  # ... and at most this
@@ -136,7 +139,11 @@ class _BeatMap:
         self.beats = 0
         # the coarse levels looser than the run's own tolerance (a level no looser would
         # only integrate a start twice at the same tolerance)
-        self.coarse = tuple(level for level in COARSE if level[0] > rtol)
+        self.coarse = self.levels(COARSE)
+
+    def levels(self, table):
+        """The levels of ``table`` looser than the run's own tolerance."""
+        return tuple(level for level in table if level[0] > self.rtol)
 
     def __call__(self, y, sampled=False, level=None):
         """(end state, solution) of a beat from ``y``; ``level`` indexes ``self.coarse``
@@ -441,7 +448,6 @@ FD_STEP = 1e-4  # finite-difference step of :func:`monodromy`, relative to each 
 NEAR = 100  # a Newton step below this times tol: its beat may well be the last, sampled
 SHRINK = 0.5  # a step after a rejected one reaches at most this times as far ...
 BACKTRACKS = 2  # ... and after this many rejected in a row Anderson's search takes over
-CROSS = 10  # a coarse beat this many times TRUST above its error makes secants with finer ones
 GOOD = 0.5  # a step whose beat changes less than this times the last beat's ...
 GROW = 2.0  # ... lets the next reach this times as far
 
@@ -563,9 +569,10 @@ class _Shooting:
     that keep every invariant of the start: y = y_start + scale * (Q z).
 
     Q spans the (scaled) directions orthogonal to the invariants, so every start the
-    search tries carries the start's blood volume exactly, as brute force's beats do; J is
-    the residual's Jacobian in z, the monodromy's to begin with, corrected after every
-    beat by Broyden's (good) secant update.
+    search tries carries the start's blood volume exactly, as brute force's beats do. A
+    beat keeps the invariants too, so the residual lies in Q's span as well: the model is
+    the square A = Q^T (M - I) Q in z (M the monodromy, scaled), the given one's to begin
+    with, corrected after every beat by Broyden's (good) secant update.
     """
 
     def __init__(self, model, beat_map, y, jac):
@@ -577,25 +584,32 @@ class _Shooting:
             self.Q = full[:, W.shape[1]:]
         else:
             self.Q = np.eye(n)
-        self.J = (jac * scale[None, :] / scale[:, None] - np.eye(n)) @ self.Q
+        m = jac * scale[None, :] / scale[:, None] - np.eye(n)
+        self.A = self.Q.T @ m @ self.Q
 
     def residual(self, y, g):
-        return (g - y) / self.scale
+        """The beat's residual, in z."""
+        return self.Q.T @ ((g - y) / self.scale)
 
     def update(self, dz, dr):
         norm = float(dz @ dz)
         if norm > 0:
-            self.J += np.outer(dr - self.J @ dz, dz) / norm
+            self.A += np.outer(dr - self.A @ dz, dz) / norm
 
     def step(self, r):
         """The Newton step in z, and its size in y (relative, as ``relative_change``)."""
-        dz = np.linalg.lstsq(self.J, -r, rcond=RCOND)[0]
+        try:
+            dz = np.linalg.solve(self.A, -r)
+        except np.linalg.LinAlgError:
+            dz = None
+        if dz is None or not np.all(np.isfinite(dz)):  # singular: the least-squares step
+            dz = np.linalg.lstsq(self.A, -r, rcond=RCOND)[0]
         return dz, float(np.max(np.abs(self.Q @ dz)))
 
     def contraction(self) -> float:
         """The slowest mode's contraction a beat, as the model has it (on the invariants'
         complement: the conserved directions do not contract)."""
-        m = self.Q.T @ self.J + np.eye(self.Q.shape[1])
+        m = self.A + np.eye(self.A.shape[0])
         return float(np.max(np.abs(np.linalg.eigvals(m)), initial=0.0))
 
 
@@ -620,7 +634,8 @@ def _newton(model, beat_map, y, tol, max_beats, progress, jac):
     if shooting.contraction() >= 1.0:  # no contracting periodic state in that model
         return _accelerated(model, beat_map, y, tol, max_beats, progress)
     scale = shooting.scale
-    final = len(beat_map.coarse)
+    beat_map.coarse = coarse = beat_map.levels(NEWTON_COARSE)
+    final = len(coarse)
     level = 0  # index into beat_map.coarse; final: the run's own tolerance
     base = None  # the last beat kept: (beat end, change)
     prev = None  # the last beat kept: (z, residual, level, its secant spans levels)
@@ -643,32 +658,37 @@ def _newton(model, beat_map, y, tol, max_beats, progress, jac):
             rejected += 1
             if rejected > BACKTRACKS:  # a new search, watched from its own first beat
                 beat_map.watch = _Progress(model, tol, max_beats)
+                beat_map.coarse = beat_map.levels(COARSE)
                 return _accelerated(model, beat_map, base[0], tol, max_beats, progress)
             if r is not None and (prev[2] == level or prev[3]):
                 shooting.update(z - prev[0], r - prev[1])
             z, radius, change = prev[0], SHRINK * size, base[1]
             dz, size = shooting.step(prev[1])
         else:
-            if base is not None and rejected == 0 and change < GOOD * base[1]:
-                radius = max(radius, GROW * size)  # the model held that far: trust it more
+            if (base is not None and rejected == 0
+                    and (change < GOOD * base[1] or size >= radius)):
+                # the model held that far (or the region held the step back): trust it more
+                radius = max(radius, GROW * size)
             rejected = 0
             if prev is not None and (prev[2] == level or prev[3]):
                 shooting.update(z - prev[0], r - prev[1])
-            if level < final and change < TRUST * beat_map.coarse[level][0]:
+            if level < final and change < TRUST * coarse[level][0]:
                 level, prev = final, None  # within the coarse beat's own error: again, finer
                 continue
-            # a coarse beat's secant with a finer one: where its change is far above its error
-            prev = (z, r, level, level < final
-                    and change > CROSS * TRUST * beat_map.coarse[level][0])
+            # a coarse beat kept makes a secant with the next, finer one too: its change is
+            # above its error (TRUST), and the step from it far larger
+            prev = (z, r, level, level < final)
             base = (g, change)
             dz, size = shooting.step(r)
-            if (level == final and size < tol
-                    and change < tol * (1.0 - min(shooting.contraction(), RHO_MAX))):
+            if (level == final and size < tol and change < tol
+                    and (change < tol * (1.0 - RHO_MAX)  # then whatever the contraction
+                         or change < tol * (1.0 - min(shooting.contraction(), RHO_MAX)))):
                 return y, _sampled(beat_map, y, sol, change, progress), change
         reach = min(radius, REACH * change)
         if size > reach:
             dz, size = dz * (reach / size), reach
-        level = final
+        while level < final and base[1] < coarse[level][1]:
+            level += 1  # the coarsest level the change still to correct allows
         z = z + dz
         y = y_start + scale * (shooting.Q @ z)
         near = size < NEAR * tol

@@ -178,6 +178,29 @@ def test_eye2heart_newton_from_the_nominal_monodromy_finds_the_periodic_state(ey
     assert beat.beats < anderson.beats
 
 
+def test_a_step_beyond_the_model_backtracks_instead_of_starting_over(eye, monkeypatch):
+    """Collapsing venules (IOP 30) with the low venous outlet resistance of variant H1,
+    steered by the nominal monodromy from the nominal state: the first Newton steps go
+    beyond where the beat map is near linear, and their beats change more than the one
+    they came from. The search backtracks in its trust region (with the rejected step's
+    secant) rather than handing over to Anderson's search, finds the brute-force state,
+    and takes fewer beats than Anderson's search from the same start."""
+    from e2h_netlist.study.warmstart import conserve
+
+    params = {"R_crv2b": 1.35e3, "IOP": 30.0}
+    nominal = eye.periodic_steady_state(tol=1e-8)
+    jac = steady.monodromy(eye, nominal.y[:, 0])
+    start = conserve(eye, params, nominal.y[:, 0])
+    anderson = eye.periodic_steady_state(params=params, tol=TOL, y0=start)
+    changes = []
+    monkeypatch.setattr(steady, "_accelerated", lambda *a, **k: pytest.fail("handed over"))
+    beat = eye.periodic_steady_state(params=params, tol=TOL, monodromy=jac, y0=start,
+                                     progress=lambda beats, change: changes.append(change))
+    assert any(b >= a for a, b in zip(changes, changes[1:]))  # a step was rejected
+    assert relative_change(reference_state(eye, params), beat.y[:, 0]) < TOL
+    assert beat.change < TOL and beat.beats < anderson.beats
+
+
 def test_a_misleading_monodromy_still_finds_the_periodic_state(eye):
     """A model of the beat map with no contracting periodic state (every mode growing),
     and one that is merely wrong (every mode neutral but one): the search falls back on

@@ -340,3 +340,56 @@ def test_kept_waveforms_are_written_to_dir_and_resumed(tmp_path):
         run_study(path, workers=1, output_dir=out, keep={"P": ("p",)}, report_figures=False)
     assert err.value.issues[0].code == "study-other-traces"
     assert "Q[Rd]" in str(err.value)
+
+
+def test_a_predicted_start_nears_the_exact_periodic_state():
+    """The beat model's start prediction on the three-element Windkessel, whose periodic
+    state is known in closed form (a quadrature): moved from the nominal periodic state
+    to another distal resistance, the start is far nearer the exact periodic state there
+    than the nominal state is; from a point to itself it does not move; and a move is
+    held to START_REACH of any state's size."""
+    from e2h_netlist.study import predict
+    from e2h_netlist.study.sampling import Design
+    from test_steady import windkessel_exact
+
+    model = e2h.compile(circuit("windkessel3.yaml"), backend="c")
+    solver = {"tol": 1e-8, "rtol": 1e-10, "atol": 1e-10, "max_beats": 500}
+    nominal = model.periodic_steady_state(tol=1e-8, rtol=1e-10, atol=1e-10).y[:, 0]
+    values = np.exp(np.linspace(np.log(0.5), np.log(2.0), 64))[:, None]  # Rd, log-uniform
+    design = Design(["Rd"], (np.arange(64)[:, None] + 0.5) / 64, values)
+    bm = predict.beat_model(model, design, {}, nominal, len(design), solver)
+    assert bm.states is not None and bm.states.shape == (1, 2, 1)
+    p = dict(model.parameters)
+    for rd in (0.7, 1.3):  # moves within START_REACH
+        exact = windkessel_exact({**p, "Rd": rd})[0]
+        moved = bm.start(nominal, None, {"Rd": rd})
+        assert abs(moved[0] - exact) < 0.05 * abs(nominal[0] - exact)
+        np.testing.assert_array_equal(bm.start(moved, {"Rd": rd}, {"Rd": rd}), moved)
+    far = bm.start(nominal, None, {"Rd": 1e3})
+    assert abs(far[0] - nominal[0]) == pytest.approx(predict.START_REACH * nominal[0])
+
+
+def test_a_run_that_fails_from_the_predicted_start_runs_from_its_parents_state(windkessel):
+    """A predicted start that the search cannot integrate (here: not a number) costs the
+    run nothing: it runs again from its parent's state, as it would without the
+    prediction, to the same periodic state."""
+    from dataclasses import replace
+
+    from e2h_netlist.study import engine, predict
+    from e2h_netlist.study import spec as specs
+
+    study = specs.load({"study": "w", "netlist": str(windkessel),
+                        "parameters": {"R": {"values": [0.5, 2.0]}},
+                        "outputs": {"P": {"mean": "P[p]"}}, "method": {"grid": {}}})
+    model, base, spec = engine.prepare(study)
+
+    class Broken(predict.BeatModel):
+        def start(self, y, from_params, params):
+            return np.full_like(y, np.nan)
+
+    broken = Broken(np.eye(1), (("R", True, 0.0),), np.zeros((1, 1, 1)), np.ones((1, 2, 1)))
+    plain = engine.run_one(model, spec, 0, {"R": 2.0})
+    row = engine.run_one(model, replace(spec, beat_model=broken), 0, {"R": 2.0})
+    assert row["status"] == "ok", row["reason"]
+    assert row["P"] == pytest.approx(10.0, rel=1e-5) and row["P"] == pytest.approx(plain["P"],
+                                                                                    rel=1e-6)

@@ -408,3 +408,38 @@ def test_runs_started_from_their_block_neighbours_do_not_depend_on_the_batches(p
     assert resumed.computed == len(design) - 37
     pd.testing.assert_frame_equal(resumed.table[VALUE_COLUMNS], straight[VALUE_COLUMNS],
                                   check_exact=True)
+
+
+def test_keep_writes_the_named_waveforms_of_every_run(pulsatile, capsys):
+    """``--keep P[p],Q[Rd]``: each run's waveforms over its beat in DIR/traces/, the same
+    numbers as the API's ``keep=``, and the mean of the kept pressure is the run's own
+    P_mean output (Q through Rd is P / R at every time)."""
+    study = write_study(pulsatile, 4)
+    out = pulsatile / "out"
+    assert main([str(study), "-o", str(out), "--workers", "1", "--quiet", "--no-figures",
+                 "--keep", "P[p],Q[Rd]"]) == 0
+    table = pd.read_parquet(out / "table.parquet")
+    api = run_study(study, workers=1, keep={"P": ("p",), "Q": ("Rd",)})
+    for _, row in table.iterrows():
+        trace = pd.read_parquet(out / "traces" / f"run_{int(row['run']):06d}.parquet")
+        assert list(trace.columns) == ["t", "P[p]", "Q[Rd]"]
+        t, p = trace["t"].to_numpy(), trace["P[p]"].to_numpy()
+        mean = float(((p[1:] + p[:-1]) / 2 * (t[1:] - t[:-1])).sum() / (t[-1] - t[0]))
+        assert mean == pytest.approx(row["P_mean"], rel=1e-9)
+        assert trace["Q[Rd]"].to_numpy() == pytest.approx(p / row["R"], rel=1e-9)
+        kept = api.traces[int(row["run"])]
+        assert kept.P["p"] == pytest.approx(p, rel=1e-12)
+
+
+@pytest.mark.parametrize("keep, words", [("P[p];Q[Rd]", "separated by commas"),
+                                         ("X[p]", "P[node], Q[element] or V[element]"),
+                                         ("P[nowhere]", "has no P[nowhere]")])
+def test_a_bad_keep_is_one_message_and_exit_2(pulsatile, capsys, keep, words):
+    study = write_study(pulsatile, 2)
+    with pytest.raises(SystemExit) as exc:
+        status = main([str(study), "-o", str(pulsatile / "out"), "--workers", "1", "--quiet",
+                       "--keep", keep])
+        raise SystemExit(status)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err

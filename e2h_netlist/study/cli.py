@@ -1,4 +1,4 @@
-"""``e2h-study STUDY.yaml [-o DIR] [--workers N] [--scheduler ADDRESS]``.
+"""``e2h-study STUDY.yaml [-o DIR] [--workers N] [--scheduler ADDRESS] [--keep Q1,Q2]``.
 
 Runs a study with a progress bar (tqdm: runs done, rate, time left) on stderr, writes the
 table, the indices and report.md into DIR, and prints where they are. Running it again on
@@ -8,6 +8,7 @@ an interrupted study exits 130 and says how to resume.
 """
 from __future__ import annotations
 
+import re
 import sys
 import time
 from pathlib import Path
@@ -20,6 +21,22 @@ from .run import run_study
 
 def _say(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
+
+
+KEPT = re.compile(r"(P|Q|V)\[([^\[\],]+)\]")
+
+
+def kept_waveforms(text: str) -> dict[str, tuple[str, ...]] | None:
+    """``--keep P[aorta],V[LV]`` as ``run_study``'s ``keep=`` mapping; None if malformed."""
+    keep: dict[str, list[str]] = {}
+    for item in text.split(","):
+        match = KEPT.fullmatch(item.strip())
+        if match is None:
+            return None
+        names = keep.setdefault(match.group(1), [])
+        if match.group(2) not in names:
+            names.append(match.group(2))
+    return {kind: tuple(names) for kind, names in keep.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -41,10 +58,19 @@ def main(argv: list[str] | None = None) -> int:
                              "failed runs (never imputed)")
     parser.add_argument("--no-figures", action="store_true",
                         help="write report.md without its figures")
+    parser.add_argument("--keep", metavar="Q1,Q2",
+                        help="waveforms each run keeps over its beat, written to DIR/traces/ "
+                             "(e.g. P[aorta],Q[R_cra1a],V[LV])")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.workers is not None and args.workers < 1:
         parser.error(f"--workers must be at least 1, got {args.workers}")
+    keep = None
+    if args.keep is not None:
+        keep = kept_waveforms(args.keep)
+        if keep is None:
+            parser.error(f"--keep takes quantities P[node], Q[element] or V[element] "
+                         f"separated by commas, got {args.keep!r}")
 
     def body():
         study = specs.load(args.study)
@@ -62,7 +88,8 @@ def main(argv: list[str] | None = None) -> int:
         try:
             result = run_study(args.study, workers=args.workers, client=client,
                                output_dir=directory, allow_incomplete=args.allow_incomplete,
-                               progress=not args.quiet, report_figures=not args.no_figures)
+                               progress=not args.quiet, report_figures=not args.no_figures,
+                               keep=keep)
         except KeyboardInterrupt:
             _say(f"interrupted: every finished run is in {directory}; run the same command "
                  "again to resume")

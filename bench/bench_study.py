@@ -16,8 +16,10 @@ left at their values), first and total order: N (8 + 2) runs, 10,240 for N = 102
   batching, the journal, the outputs, the predicted monodromy), as a fraction of the calls;
 - the CPU time per run of each (immune to the load of other processes): the engine's CPU
   overhead, and the rate 2 idle cores would reach;
-- how close the study's tolerance gets the outputs: the largest relative difference from
-  runs at tol 1e-9, rtol 1e-10 on a few design points.
+- how close the study's tolerance gets the outputs: the largest relative difference of the
+  engine's runs (predicted starts and monodromies included, as the study runs them) from
+  runs at tol 1e-9, rtol 1e-10, on a few runs across the design; the benchmark fails (exit
+  status 1) unless every output is within the study's tol.
 
 Every measurement runs in a process of its own. ``--against CHECKOUT`` measures another
 checkout's e2h_netlist (e.g. /work/main) too, phase by phase in turn with this one, and
@@ -34,6 +36,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -54,7 +57,7 @@ ROOT = _root(sys.argv)
 sys.path.insert(0, str(ROOT))  # that checkout's e2h_netlist, not an installed one
 
 import e2h_netlist as e2h  # noqa: E402
-from e2h_netlist.study import engine, sampling  # noqa: E402
+from e2h_netlist.study import engine, predict, sampling  # noqa: E402
 from e2h_netlist.study import spec as specs  # noqa: E402
 from e2h_netlist.study.run import run_study  # noqa: E402
 
@@ -99,20 +102,26 @@ def engine_run(mapping: dict, workers: int) -> tuple[float, float, int, float, f
             float(res.table["beats"].mean()))
 
 
-def accuracy(model, study, design, base, rows: int) -> dict[str, float]:
-    """Largest relative difference of each output from a tight reference, over ``rows``."""
-    solver = study.solver
-    nominal = model.periodic_steady_state(params=base, tol=solver["tol"], rtol=solver["rtol"],
-                                          atol=solver["atol"])
+def accuracy(study, design, rows: int) -> dict[str, float]:
+    """Largest relative difference of each output of the engine's runs (as the study
+    computes them: predicted starts and monodromies, the study's tolerance) from a tight
+    reference, over ``rows`` runs spread across the design."""
+    model, base, wspec = engine.prepare(study)
+    wspec = replace(wspec, beat_model=predict.beat_model(
+        model, design, base, np.asarray(wspec.y0), len(design), study.solver))
+    parent = predict.parents(design, model.resolve(base)[0])
+    picked = sorted(set(np.linspace(0, len(design) - 1, rows).astype(int).tolist()))
+    items = [(i, design.params(i), tuple((j, design.params(j)) for j in predict.chain(parent, i)))
+             for i in picked]
+    got = engine.run_batch(wspec, items)
     worst = dict.fromkeys(study.outputs, 0.0)
-    for i in range(rows):
-        params = {**base, **design.params(i)}
-        got = model.periodic_steady_state(params=params, tol=solver["tol"], rtol=solver["rtol"],
-                                          atol=solver["atol"], y0=nominal.y[:, 0])
+    for row in got:
+        assert row["status"] == "ok", row["reason"]
+        params = {**base, **design.params(row["run"])}
         ref = model.periodic_steady_state(params=params, tol=1e-9, rtol=1e-10, atol=1e-10)
         for out in study.outputs.values():
-            a, b = engine.output_value(got, out), engine.output_value(ref, out)
-            worst[out.name] = max(worst[out.name], abs(a - b) / abs(b))
+            b = engine.output_value(ref, out)
+            worst[out.name] = max(worst[out.name], abs(row[out.name] - b) / abs(b))
     return worst
 
 
@@ -141,9 +150,7 @@ def phase(name: str, args) -> dict:
                         "beats": float(np.mean(beats))}
         return out
     if name == "accuracy":
-        model, base, _ = engine.prepare(study)
-        cold = e2h.compile(e2h.load(study.netlist), backend="c")
-        return accuracy(cold, study, design, base, min(args.accuracy, len(design)))
+        return accuracy(study, design, min(args.accuracy, len(design)))
     workers = 1 if name == "engine1" else 2
     n = (args.n1 or max(2, args.N // 4)) if workers == 1 else args.N
     wall, inside, runs, cpu, beats = engine_run(study_mapping(n), workers)
@@ -240,10 +247,14 @@ def main(argv=None) -> int:
         for key in ("default", "warm"):
             print(f"bare {key} loop: runs/s x {b['bare'][key]['s'] / a['bare'][key]['s']:.2f}")
     print()
-    print(f"outputs at the study's tolerance against tol 1e-9, rtol 1e-10 ({args.accuracy} "
-          "points, this checkout), largest relative difference:")
+    print(f"outputs of the engine's runs at the study's tolerance against tol 1e-9, rtol "
+          f"1e-10 ({args.accuracy} runs across the design, this checkout), largest relative "
+          "difference:")
     print("  " + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))
-    return 0
+    ok = max(worst.values()) < solver["tol"]
+    print(f"accuracy: {'PASS' if ok else 'FAIL'} (every output within the study's tol "
+          f"{solver['tol']:g} of the reference)")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

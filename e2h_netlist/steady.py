@@ -35,9 +35,12 @@ nominal point, :func:`monodromy`), the search is a quasi-Newton shooting instead
 (:func:`_newton`): Anderson's secant model knows only what the last beats showed, and needs
 a few plain beats before it may extrapolate, while a Jacobian known up front steers from the
 first beat; Broyden's update corrects it beat by beat for the run's own parameters. Its steps
-keep the start's linear invariants exactly (they move only across them), and the first step
-that does not shrink the change hands the search to Anderson's. Eye2Heart from a nearby
-periodic state: about 5 beats where Anderson's search needs 11.
+keep the start's linear invariants exactly (they move only across them). A step that does
+not shrink the change went beyond where the model holds: its secant corrects the model and a
+shorter step is tried, in a trust region that grows again as the model proves itself; only
+after BACKTRACKS such steps in a row does Anderson's search take over. Its beats are coarse
+while the change is large (``NEWTON_COARSE``: a Newton step corrects all but a beat's own
+error). Eye2Heart from a nearby periodic state: about 5 beats where Anderson's search needs 11.
 """
 from __future__ import annotations
 

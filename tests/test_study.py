@@ -387,7 +387,7 @@ def test_a_run_that_fails_from_the_predicted_start_runs_from_its_parents_state(w
         def start(self, y, from_params, params):
             return np.full_like(y, np.nan)
 
-    broken = Broken(np.eye(1), (("R", True, 0.0),), np.zeros((1, 1, 1)), np.ones((1, 2, 1)))
+    broken = Broken(np.eye(1), (("R", True, 0.0),), np.zeros((1, 2, 1, 1)), np.ones((1, 2, 1)))
     plain = engine.run_one(model, spec, 0, {"R": 2.0})
     row = engine.run_one(model, replace(spec, beat_model=broken), 0, {"R": 2.0})
     assert row["status"] == "ok", row["reason"]

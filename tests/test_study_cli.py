@@ -373,19 +373,28 @@ SOBOL = STUDY.replace("method: {monte_carlo: {n: N_RUNS, seed: 11}}",
                                                                    "pulsatile_sobol")
 
 
-def test_runs_started_from_their_block_neighbours_do_not_depend_on_the_batches(pulsatile):
+@pytest.mark.parametrize("secants", [False, True])
+def test_runs_started_from_their_block_neighbours_do_not_depend_on_the_batches(
+        pulsatile, monkeypatch, secants):
     """A Sobol' design: runs start from the periodic state of an earlier run of their
     Saltelli block. One worker, a pool of two (other batches) and a study resumed from a
     journal cut in the middle of a block (parents recomputed, not recorded) give the same
-    table, beats included, to the last bit."""
+    table, beats included, to the last bit; with the secants too (forced for this small
+    design), whose predicted starts move each run's start from its parent's."""
     import numpy as np
 
-    from e2h_netlist.study import predict, sampling
+    from e2h_netlist.study import engine, predict, sampling
     from e2h_netlist.study import spec as specs
 
     study = pulsatile / "sobol.yaml"
     study.write_text(SOBOL)
     design = sampling.design(specs.load(study))
+    if secants:  # the beat model is made in this process, and travels with the work
+        monkeypatch.setattr(predict, "SECANT_RUNS", 0)
+        model, base, spec = engine.prepare(specs.load(study))
+        bm = predict.beat_model(model, design, base, np.asarray(spec.y0), len(design),
+                                specs.load(study).solver)
+        assert bm.states is not None and bm.states.shape == (3, 2, 1)
     parent = predict.parents(design, {"R": 1.0, "C": 1.5, "HR": 75.0})
     group = design.group
     assert group == 5 and len(design) == 80

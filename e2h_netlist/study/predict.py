@@ -5,12 +5,14 @@ for is the distance from its start to that state and how well the search models 
 map. Both are helped by what the study computes once.
 
 **The beat map's model** (:class:`BeatModel`): the monodromy (the beat map's Jacobian) at
-the nominal periodic state, and, for a design with many runs, its secant along each
-varied parameter (a secant over a quarter of the parameter's spread, in the logarithm for
-a positive one). A run's monodromy is predicted from its own parameters, and the search is
-a quasi-Newton one (``periodic_steady_state(monodromy=...)``): a few beats where Anderson's
-needs about a dozen. The prediction only steers: each run still converges to its own
-periodic state to the study's tolerance.
+the nominal periodic state, and, for a design with many runs, its parabola along each
+varied parameter (through the monodromies a quarter of the parameter's spread on either
+side, in the logarithm for a positive one). A run's monodromy is predicted from its own
+parameters (Eye2Heart: about 4.1 beats a run against 4.5 with secants on one side and 3.6
+with each run's own monodromy), and the search is a quasi-Newton one
+(``periodic_steady_state(monodromy=...)``): a few beats where Anderson's needs about a
+dozen. The prediction only steers: each run still converges to its own periodic state to
+the study's tolerance.
 
 **The start** (:func:`parents`): the sample points are known up front, and the designs
 with structure keep neighbours together: the runs of a Saltelli block differ from its
@@ -20,8 +22,14 @@ hypercube of the design), or from the nominal state when that is nearer. The par
 function of the design alone, and a run whose parent is not at hand (a resumed study, a
 batch sent again) computes the parent's chain first, from the nominal state, as it was
 computed the first time: every run's result is the same, bit for bit, whatever the
-executor, the batches or the interruptions. A warm start is moved onto the cold start's
-invariants (:func:`.warmstart.conserve`) whatever it comes from.
+executor, the batches or the interruptions. With the secants, the beat model also holds
+each parameter's parabola of the periodic state (from the periodic states a secant's span
+on either side of the nominal point), and a run's start is its parent's periodic state
+moved by the change they predict (:meth:`BeatModel.start`): the parent's state alone is
+as far from the run's as the parameters' change makes it, the moved one only as far as
+the parabolas miss (Eye2Heart: a first change of about 3e-2 rather than 1.4e-1). A warm
+start is moved onto the cold start's invariants (:func:`.warmstart.conserve`) whatever it
+comes from.
 """
 from __future__ import annotations
 
@@ -34,7 +42,7 @@ from ..steady import monodromy
 from .sampling import Design
 from .warmstart import conserve
 
-SECANT = 0.25  # a parameter's monodromy secant spans this many of its design's std
+SECANT = 0.25  # a parameter's secants reach this many of its design's std either side
 SECANT_RUNS = 4  # runs per beat a parameter's secant costs, for the secants to pay
 MONODROMY_RTOL = 1e-9  # the beats of a monodromy: far below its finite-difference step
 START_REACH = 0.5  # a predicted start moves no state by more than this (relative)
@@ -49,7 +57,7 @@ class BeatModel:
 
     nominal: np.ndarray
     coords: tuple[tuple[str, bool, float], ...] = ()
-    slopes: np.ndarray | None = None  # (parameters, n, n)
+    slopes: np.ndarray | None = None  # (parameters, 2, n, n): d M / d x, (d2 M / d x2) / 2
     states: np.ndarray | None = None  # (parameters, 2, n): d y / d x, (d2 y / d x2) / 2
 
     def _offsets(self, params: dict[str, float] | None) -> np.ndarray:
@@ -67,11 +75,9 @@ class BeatModel:
     def at(self, params: dict[str, float]) -> np.ndarray:
         if not self.coords:
             return self.nominal
-        m = self.nominal.copy()
-        for k, d in enumerate(self._offsets(params)):
-            if d:
-                m += self.slopes[k] * d
-        return m
+        d = self._offsets(params)
+        return (self.nominal + np.tensordot(d, self.slopes[:, 0], axes=1)
+                + np.tensordot(d * d, self.slopes[:, 1], axes=1))
 
     def start(self, y: np.ndarray, from_params: dict[str, float] | None,
               params: dict[str, float]) -> np.ndarray:
@@ -103,10 +109,11 @@ def beat_model(model, design: Design, base: dict[str, float], y: np.ndarray, run
     it would cost more beats than it saves (``runs`` to compute) or cannot be computed.
 
     The nominal monodromy costs n + 1 beats and saves several beats a run; each
-    parameter's secant costs a periodic state and a monodromy (about n + 7 beats, at a
-    tighter tolerance, before the workers start) and saves a fraction of a beat a run
-    (Eye2Heart: 6.9 -> 6.0 beats): computed only for designs of SECANT_RUNS times that
-    many runs per parameter.
+    parameter's secants cost two periodic states and two monodromies (about 2 n + 12
+    beats, at a tighter tolerance, before the workers start) and save about a beat a run
+    (Eye2Heart: 6.9 -> 6.0 beats with the secants on one side, 5.2 -> 4.2 with the
+    predicted starts and the curvatures): computed only for designs of SECANT_RUNS times
+    n + 7 runs per parameter.
     """
     n = len(y)
     if runs < (n + 1) // 2:
@@ -134,16 +141,24 @@ def beat_model(model, design: Design, base: dict[str, float], y: np.ndarray, run
                             rtol=MONODROMY_RTOL, atol=MONODROMY_RTOL)
         except NetlistError:
             continue  # no secant along this one: its runs are steered by the others
-        try:  # and on the other side, for the periodic state's curvature
+        try:  # and on the other side, for the curvatures
             below = _periodic(model, base, name, x0, log, -h, y, nominal, solver)
-            states.append([(there - below) / (2 * h), (there - 2 * y + below) / (2 * h * h)])
+            jac_below = monodromy(model, below, {**base, name: _value(x0, log, -h)},
+                                  rtol=MONODROMY_RTOL, atol=MONODROMY_RTOL)
+            states.append(_parabola(below, y, there, h))
+            slopes.append(_parabola(jac_below, nominal, jac, h))
         except NetlistError:
-            states.append([(there - y) / h, np.zeros_like(y)])
+            states.append(_parabola(2 * y - there, y, there, h))  # a line
+            slopes.append(_parabola(2 * nominal - jac, nominal, jac, h))
         coords.append((name, log, float(np.log(x0) if log else x0)))
-        slopes.append((jac - nominal) / h)
     if not coords:
         return BeatModel(nominal)
     return BeatModel(nominal, tuple(coords), np.array(slopes), np.array(states))
+
+
+def _parabola(below: np.ndarray, at: np.ndarray, above: np.ndarray, h: float) -> np.ndarray:
+    """The first derivative and half the second of a quantity known at -h, 0 and h."""
+    return np.array([(above - below) / (2 * h), (above - 2 * at + below) / (2 * h * h)])
 
 
 def _value(x0: float, log: bool, h: float) -> float:

@@ -27,7 +27,8 @@ KEPT = re.compile(r"(P|Q|V)\[([^\[\],]+)\]")
 
 
 def kept_waveforms(text: str) -> dict[str, tuple[str, ...]] | None:
-    """``--keep P[aorta],V[LV]`` as ``run_study``'s ``keep=`` mapping; None if malformed."""
+    """``--keep P[node],V[element]`` as ``run_study``'s ``keep=`` mapping; None if
+    malformed."""
     keep: dict[str, list[str]] = {}
     for item in text.split(","):
         match = KEPT.fullmatch(item.strip())
@@ -59,8 +60,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-figures", action="store_true",
                         help="write report.md without its figures")
     parser.add_argument("--keep", metavar="Q1,Q2",
-                        help="waveforms each run keeps over its beat, written to DIR/traces/ "
-                             "(e.g. P[aorta],Q[R_cra1a],V[LV])")
+                        help="waveforms each run keeps over its beat, written to DIR/traces/: "
+                             "P[node], Q[element] or V[element], separated by commas")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.workers is not None and args.workers < 1:

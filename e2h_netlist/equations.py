@@ -50,7 +50,7 @@ ZERO = sp.Integer(0)
 class Equations:
     name: str
     states: list[str]
-    state_kinds: list[str]  # "pressure", "flow" or "volume"
+    state_kinds: list[str]  # "pressure", "flow", "volume", or a further state's name
     x: list[sp.Symbol]  # state symbols
     parameters: list[str]
     p: list[sp.Symbol]  # parameter symbols
@@ -122,6 +122,13 @@ class _Program:
         sym = symbolic.symbol(name)
         self.assignments.append((sym, expr))
         return sym
+
+
+def state_kind(net, state: str) -> str:
+    """What a state is: its element kind's ``state`` ("pressure", "flow", "volume"), or the
+    name of an element's further state (``element:radius`` is "radius")."""
+    element, _, sub = state.partition(":")
+    return sub or net.elements[element].kind.state
 
 
 def derive(verdict: Verdict) -> Equations:
@@ -198,20 +205,36 @@ class _Derivation:
         for name in net.elements:  # fields without pressures can be built right away
             self.fields[name] = self.element_fields(name, with_pressures=False)
 
-        # offsets of every node from the root of its pressure tree
+        # offsets of every node from the root of its pressure tree; below an element whose
+        # law reads node pressures (in ground's tree, the analyser checked) they wait for
+        # those pressures
         offset = {}
+        waits = []
         for node in s.order:
             if node not in s.parent:
                 offset[node] = ZERO
                 continue
             up, ename = s.parent[node]
-            el = net.elements[ename]
-            across = self.prog.assign(f"dP_{ename}", self.pressure_across(ename))
-            offset[node] = offset[up] + (across if node == el.nodes[0] else -across)
+            if up not in offset or any(e.nodes for e in net.elements[ename].fields.values()):
+                waits.append(node)
+                continue
+            offset[node] = offset[up] + self.forest_across(node)
         self.offset = offset
 
         for node in s.group_nodes[s.ground_root]:
-            self.P[node] = self.prog.assign(f"P_{node}", offset[node])
+            if node in offset:
+                self.P[node] = self.prog.assign(f"P_{node}", offset[node])
+        while waits:  # each pass settles those whose parent and read pressures are known
+            ready = [n for n in waits if s.parent[n][0] in self.P and
+                     all(m in self.P for e in net.elements[s.parent[n][1]].fields.values()
+                         for m in e.nodes)]
+            assert ready, "the analyser refuses a forest whose laws read in a cycle"
+            for node in ready:
+                ename = s.parent[node][1]
+                self.fields[ename] = self.element_fields(ename, with_pressures=True)
+                offset[node] = offset[s.parent[node][0]] + self.forest_across(node)
+                self.P[node] = self.prog.assign(f"P_{node}", offset[node])
+            waits = [n for n in waits if n not in offset]
 
         # flows that inductors and flow sources push into each group, in element order
         self.injected: dict[str, list[sp.Expr]] = {}
@@ -299,15 +322,24 @@ class _Derivation:
                 for letter, e in el.kind.bound_outputs(self.fields[name], self.Q[name],
                                                        self.P[a] - self.P[b]).items():
                     bound_outputs[f"{letter}[{name}]"] = e
-        rhs = []
+        rates = {}
         for name in s.states:
+            if name not in net.elements:  # an element's further state: its rate is below
+                continue
             el = net.elements[name]
             a, b = el.nodes
-            rhs.append(el.kind.derivative(self.fields[name], self.x[name], self.Q[name],
-                                          self.P[a] - self.P[b]))
+            rate = el.kind.derivative(self.fields[name], self.state_of(name), self.Q[name],
+                                      self.P[a] - self.P[b])
+            if el.kind.internal_states:
+                rates.update({name if sub == el.kind.state else f"{name}:{sub}": r
+                              for sub, r in rate.items()})
+            else:
+                rates[name] = rate
+        rhs = [rates[name] for name in s.states]
         volumes = {}
         for name, el in net.elements.items():
-            v = el.kind.volume(self.fields[name], self.x.get(name, self.fixed.get(name)))
+            state = self.state_of(name)
+            v = el.kind.volume(self.fields[name], self.fixed.get(name) if state is None else state)
             if v is not None:
                 volumes[name] = v
 
@@ -317,9 +349,10 @@ class _Derivation:
         jac = _jacobian(self.prog.assignments, rhs, xs, self.blocks, jac_prog, slopes)
         initial = []
         for name in s.states:
-            el = net.elements[name]
-            fname = el.kind.initial_field
-            initial.append(self.fields[name].get(fname, ZERO))
+            element, _, sub = name.partition(":")
+            kind = net.elements[element].kind
+            fname = kind.internal_states[sub] if sub else kind.initial_field
+            initial.append(self.fields[element].get(fname, ZERO))
         positive = []
         for name, el in net.elements.items():
             for fname, fspec in el.kind.fields.items():
@@ -327,7 +360,7 @@ class _Derivation:
                     positive.append((name, fname, self.fields[name][fname]))
         return Equations(
             name=net.name, states=list(s.states),
-            state_kinds=[net.elements[n].kind.state for n in s.states], x=xs,
+            state_kinds=[state_kind(net, n) for n in s.states], x=xs,
             parameters=list(net.parameters), p=[self.par[n] for n in net.parameters], t=self.t,
             assignments=self.prog.assignments, rhs=rhs, jacobian=jac, initial=initial,
             pressures={n: self.P[n] for n in net.nodes}, flows={n: self.Q[n] for n in net.elements},
@@ -336,19 +369,34 @@ class _Derivation:
             bound_outputs=bound_outputs)
 
     # --- what pressure-fixing and flow-fixing elements fix ------------------------------
+    def forest_across(self, node) -> sp.Expr:
+        """P(node) - P(parent) along the element of the forest that joins them."""
+        ename = self.s.parent[node][1]
+        across = self.prog.assign(f"dP_{ename}", self.pressure_across(ename))
+        return across if node == self.net.elements[ename].nodes[0] else -across
+
     def pressure_across(self, name) -> sp.Expr:
         """The pressure across an element of the forest (a driven inductor's: L dQ/dt)."""
         if name in self.s.driven:
             return self.driven_law(name)
         el = self.net.elements[name]
-        return el.kind.pressure_across(self.fields[name], self.x.get(name))
+        return el.kind.pressure_across(self.fields[name], self.state_of(name))
 
     def fixed_flow(self, name) -> sp.Expr:
         """The flow of a flow-fixing element (a driven capacitor's: C d(dp)/dt)."""
         if name in self.s.driven:
             return self.driven_law(name)
         el = self.net.elements[name]
-        return el.kind.flow(self.fields[name], self.x.get(name))
+        return el.kind.flow(self.fields[name], self.state_of(name))
+
+    def state_of(self, name):
+        """An element's state symbol (None without one); for a kind with further states,
+        a mapping of each state's name (``kind.state`` included) to its symbol."""
+        kind = self.net.elements[name].kind
+        if name not in self.x or not kind.internal_states:
+            return self.x.get(name)
+        return {kind.state: self.x[name],
+                **{sub: self.x[f"{name}:{sub}"] for sub in kind.internal_states}}
 
     def driven_law(self, name) -> sp.Expr:
         """A driven element's law the other way round: its sources fix its flow (pressure

@@ -21,10 +21,17 @@ The initial state is the config's ``initial_condition`` or, when ``steady_initia
 mean of its samples and the outlets' capacitances removed.
 
 A stenosis coefficient gives a ``stenosis`` element, a tanh valve a resistor whose R depends
-on the pressures at its ends (docs/netlist-format.md; where they meet at compliance-free
-nodes the core solves the implicit algebra). The netlist the import loads carries the name
-map (``Netlist.result_names``), so that every result of a model compiled from it answers
-``res.svzerod("flow:A:B")``.
+on the pressures at its ends (with Rmin = 0, where that R reaches 0, the same law as its
+flow; docs/netlist-format.md; where they meet at compliance-free nodes the core solves the
+implicit algebra), a ChamberSphere a ``sphere_chamber``, whose wall's radius, velocity and
+active stress are states of its own. The closed-loop heart (ClosedLoopHeartPulmonary)
+gives inertial valves, exponential chambers for its atria and, for the coronaries that read
+its ventricles, pressure sources that follow a node; its left atrium, which svZeroDSolver
+fills with the right ventricle's outflow, is a chamber whose law reads the pulmonary
+compliance's pressure, so that the import reproduces svZeroDSolver's equations, volume
+they do not conserve included (docs/svzerod-import.md). The netlist the import loads
+carries the name map (``Netlist.result_names``), so that every result of a model compiled
+from it answers ``res.svzerod("flow:A:B")``.
 
 The run itself follows svZeroDSolver's simulation parameters: ``use_cycle_to_cycle_error``
 sets the number of cycles from the slowest RCR outlet, or (without one) is a stopping rule
@@ -39,6 +46,7 @@ import math
 import os
 import re
 from dataclasses import dataclass, field
+from fractions import Fraction
 
 import numpy as np
 import yaml
@@ -56,6 +64,11 @@ _RESERVED = {"t", "pi", "e", "P", "sin", "cos", "tan", "exp", "log", "sqrt", "ab
 PRESSURE, VOLUME, TIME, FLOW = (1, 0, 0), (0, 1, 0), (0, 0, 1), (0, 1, -1)
 RESISTANCE, COMPLIANCE, INERTANCE = (1, -1, 1), (-1, 1, 0), (1, -1, 2)
 STENOSIS, ELASTANCE, PER_PRESSURE, NONE = (1, -2, 2), (1, -1, 0), (-1, 0, 0), (0, 0, 0)
+PER_VOLUME = (0, -1, 0)
+# the spherical chamber's: a length is volume^(1/3), a density pressure·time²/length²
+_THIRD = Fraction(1, 3)
+LENGTH, SPEED, RATE = (0, _THIRD, 0), (0, _THIRD, -1), (0, 0, -1)
+DENSITY, VISCOSITY = (1, -2 * _THIRD, 2), (1, 0, 1)
 
 UNIT_SYSTEMS = {  # --units NAME: the netlist's unit system; svZeroDSolver models are CGS
     "cgs": ("dyn/cm**2", "cm**3", "s"),
@@ -77,11 +90,13 @@ class NameEntry:
     terms: dict[str, float]
     scale: float = 1.0
     offset: float = 0.0  # added to the sum, in our units (a volume measured from t = 0)
+    # terms of another kind: (kind, name, coefficient), e.g. a compliance's volume C P[node]
+    others: tuple[tuple[str, str, float], ...] = ()
 
     @property
     def netlist_name(self) -> str | None:
         """``P[node]``, ``Q[element]`` or ``V[element]`` when it is one of ours alone."""
-        if len(self.terms) == 1 and self.offset == 0.0:
+        if len(self.terms) == 1 and self.offset == 0.0 and not self.others:
             (name, sign), = self.terms.items()
             if sign == 1.0:
                 return f"{self.kind}[{name}]"
@@ -93,6 +108,8 @@ class NameEntry:
         for name, sign in sorted(self.terms.items(), key=lambda kv: kv[1] < 0):
             k = "" if abs(sign) == 1.0 else f"{abs(sign):.12g}*"
             parts.append(("- " if sign < 0 else "+ ") + f"{k}{self.kind}[{name}]")
+        for kind, name, c in self.others:
+            parts.append(("- " if c < 0 else "+ ") + f"{abs(c):.12g}*{kind}[{name}]")
         if self.offset:
             parts.append(("- " if self.offset < 0 else "+ ") + f"{abs(self.offset):.12g}")
         text = " ".join(parts)
@@ -134,10 +151,16 @@ class NameMap:
     def values(self, result, svz_name: str) -> np.ndarray:
         """The svZeroDSolver result ``svz_name`` from one of our results, in its units."""
         e = self.entry(svz_name)
-        table = {"P": result.P, "Q": result.Q, "V": result.V}[e.kind]
+        if e.kind == "X":  # a state of an element with more than one (its name element:sub)
+            table = dict(zip(result.states, result.y))
+        else:
+            table = {"P": result.P, "Q": result.Q, "V": result.V}[e.kind]
         total = 0.0
         for name, sign in e.terms.items():
             total = total + sign * np.asarray(table[name], dtype=float)
+        for kind, name, c in e.others:
+            other = {"P": result.P, "Q": result.Q, "V": result.V}[kind]
+            total = total + c * np.asarray(other[name], dtype=float)
         return (np.asarray(total, dtype=float) + e.offset) * e.scale
 
     def frame(self, result, names=None):
@@ -404,11 +427,15 @@ class _Translator:
         self.internal_names: dict[str, tuple] = {}
         self.has_chamber = False
         self.coronaries = []
+        self.closed_loop_coronaries = []  # (block, its intramyocardial pressure source)
+        self.heart_ventricles = {}  # side -> (node key, fraction of its pressure)
         self.chamber_blocks = []
         self.alias = {}
         self._factor_cache = {}
         self.period = None
         self.rc_vessels = []
+        self.sphere_initial = []               # (element, field, svZeroDSolver name, dim)
+        self.tanh_rmin_zero = []               # ValveTanh blocks with Rmin = 0
 
     # ---- helpers ----
     def fail(self, message, block: _Block | None = None):
@@ -567,16 +594,6 @@ class _Translator:
                 continue
             if key not in known:
                 self.fail(f"unknown top-level key {key!r}")
-        if cfg.get("closed_loop_blocks"):
-            b = cfg["closed_loop_blocks"][0]
-            self.fail(f"closed-loop block '{b.get('name', '?')}' "
-                      f"({b.get('closed_loop_type', '?')}) is not supported: its equations "
-                      "(svZeroDSolver's ClosedLoopHeartPulmonary) do not conserve volume, "
-                      "the left atrium filling with the right ventricle's outflow while the "
-                      "pulmonary compliance drains through Rpd as well, so no circuit is its "
-                      "law; its valves are inertances held at zero flow while closed and its "
-                      "atria have an exponential passive pressure, which no element kind has "
-                      "either (docs/svzerod-import.md)")
         if cfg.get("external_solver_coupling_blocks"):
             self.fail("external_solver_coupling_blocks (coupled 3D-0D runs) are not supported")
         if "initial_condition_d" in cfg:
@@ -600,6 +617,7 @@ class _Translator:
             self.cycle_error_rule(sim)
         for b in self.chamber_blocks:
             self.chamber_law(b)
+        self.coronary_pressures()
         nodes = self.node_names()
         self.initial_state(sim, nodes)
         self.fuse_capacitors(nodes)
@@ -776,7 +794,8 @@ class _Translator:
                                    "outlet_vessels, or inlet_blocks and outlet_blocks")
             links += [(u, name) for u in ins] + [(name, d) for d in outs]
         for i, c in enumerate(cfg.get("chambers") or []):
-            extra = {"activation_function": c.get("activation_function")}
+            extra = {"activation_function": c.get("activation_function"),
+                     "material": c.get("material")}
             self.add_block(c.get("name"), c.get("type"), c.get("values", {}), "chamber",
                            f"chambers[{i}]", extra)
         for i, v in enumerate(cfg.get("valves") or []):
@@ -786,6 +805,51 @@ class _Translator:
             valve_links += [(up, v.get("name")), (v.get("name"), down)]
         for a, b in links + valve_links:  # in svZeroDSolver's order: junctions, valves
             self.connect(a, b, f"block '{a if b in self.blocks else b}'")
+        self.read_closed_loop(cfg)
+
+    def read_closed_loop(self, cfg):
+        """svZeroDSolver's ClosedLoopHeartAndPulmonary (``create_closed_loop``): one block
+        named CLH, a junction J_heart_inlet into it from every closed-loop outlet (a
+        ClosedLoopRCR with closed_loop_outlet, a ClosedLoopCoronaryLeft/Right) and a junction
+        J_heart_outlet from it into each of its outlet_blocks."""
+        blocks = cfg.get("closed_loop_blocks") or []
+        if not isinstance(blocks, list):
+            _fail(self.source, "closed_loop_blocks must be a list")
+        for i, c in enumerate(blocks):
+            where = f"closed_loop_blocks[{i}]"
+            if not isinstance(c, dict):
+                _fail(self.source, f"{where}: must be an object")
+            kind = c.get("closed_loop_type")
+            if kind != "ClosedLoopHeartAndPulmonary":
+                _fail(self.source, f"{where}: closed_loop_type {kind!r} is not supported "
+                                   "(svZeroDSolver knows only ClosedLoopHeartAndPulmonary)")
+            if "CLH" in self.blocks:
+                _fail(self.source, f"{where}: only one ClosedLoopHeartAndPulmonary can be "
+                                   "included (svZeroDSolver refuses a second too)")
+            for key in c:
+                if not key.startswith("_") and key not in ("closed_loop_type", "outlet_blocks",
+                                                           "cardiac_cycle_period",
+                                                           "parameters", "name"):
+                    _fail(self.source, f"{where}: unknown key {key!r}")
+            outs = c.get("outlet_blocks")
+            if not isinstance(outs, list) or not outs:
+                _fail(self.source, f"{where}: needs outlet_blocks, a list of block names")
+            period = c.get("cardiac_cycle_period")
+            if isinstance(period, bool) or not isinstance(period, (int, float)) or \
+                    not period > 0:
+                _fail(self.source, f"{where}: needs cardiac_cycle_period, a positive number")
+            self.add_block("CLH", kind, c.get("parameters") or {}, "closed_loop", where,
+                           {"period": float(period) * self.factor(TIME)})
+            self.add_block("J_heart_inlet", "NORMAL_JUNCTION", {}, "junction", where)
+            self.add_block("J_heart_outlet", "NORMAL_JUNCTION", {}, "junction", where)
+            self.connect("J_heart_inlet", "CLH", where)
+            for name, blk in self.blocks.items():
+                if blk.kind == "bc" and (blk.type in _CLOSED_LOOP_CORONARY or (
+                        blk.type == "ClosedLoopRCR" and blk.values.get("closed_loop_outlet"))):
+                    self.connect(name, "J_heart_inlet", where)
+            self.connect("CLH", "J_heart_outlet", where)
+            for name in outs:
+                self.connect("J_heart_outlet", name, where)
 
     def connect(self, a, b, where):
         for n in (a, b):
@@ -1054,6 +1118,24 @@ class _Translator:
             self.fail(f"Rd must be positive, got {Rd:g}", b)
         self.series(b, "Rd", c, pd, Rd, rname="Rd")
 
+    def kim_bed(self, b: _Block, node, keys, values, pim):
+        """Kim's coronary bed from ``node``: ``Ra`` to a node ``a`` with ``Ca`` to ground,
+        ``Ram`` on to a node ``m`` with ``Cim`` to the intramyocardial node that ``pim()``
+        makes. ``keys`` name Ra, Ram and Cim as the block does; returns (a, m, Cim's
+        element)."""
+        (k_ra, k_ram, k_cim), (Ra, Ram, Ca, Cim) = keys, values
+        a, m = f"{b.name}#a", f"{b.name}#m"
+        el = self.series(b, k_ra, node, a, Ra, rname=k_ra)
+        if el:
+            self.carry(node, el)
+        el_ca = self.element(_ident(f"{b.name}_Ca"), "capacitor", a, GROUND, b,
+                             C=self.parameter(b, "Ca", Ca))
+        self.initial.append((el_ca, "p0", "vessel_c", (node, Ra, 0.0)))
+        self.series(b, k_ram, a, m, Ram, rname=k_ram)
+        el_cim = self.element(_ident(f"{b.name}_{k_cim}"), "capacitor", m, pim(), b,
+                              C=self.parameter(b, k_cim, Cim))
+        return a, m, el_cim
+
     def coronary_bc(self, b: _Block):
         _, node = self.bc_side(b, ("outlet",))
         Ra = self.number(b, "Ra1", RESISTANCE)
@@ -1063,17 +1145,8 @@ class _Translator:
         Cim = self.number(b, "Cc", COMPLIANCE)
         if Ca <= 0 or Cim <= 0 or Rv <= 0:
             self.fail("Ca, Cc and Rv1 must be positive", b)
-        a, m = f"{b.name}#a", f"{b.name}#m"
-        el = self.series(b, "Ra1", node, a, Ra, rname="Ra1")
-        if el:
-            self.carry(node, el)
-        el_ca = self.element(_ident(f"{b.name}_Ca"), "capacitor", a, GROUND, b,
-                             C=self.parameter(b, "Ca", Ca))
-        self.initial.append((el_ca, "p0", "vessel_c", (node, Ra, 0.0)))
-        self.series(b, "Ra2", a, m, Ram, rname="Ra2")
-        pim = self.pd_node(b, "Pim")
-        el_cim = self.element(_ident(f"{b.name}_Cc"), "capacitor", m, pim, b,
-                              C=self.parameter(b, "Cc", Cim))
+        a, m, el_cim = self.kim_bed(b, node, ("Ra1", "Ra2", "Cc"), (Ra, Ram, Ca, Cim),
+                                    lambda: self.pd_node(b, "Pim"))
         # svZeroDSolver's volume_im: this capacitor's volume less its volume at t = 0
         # (OpenLoopCoronaryBC.cpp offsets its intramyocardial pressure by the initial
         # state's, P_Cim_0 - Pim_0, so that volume_im starts at 0)
@@ -1086,10 +1159,10 @@ class _Translator:
         self.series(b, "Rv1", m, venous, Rv, rname="Rv1")
 
     def closed_loop_rcr(self, b: _Block):
+        if b.values.get("closed_loop_outlet") and "CLH" not in self.blocks:
+            self.fail("closed_loop_outlet leads into a ClosedLoopHeartAndPulmonary block, and "
+                      "the configuration has none", b)
         self.ports(b, 1, 1)
-        if b.values.get("closed_loop_outlet"):
-            self.fail("closed_loop_outlet (an outlet into a ClosedLoopHeartAndPulmonary "
-                      "block) is not supported", b)
         a, z = b.ins[0], b.outs[0]
         Rp = self.number(b, "Rp", RESISTANCE)
         C = self.number(b, "C", COMPLIANCE)
@@ -1108,6 +1181,130 @@ class _Translator:
         if el:
             self.carry(z, el)
         self.balances.append(([a], [z], {el_c: 1.0}))
+
+    def heart(self, b: _Block):
+        """ClosedLoopHeartAndPulmonary (docs/svzerod-import.md has its law beside this)."""
+        self.ports(b, 1, 1)
+        self.has_chamber = True  # its activation runs in a steady phase too: refused there
+        self.set_period(b.extra["period"], b)
+        inlet, outlet = b.ins[0], b.outs[0]
+        for key in b.values:
+            if not key.startswith("_") and key not in _HEART_VALUES:
+                self.fail(f"unknown value {key!r}", b)
+        v = {key: self.parameter(b, key, self.number(b, key, dim))
+             for key, dim in _HEART_VALUES.items()}
+        T = self.parameter(b, "T", b.extra["period"])
+        # the atria's activation A(t) and the ventricles' elastance e(t), a Fourier series
+        tc = f"(t % {T})"
+        tsa, tp = f"({v['Tsa']}*{T})", f"({T}/{v['tpwave']})"
+        act = self.pname(b, "A")
+        self.signals[act] = {"expr": (
+            f"where({tc} <= {tp}, 0.5*(1 - cos(2*pi*({tc} - {tp} + {tsa})/{tsa})), "
+            f"where({tc} >= {T} - {tsa} + {tp}, 0.5*(1 - cos(2*pi*({tc} - {tp} - ({T} - {tsa}))"
+            f"/{tsa})), 0))")}
+        terms = [_num(_HEART_ELASTANCE[0][0])]
+        for i, (a_i, b_i) in enumerate(_HEART_ELASTANCE[1:], start=1):
+            terms.append(f"{_num(a_i)}*cos(2*pi*{i}*t/{T})")
+            terms.append(f"{_num(-b_i)}*sin(2*pi*{i}*t/{T})")
+        elast = self.pname(b, "e")
+        self.signals[elast] = {"expr": " + ".join(terms).replace("+ -", "- ")}
+        # nodes and chambers named after svZeroDSolver's variables: P_RV, V_RV, ...
+        n_rv, n_pul, n_la, n_lv = (f"{b.name}#{k}" for k in ("P_RV", "P_pul", "P_LA", "P_LV"))
+        name = _ident(b.name)
+
+        def atrium(volume, side, node, volume_offset=None):
+            el = self.element(f"{name}_{volume}", "exponential_chamber", node, GROUND, b,
+                              E=f"{act}*{v['Emax_' + side]}",
+                              Kp=f"(1 - {act})*{v['Kxp_' + side]}",
+                              Kv=v["Kxv_" + side], V0=v["Vaso_" + side])
+            if volume_offset is not None:
+                self.templates[el] = {"V0": volume_offset}
+            return el
+
+        def ventricle(volume, elastance, rest, node):
+            return self.element(f"{name}_{volume}", "chamber", node, GROUND, b,
+                                E=f"{v[elastance]}*{elast}", V0=v[rest])
+
+        def valve(flow, a, z, L, R):
+            return self.element(f"{name}_{flow}", "inertial_valve", a, z, b, L=v[L], R=v[R])
+
+        ra_el = atrium("V_RA", "ra", inlet)
+        tricuspid = valve("Q_RA", inlet, n_rv, "Lra_v", "Rra_v")
+        rv_el = ventricle("V_RV", "Erv_s", "Vrv_u", n_rv)
+        pulmonary = valve("Q_RV", n_rv, n_pul, "Lrv_a", "Rrv_a")
+        cp = self.element(f"{name}_Cp", "capacitor", n_pul, GROUND, b, C=v["Cp"])
+        self.element(f"{name}_Rpd", "resistor", n_pul, n_la, b, R=v["Rpd"])
+        # svZeroDSolver fills its left atrium with the right ventricle's outflow: its V_LA is
+        # this chamber's volume plus the pulmonary compliance's, which its pressure law reads
+        la_el = atrium("V_LA", "la", n_la, (f"{v['Vaso_la']} - {v['Cp']}*P({{0}})", (n_pul,)))
+        mitral = valve("Q_LA", n_la, n_lv, "Lla_v", "Rla_v")
+        lv_el = ventricle("V_LV", "Elv_s", "Vlv_u", n_lv)
+        aortic = valve("Q_LV", n_lv, outlet, "Llv_a", "Rlv_ao")
+        cpa = self.element(f"{name}_Cpa", "capacitor", outlet, GROUND, b, C=v["Cpa"])
+        self.heart_ventricles = {"left": (n_lv, v["iml"]), "right": (n_rv, v["imr"])}
+        cp_value = self.values[v["Cp"]]
+        for el, key, dim in ((ra_el, "V_RA", VOLUME), (rv_el, "V_RV", VOLUME),
+                             (lv_el, "V_LV", VOLUME), (tricuspid, "Q_RA", FLOW),
+                             (pulmonary, "Q_RV", FLOW), (mitral, "Q_LA", FLOW),
+                             (aortic, "Q_LV", FLOW), (cp, "P_pul", PRESSURE)):
+            field_name = {VOLUME: "v0", FLOW: "q0", PRESSURE: "p0"}[dim]
+            self.initial.append((el, field_name, "linear", ((f"{key}:{b.name}", dim, 1.0),)))
+        self.initial.append((la_el, "v0", "linear", ((f"V_LA:{b.name}", VOLUME, 1.0),
+                                                      (f"P_pul:{b.name}", PRESSURE, -cp_value))))
+        self.initial.append((cpa, "p0", "pressure", outlet))
+        for svz, el in (("V_RA", ra_el), ("V_RV", rv_el), ("V_LV", lv_el)):
+            self.internal_names[f"{svz}:{b.name}"] = ("V", el)
+        self.internal_names[f"V_LA:{b.name}"] = ("V+P", (la_el, n_pul, cp_value))
+        for svz, el in (("Q_RA", tricuspid), ("Q_RV", pulmonary), ("Q_LA", mitral),
+                        ("Q_LV", aortic)):
+            self.internal_names[f"{svz}:{b.name}"] = ("Q", el)
+        for svz, node in (("P_RV", n_rv), ("P_pul", n_pul), ("P_LA", n_la), ("P_LV", n_lv)):
+            self.internal_names[f"{svz}:{b.name}"] = ("P", node)
+        # its inflow fills the right atrium and passes its valve; its outflow is the aortic
+        # valve's less what the aortic compliance takes
+        self.balances.append(([inlet], [], {ra_el: 1.0, tricuspid: 1.0}))
+        self.balances.append(([], [outlet], {cpa: 1.0, aortic: -1.0}))
+
+    def closed_loop_coronary(self, b: _Block):
+        """ClosedLoopCoronaryLeft/Right: Kim's coronary bed between a vessel and the heart's
+        inlet, its intramyocardial pressure iml P_LV (imr P_RV) of the heart block."""
+        if "CLH" not in self.blocks:
+            self.fail("it reads a ventricle of a ClosedLoopHeartAndPulmonary block, and the "
+                      "configuration has none", b)
+        self.ports(b, 1, 1)
+        a_node, z = b.ins[0], b.outs[0]
+        Ra = self.number(b, "Ra", RESISTANCE)
+        Ram = self.number(b, "Ram", RESISTANCE)
+        Rv = self.number(b, "Rv", RESISTANCE)
+        Ca = self.number(b, "Ca", COMPLIANCE)
+        Cim = self.number(b, "Cim", COMPLIANCE)
+        if Ca <= 0 or Cim <= 0:
+            self.fail("Ca and Cim must be positive", b)
+        pim = f"{b.name}#pim"
+
+        def pim_node():  # held at its ventricle's pressure times iml (imr), once known
+            el_pim = self.element(_ident(f"{b.name}_Pim"), "pressure_source", pim, GROUND, b)
+            self.closed_loop_coronaries.append((b, el_pim))
+            return pim
+
+        a, m, el_cim = self.kim_bed(b, a_node, ("Ra", "Ram", "Cim"), (Ra, Ram, Ca, Cim),
+                                    pim_node)
+        self.initial.append((el_cim, "p0", "linear", ((f"volume_im:{b.name}", VOLUME,
+                                                       1.0 / Cim),)))
+        self.internal_names[f"volume_im:{b.name}"] = ("V", el_cim)
+        el = self.series(b, "Rv", m, z, Rv, rname="Rv")
+        if el:
+            self.carry(z, el)
+        if Rv <= 0:
+            self.fail("Rv must be positive", b)
+
+    def coronary_pressures(self):
+        """Each closed-loop coronary's intramyocardial pressure, a fraction of its
+        ventricle's, once the heart block has made its ventricles' nodes."""
+        for b, el in self.closed_loop_coronaries:
+            node, fraction = self.heart_ventricles[
+                "left" if b.type == "ClosedLoopCoronaryLeft" else "right"]
+            self.templates[el] = {"P": (f"{fraction}*P({{0}})", (node,))}
 
     def chamber(self, b: _Block):
         if not b.ins or not b.outs:
@@ -1133,11 +1330,63 @@ class _Translator:
         self.balances.append((list(b.ins), list(b.outs), {el: 1.0}))
         self.chamber_blocks.append(b)
 
+    def sphere_chamber(self, b: _Block):
+        """ChamberSphere (svZeroDSolver 3.2, ``ChamberSphere.cpp`` with its ``SphereMaterial``):
+        a spherical wall of density rho, thickness thick0 and reference radius radius0 moved
+        by the pressure, ``P_in = P_out``, ``Q_in − Q_out = dV/dt = 4π(radius0 + r)² v``: a
+        ``sphere_chamber`` element from the node to ground, its activation rate
+        ``alpha_max·f + alpha_min·(1 − f)`` a signal (once the period is known), its
+        material's constants its W1, W2 (mooney_rivlin) or C0..C3 (exponential)."""
+        self.ports(b, 1, 1)
+        self.has_chamber = True
+        node = b.ins[0]
+        self.merge(node, b.outs[0])
+        el = _ident(b.name)
+        fields = {k: self.parameter(b, k, self.number(b, k, dim)) for k, dim in (
+            ("rho", DENSITY), ("thick0", LENGTH), ("radius0", LENGTH), ("eta", VISCOSITY),
+            ("sigma_max", PRESSURE))}
+        for k in ("rho", "thick0", "radius0"):
+            if not self.values[fields[k]] > 0:
+                self.fail(f"{k} must be positive, got {self.values[fields[k]]:g}", b)
+        if self.values[fields["eta"]] < 0:
+            self.fail(f"eta must not be negative, got {self.values[fields['eta']]:g}", b)
+        material = b.extra.get("material")
+        laws = {"mooney_rivlin": {"W1": PRESSURE, "W2": PRESSURE},
+                "exponential": {"C0": PRESSURE, "C1": NONE, "C2": PRESSURE, "C3": NONE}}
+        if not isinstance(material, dict) or material.get("type") not in laws:
+            self.fail("its material must be an object with a 'type', mooney_rivlin (W1, W2) or "
+                      "exponential (C0, C1, C2, C3)", b)
+        wanted = laws[material["type"]]
+        for key in material:
+            if key != "type" and not key.startswith("_") and key not in wanted:
+                self.fail(f"material {material['type']!r}: unknown value {key!r}", b)
+        mat = _Block(b.name, b.type, material, b.where)
+        for key, dim in wanted.items():
+            fields[key] = self.parameter(b, key, self.number(mat, key, dim))
+        self.element(el, "sphere_chamber", node, GROUND, b, **fields)  # A: chamber_law
+        for fname, svz, dim in (("v0", "volume", VOLUME), ("radius_init", "radius", LENGTH),
+                                ("velo_init", "velo", SPEED), ("tau_init", "tau", PRESSURE)):
+            self.sphere_initial.append((el, fname, f"{svz}:{b.name}", dim))
+        self.internal_names[f"volume:{b.name}"] = ("V", el)
+        for sub, dim in (("radius", LENGTH), ("velo", SPEED), ("tau", PRESSURE)):
+            self.internal_names[f"{sub}:{b.name}"] = ("X", (f"{el}:{sub}", dim))
+        self.internal_names[f"stress:{b.name}"] = (
+            "-", "the wall stress S is no netlist result (it is tau + S_el(lambda) + the "
+                 "viscous stress, of the element's states: docs/svzerod-import.md)")
+        self.balances.append((list(b.ins), list(b.outs), {el: 1.0}))
+        self.chamber_blocks.append(b)
+
     def chamber_law(self, b: _Block):
         """E(t) and the rest volume of a chamber, from its activation function."""
         act = self.activation(b)
         el = _ident(b.name)
-        if b.type == "LinearElastanceChamber":
+        if b.type == "ChamberSphere":
+            alpha_max = self.parameter(b, "alpha_max", self.number(b, "alpha_max", RATE))
+            alpha_min = self.parameter(b, "alpha_min", self.number(b, "alpha_min", RATE))
+            self.signals[self.pname(b, "A")] = {
+                "expr": f"{alpha_max}*{act} + {alpha_min}*(1 - {act})"}
+            self.elements[el]["A"] = self.pname(b, "A")
+        elif b.type == "LinearElastanceChamber":
             emax = self.parameter(b, "Emax", self.number(b, "Emax", ELASTANCE))
             epass = self.parameter(b, "Epass", self.number(b, "Epass", ELASTANCE))
             vrest = self.parameter(b, "Vrest", self.number(b, "Vrest", VOLUME))
@@ -1172,7 +1421,8 @@ class _Translator:
         allowed = {"half_cosine": {"t_active", "t_twitch"},
                    "piecewise_cosine": {"contract_start", "relax_start", "contract_duration",
                                         "relax_duration"},
-                   "two_hill": {"t_shift", "tau_1", "tau_2", "m1", "m2"}}
+                   "two_hill": {"t_shift", "tau_1", "tau_2", "m1", "m2"},
+                   "double_tanh": {"tsys", "tdias", "steepness"}}
         if kind not in allowed:
             self.fail(f"activation_function type {kind!r} is not supported (supported: "
                       f"{', '.join(allowed)})", b)
@@ -1185,6 +1435,12 @@ class _Translator:
             tw = self.parameter(b, "t_twitch", num("t_twitch"))
             tc = f"where(t % {period} >= {ta}, t % {period} - {ta}, 0)"
             expr = f"where({tc} <= {tw}, 0.5 - 0.5*cos(2*pi*({tc})/{tw}), 0)"
+        elif kind == "double_tanh":  # rising at tsys, falling at tdias, in t mod T
+            tsys = self.parameter(b, "tsys", num("tsys"))
+            tdias = self.parameter(b, "tdias", num("tdias"))
+            k = self.parameter(b, "steepness", num("steepness"))
+            tc = f"(t % {period})"
+            expr = (f"0.5*(1 + tanh(({tc} - {tsys})/{k}))*0.5*(1 - tanh(({tc} - {tdias})/{k}))")
         elif kind == "piecewise_cosine":  # C's fmod: negative before the first start
             cs = self.parameter(b, "contract_start", num("contract_start"))
             rs = self.parameter(b, "relax_start", num("relax_start"))
@@ -1238,15 +1494,23 @@ class _Translator:
         rmin = self.number(b, "Rmin", RESISTANCE)
         rmax = self.number(b, "Rmax", RESISTANCE)
         k = self.number(b, "Steepness", PER_PRESSURE)
-        if not 0 < rmin <= rmax:
-            self.fail(f"needs 0 < Rmin <= Rmax, got Rmin = {rmin:g}, Rmax = {rmax:g}", b)
+        if not (0 <= rmin <= rmax and rmax > 0):
+            self.fail(f"needs 0 <= Rmin <= Rmax and Rmax > 0, got Rmin = {rmin:g}, "
+                      f"Rmax = {rmax:g}", b)
         el = _ident(b.name)
-        p1, p2 = self.parameter(b, "Rmin", rmin), self.parameter(b, "Rmax", rmax)
-        pk = self.parameter(b, "Steepness", k)
+        p2, pk = self.parameter(b, "Rmax", rmax), self.parameter(b, "Steepness", k)
         self.element(el, "resistor", a, z, b)
-        self.templates[el] = {"R": (f"0.5*({p2} + {p1}) + 0.5*({p2} - {p1})*"
-                                    f"tanh({pk}*(P({{1}}) - P({{0}})))", (a, z))}
-        self.dc.append(("TV", el, a, z, rmin, rmax, k))
+        if rmin == 0:  # R = Rmax/(1 + exp(2 k dp)), which reaches 0: its flow law, exact
+            self.templates[el] = {"Q": (f"(P({{0}}) - P({{1}}))*(1 + exp(2*{pk}*(P({{0}}) - "
+                                        f"P({{1}}))))/{p2}", (a, z))}
+        else:
+            p1 = self.parameter(b, "Rmin", rmin)
+            self.templates[el] = {"R": (f"0.5*({p2} + {p1}) + 0.5*({p2} - {p1})*"
+                                        f"tanh({pk}*(P({{1}}) - P({{0}})))", (a, z))}
+        if rmin == 0:  # its R reaches 0: not in the steady iteration's nodal form
+            self.tanh_rmin_zero.append(b)
+        else:
+            self.dc.append(("TV", el, a, z, rmin, rmax, k))
         self.carry(a, el)
         self.carry(z, el)
 
@@ -1304,10 +1568,20 @@ class _Translator:
                       "supported: its steady iteration runs the chambers' activation; set "
                       "\"steady_initial\": false and give an initial_condition")
         state = self.given_state(ic)
+        if sim["steady_initial"] and self.tanh_rmin_zero:
+            self.fail("with steady_initial (svZeroDSolver's default) Rmin = 0 is not supported: "
+                      "its resistance reaches 0, which the import's repetition of the steady "
+                      "iteration (on node pressures) does not take; set \"steady_initial\": "
+                      "false and give an initial_condition", self.tanh_rmin_zero[0])
         if sim["steady_initial"]:
             state = self.steady_initialisation(nodes, state, sim)
         for el, fname, _, _ in self.initial:
             self.elements[el][fname] = float(state[el])
+        for el, fname, svz, dim in self.sphere_initial:  # missing values are 0, as there
+            v = ic.get(svz, 0.0)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                self.fail(f"initial_condition {svz!r} must be a number")
+            self.elements[el][fname] = float(v) * self.factor(dim)
 
     def given_state(self, ic) -> dict:
         """Every state's value in ``initial_condition`` (0 where it gives none)."""
@@ -1337,6 +1611,8 @@ class _Translator:
                 node, R, S = data
                 q = get(f"flow:{node}") * fq
                 value = get(f"pressure:{node}") * fp - (R + S * abs(q)) * q
+            elif kind == "linear":  # sum of coefficient * variable, in our units
+                value = sum(c * get(svz) * self.factor(dim) for svz, dim, c in data)
             elif kind == "rc":  # BloodVesselRC: its capacitor holds the inlet's pressure
                 value = get(f"pressure:{data}") * fp
             elif kind == "coronary":  # only with steady_initial, which starts from it open
@@ -1575,6 +1851,17 @@ class _Translator:
         for svz, (kind, key) in self.internal_names.items():
             if kind == "P":
                 names.entries[svz] = NameEntry("P", {nodes[key]: 1.0}, 1.0 / fp)
+            elif kind == "Q":
+                names.entries[svz] = NameEntry("Q", {key: 1.0}, 1.0 / fq)
+            elif kind == "V+P":  # a chamber's volume plus C times a node's pressure
+                el, node, c = key
+                names.entries[svz] = NameEntry("V", {el: 1.0}, 1.0 / fv,
+                                               others=(("P", nodes[node], c),))
+            elif kind == "-":  # none of ours: why
+                names.missing[svz] = key
+            elif kind == "X":  # a state of the element's own, by its name
+                state, dim = key
+                names.entries[svz] = NameEntry("X", {state: 1.0}, 1.0 / self.factor(dim))
             elif kind == "dV":  # the volume's change since t = 0
                 el = self.elements[key]
                 names.entries[svz] = NameEntry("V", {key: 1.0}, 1.0 / fv,
@@ -1624,13 +1911,33 @@ _REFUSED = {  # known to svZeroDSolver, refused with the reason
     "SimplifiedRCR": "svZeroDSolver 3.2 names it among the blocks an external coupling may "
                      "connect to but has no such block (it stops with \"Invalid block type "
                      "SimplifiedRCR\"): there is no law of its to translate",
-    "ClosedLoopCoronaryLeft": "its intramyocardial pressure is iml times the left ventricle's "
-                              "pressure of a ClosedLoopHeartAndPulmonary block, which is not "
-                              "supported",
-    "ClosedLoopCoronaryRight": "its intramyocardial pressure is imr times the right ventricle's "
-                               "pressure of a ClosedLoopHeartAndPulmonary block, which is not "
-                               "supported",
 }
+
+_CLOSED_LOOP_CORONARY = {"ClosedLoopCoronaryLeft", "ClosedLoopCoronaryRight"}
+
+# ClosedLoopHeartAndPulmonary's values and their dimensions
+_HEART_VALUES = {
+    "Tsa": NONE, "tpwave": NONE, "Erv_s": ELASTANCE, "Elv_s": ELASTANCE, "iml": NONE,
+    "imr": NONE, "Lra_v": INERTANCE, "Rra_v": RESISTANCE, "Lrv_a": INERTANCE,
+    "Rrv_a": RESISTANCE, "Lla_v": INERTANCE, "Rla_v": RESISTANCE, "Llv_a": INERTANCE,
+    "Rlv_ao": RESISTANCE, "Vrv_u": VOLUME, "Vlv_u": VOLUME, "Rpd": RESISTANCE,
+    "Cp": COMPLIANCE, "Cpa": COMPLIANCE, "Kxp_ra": PRESSURE, "Kxv_ra": PER_VOLUME,
+    "Kxp_la": PRESSURE, "Kxv_la": PER_VOLUME, "Emax_ra": ELASTANCE, "Emax_la": ELASTANCE,
+    "Vaso_ra": VOLUME, "Vaso_la": VOLUME}
+
+# its ventricles' normalised elastance e(t) = sum_i a_i cos(2 pi i t/T) - b_i sin(2 pi i t/T):
+# the 25 (a_i, b_i) of svZeroDSolver 3.2's ClosedLoopHeartPulmonary.cpp (which has them from
+# J. Tran's tuning framework), data of its model
+_HEART_ELASTANCE = (
+    (0.283748803, 0.0), (0.031830626, -0.374299825), (-0.2094724, -0.01812777),
+    (0.020520047, 0.073971113), (0.008316883, -0.047249597), (-0.04167766, 0.003212163),
+    (0.000867323, 0.019441411), (-0.001675379, -0.005565534), (-0.011252277, 0.003401432),
+    (-0.000414677, 0.008376795), (0.000253749, -7.188e-05), (-0.002584966, 0.001566861),
+    (0.000584752, 0.003143555), (2.8502e-05, -2.4787e-05), (2.2961e-05, -7.476e-06),
+    (1.8735e-05, -1.281e-06), (1.5573e-05, 1.781e-06), (1.3133e-05, 3.494e-06),
+    (1.1199e-05, 4.507e-06), (9.634e-06, 5.117e-06), (8.343e-06, 5.481e-06),
+    (7.265e-06, 5.687e-06), (6.354e-06, 5.789e-06), (5.575e-06, 5.821e-06),
+    (4.903e-06, 5.805e-06))
 
 # simulation parameters that svZeroDSolver's own exports carry (the Vascular Model
 # Repository's models: the fluid's properties its 0D values were computed from, the model's
@@ -1638,8 +1945,8 @@ _REFUSED = {  # known to svZeroDSolver, refused with the reason
 _METADATA = {"density", "viscosity", "model_name"}
 
 _NAMES_INLET_NODE = {"NORMAL_JUNCTION", "BloodVesselJunction", "LinearElastanceChamber",
-                     "ChamberElastanceInductor"}
-_NAMES_OUTLET_NODE = {"NORMAL_JUNCTION", "LinearElastanceChamber"}
+                     "ChamberElastanceInductor", "ChamberSphere"}
+_NAMES_OUTLET_NODE = {"NORMAL_JUNCTION", "LinearElastanceChamber", "ChamberSphere"}
 
 _HANDLERS = {
     ("vessel", "BloodVessel"): _Translator.vessel,
@@ -1654,8 +1961,12 @@ _HANDLERS = {
     ("bc", "RCR"): _Translator.rcr_bc,
     ("bc", "CORONARY"): _Translator.coronary_bc,
     ("bc", "ClosedLoopRCR"): _Translator.closed_loop_rcr,
+    ("bc", "ClosedLoopCoronaryLeft"): _Translator.closed_loop_coronary,
+    ("bc", "ClosedLoopCoronaryRight"): _Translator.closed_loop_coronary,
+    ("closed_loop", "ClosedLoopHeartAndPulmonary"): _Translator.heart,
     ("chamber", "LinearElastanceChamber"): _Translator.chamber,
     ("chamber", "ChamberElastanceInductor"): _Translator.chamber,
+    ("chamber", "ChamberSphere"): _Translator.sphere_chamber,
     ("valve", "PiecewiseValve"): _Translator.piecewise_valve,
     ("valve", "ValveTanh"): _Translator.tanh_valve,
 }
@@ -1673,8 +1984,11 @@ _ALLOWED = {
     "RCR": {"Rp", "C", "Rd", "Pd"},
     "CORONARY": {"Ra1", "Ra2", "Rv1", "Ca", "Cc", "Pim", "P_v", "t"},
     "ClosedLoopRCR": {"Rp", "C", "Rd", "closed_loop_outlet"},
+    "ClosedLoopCoronaryLeft": {"Ra", "Ram", "Rv", "Ca", "Cim"},
+    "ClosedLoopCoronaryRight": {"Ra", "Ram", "Rv", "Ca", "Cim"},
     "LinearElastanceChamber": {"Emax", "Epass", "Vrest"},
     "ChamberElastanceInductor": {"Emax", "Emin", "Vrd", "Vrs", "Impedance"},
+    "ChamberSphere": {"rho", "thick0", "radius0", "eta", "sigma_max", "alpha_max", "alpha_min"},
     "PiecewiseValve": {"Rmin", "Rmax"},
     "ValveTanh": {"Rmin", "Rmax", "Steepness"},
 }

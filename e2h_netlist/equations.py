@@ -40,7 +40,7 @@ import sympy as sp
 from . import expressions as ex
 from . import symbolic
 from .analysis import Chain, Structure, Verdict
-from .elements import INFINITY, Role
+from .elements import INFINITY, MODE, Role
 
 
 ZERO = sp.Integer(0)
@@ -73,6 +73,10 @@ class Equations:
     # the slopes of laws' functions, each assigned just after its law: assignment number
     # (from 1) -> [(symbol, expression)]; Jacobian entries and Newton steps use them
     slopes: dict[int, list[tuple[sp.Symbol, sp.Expr]]] = field(default_factory=dict)
+    # the elements whose laws are locked to a discrete mode (``ElementKind.modes``):
+    # (element, its mode, a run-time constant; the index of its state; its switching
+    # function and the mode its state alone calls for, in the assigned symbols)
+    modes: list[tuple[str, sp.Symbol, int, sp.Expr, sp.Expr]] = field(default_factory=list)
 
     @property
     def z(self) -> list[sp.Symbol]:
@@ -154,6 +158,7 @@ class _Derivation:
         self.driven_laws: dict[str, sp.Expr] = {}  # and the other quantity of its law
         self.signal_rates: dict[sp.Symbol, sp.Expr] = {}
         self.signal_definitions: dict[sp.Symbol, sp.Expr] = {}
+        self.mode: dict[str, sp.Expr] = {}  # the mode of each element locked to one
 
     # --- expressions ---------------------------------------------------------------
     def sympy(self, expr: ex.Expression):
@@ -196,6 +201,10 @@ class _Derivation:
                 values[fname] = self.sympy(el.fields[fname])
             elif fspec.default is not None:
                 values[fname] = sp.Float(fspec.default)
+        if el.kind.modes:
+            if name not in self.mode:  # a run-time constant (1 until a run sets it)
+                self.mode[name] = self.prog.assign(f"mode_{name}", sp.Integer(1), always=True)
+            values[MODE] = self.mode[name]
         return values
 
     # --- the derivation -------------------------------------------------------------
@@ -336,6 +345,14 @@ class _Derivation:
             else:
                 rates[name] = rate
         rhs = [rates[name] for name in s.states]
+        modes = []
+        for i, name in enumerate(s.states):
+            el = net.elements.get(name)  # (an element's further state: none has a mode)
+            if el is not None and el.kind.modes:
+                a, b = el.nodes
+                f, x, across = self.fields[name], self.x[name], self.P[a] - self.P[b]
+                modes.append((name, self.mode[name], i, el.kind.mode_switch(f, x, across),
+                              el.kind.mode_of_state(f, x, across)))
         volumes = {}
         for name, el in net.elements.items():
             state = self.state_of(name)
@@ -366,7 +383,7 @@ class _Derivation:
             pressures={n: self.P[n] for n in net.nodes}, flows={n: self.Q[n] for n in net.elements},
             volumes=volumes, tables=self.tables, positive=positive, driven=dict(s.driven),
             blocks=self.blocks, jac_assignments=jac_prog.assignments, slopes=slopes,
-            bound_outputs=bound_outputs)
+            bound_outputs=bound_outputs, modes=modes)
 
     # --- what pressure-fixing and flow-fixing elements fix ------------------------------
     def forest_across(self, node) -> sp.Expr:

@@ -20,6 +20,11 @@ and goes on from the other side (restarted at order one where the right-hand sid
   rootfinding (or scipy's events) locates each one and the run restarts there. A condition
   on time alone that is not of the simple forms above is a switching function too.
 
+- **Modes**: a law locked to a discrete mode between events (an inertial valve, open or
+  closed: ``ElementKind.modes``, ``Equations.modes``) reads its mode as a run-time
+  constant; its switching function in that mode is one of the above, and the integrators
+  set the mode (``runtime.settle_modes``) at every start and restart (docs/events.md).
+
 Every comparison lives in a ``Piecewise`` condition (:mod:`e2h_netlist.symbolic` turns
 every non-smooth function of the expression language into one), so this module finds them
 all by walking the right-hand side; the element kinds need not be asked.
@@ -96,6 +101,8 @@ class Events:
     times: list[tuple[Linear, sp.Expr]] = field(default_factory=list)  # a t + b = s
     switches: list[sp.Expr] = field(default_factory=list)  # g(t, y, c): a sign change each
     owners: list[str] = field(default_factory=list)  # the element (or signal) of each
+    # laws locked to a mode: (element, index of its mode in c, of its state, of its switch)
+    modes: list[tuple[str, int, int, int]] = field(default_factory=list)
     _numeric: object = None
     _last: tuple | None = None  # (constants, values) of the last parameter set
 
@@ -314,6 +321,10 @@ def collect(prog: Program) -> Events:
             events.switches.append(d)
             # the derivation names its quantities Q_<element>, G_<element>, sig_<signal> ...
             events.owners.append(owner.partition("_")[2] or owner)
+    for name, mode, state, switch, _ in eq.modes:  # each kind says where its mode may change
+        events.modes.append((name, prog.c.index(mode), state, len(events.switches)))
+        events.switches.append(inline(switch))
+        events.owners.append(name)
     return events
 
 

@@ -638,7 +638,7 @@ def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: 
         s.checks(f.outputs_pointer, f.n_outputs, *found)
     else:
         s.checks(None, 0, ())
-    period = None if max_order is not None else _trial_period(model, c, t0, t1, y0, values,
+    period = None if max_order is not None else _trial_period(model, c, t0, t1, values,
                                                               orders is not None)
     if orders is not None:
         orders.level(rtol)
@@ -713,7 +713,7 @@ class BeatOrders:
         self._trial = False
 
 
-def _trial_period(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray,
+def _trial_period(model: Any, c: np.ndarray, t0: float, t1: float,
                   values: dict[str, float] | None, carried: bool = False) -> float | None:
     """The period by which the driver chooses the highest order automatically, or None
     where it keeps CVODE's own: a run of fewer than TRIAL_PERIODS periods has no room for a
@@ -730,12 +730,16 @@ def _trial_period(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarra
             return None
     elif t1 - t0 < TRIAL_PERIODS * period * (1.0 - 1e-9):
         return None
+    # judged at one point of the parameter set, the netlist's initial state at t = 0, never
+    # at the run's own start: the verdict (and so the run) must not depend on which runs the
+    # model made before, nor on where a sweep's runs start; kept for the last 64 sets
     memo = model.__dict__.setdefault("_order_two_may_pay", {})
     key = np.asarray(c, dtype=float).tobytes()
     if key not in memo:
-        if len(memo) > 64:
+        if len(memo) >= 64:
             memo.clear()
-        memo[key] = stability.order_two_may_pay(model.functions, t0, y0, c)
+        f = model.functions
+        memo[key] = stability.order_two_may_pay(f, 0.0, np.asarray(f.initial(list(c))), c)
     return period if memo[key] else None
 
 

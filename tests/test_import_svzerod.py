@@ -68,7 +68,7 @@ def passed_flows(run, valves):
 
 
 def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max", fast=True, knots=False,
-                 restart=0, valves=None, skip=0):
+                 restart=0, valves=None, skip=0, mutate=None):
     """Our run against svZeroDSolver's finest of ``levels`` (step divisors).
 
     ``knots``: leave out the samples at a table's knots. A driven element (a capacitor across
@@ -79,11 +79,15 @@ def compare_live(name, levels=(1, 2, 4), atol=1e-12, kind="max", fast=True, knot
 
     ``restart``: start our run this many periods in, from svZeroDSolver's finest state there
     (``compare.restart_config``), past svZeroDSolver's start-up where a stenosis makes it
-    jump (docs/svzerod-import.md, "svZeroDSolver's start-up")."""
+    jump (docs/svzerod-import.md, "svZeroDSolver's start-up").
+
+    ``mutate``: a function that changes the configuration (a dict) before both runs."""
     path = case(name)
     with open(path) as fh:
         cfg = json.load(fh)
-    imp = import_svzerod(path)
+    if mutate:
+        mutate(cfg)
+    imp = import_svzerod(cfg if mutate else path)
     if restart:  # its state at the restart is needed: every cycle's output
         cfg["simulation_parameters"]["output_all_cycles"] = True
     runs = [run_svzerod(cfg, imp, k) for k in levels]
@@ -339,6 +343,26 @@ def test_coronary_volume_im_is_the_change_of_its_capacitors_volume():
     v = res.svzerod("volume_im:OUT")
     assert v[0] == pytest.approx(0.0, abs=1e-15)
     assert v[1] == pytest.approx(res.V["OUT_Cc"][1] - res.V["OUT_Cc"][0], rel=1e-12)
+
+
+def test_coronary_from_a_given_initial_state_matches_svzerodsolver():
+    """A CORONARY without steady_initial, from a given state that is not its operating
+    point: svZeroDSolver offsets its intramyocardial pressure by P_Cim_0 - Pim_0 of that
+    state, P_Cim_0 = P_in - (Ra1 + Ra2) Q_in (a given state's time derivatives are 0) and
+    Pim_0 = Pim(0), here 100 (the table made to differ from its sample mean, 260, and from
+    0). Measured with each of those instead of Pim(0) the pressures differ from
+    svZeroDSolver's by 5.9 and 3.6 where its estimated error is 0.04, without the offset by
+    66; with it they agree within that estimate, volume_im (given 0.3) included."""
+    def mutate(cfg):
+        cfg["simulation_parameters"].update(steady_initial=False, number_of_cardiac_cycles=2)
+        cfg["initial_condition"] = {"pressure_all": 3000.0, "flow_all": 2.0,
+                                    "volume_im:COR": 0.3, "pressure:v2:COR": 5000.0,
+                                    "flow:v2:COR": 4.0}
+        bc = next(b for b in cfg["boundary_conditions"] if b["bc_name"] == "COR")
+        bc["bc_values"]["Pim"] = [100.0, 300.0, 600.0, 200.0, 100.0]
+    imp, ours, ref = compare_live("junction_coronary", mutate=mutate)
+    assert ours["volume_im:COR"][0] == pytest.approx(0.3, rel=1e-12)
+    assert ref.values["volume_im:COR"][0] == pytest.approx(0.3, rel=1e-12)
 
 
 def test_units_mmhg_converts_and_maps_back():
@@ -623,12 +647,11 @@ def test_cycle_error_without_rcr_stops_where_svzerodsolver_stops():
     assert set(ours.errors) == {"flow:v0:OUT", "pressure:v0:OUT"}
 
 
-@pytest.mark.xfail(strict=True, raises=NetlistError,
-                   reason="a CORONARY without steady_initial is refused until its initial "
-                          "offset (P_Cim_0, Pim_0) is reproduced for a given initial state")
 def test_svzerodsolvers_coronary_cycle_error_case():
     """svZeroDSolver's pulsatileFlow_R_coronary_cycle_error, unchanged: 20 cycles and then
-    11 more by its stopping rule (its own message), compared live as above."""
+    11 more by its stopping rule (its own message), compared live as above. A CORONARY
+    without steady_initial: its intramyocardial offset P_Cim_0 - Pim_0 taken from the given
+    (here empty, all-zero) initial state, -1000 (docs/svzerod-import.md, "Initial state")."""
     imp, ours = compare_cycles("pulsatileFlow_R_coronary_cycle_error")
     assert ours.cycles == 31
 

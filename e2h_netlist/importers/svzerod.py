@@ -427,6 +427,7 @@ class _Translator:
         self.internal_names: dict[str, tuple] = {}
         self.has_chamber = False
         self.coronaries = []
+        self.coronary_offset = {}  # Cc's element -> P_Cim_0 - Pim_0 (initial_state)
         self.closed_loop_coronaries = []  # (block, its intramyocardial pressure source)
         self.heart_ventricles = {}  # side -> (node key, fraction of its pressure)
         self.chamber_blocks = []
@@ -1147,12 +1148,12 @@ class _Translator:
             self.fail("Ca, Cc and Rv1 must be positive", b)
         a, m, el_cim = self.kim_bed(b, node, ("Ra1", "Ra2", "Cc"), (Ra, Ram, Ca, Cim),
                                     lambda: self.pd_node(b, "Pim"))
-        # svZeroDSolver's volume_im: this capacitor's volume less its volume at t = 0
-        # (OpenLoopCoronaryBC.cpp offsets its intramyocardial pressure by the initial
-        # state's, P_Cim_0 - Pim_0, so that volume_im starts at 0)
-        # its P_Cim_0 is P_a - Ram (Q_in - Ca dP_a/dt) at the initial state: after the
-        # steady phase, Ram Ca dP_a/dt above the steady P_m (steady_initialisation)
-        self.initial.append((el_cim, "p0", "coronary", (a, Ram * Ca)))
+        # svZeroDSolver's volume_im is Cim (P_m - Pim - (P_Cim_0 - Pim_0)): it offsets the
+        # intramyocardial pressure by the initial state's (P_Cim_0 = P_a - Ram (Q_in -
+        # Ca dP_a/dt) there, Pim_0 its Pim then), so that Cc's charge is volume_im / Cim plus
+        # that offset (steady_initialisation, given_state); the name map subtracts it
+        self.initial.append((el_cim, "p0", "coronary",
+                             (a, Ram * Ca, node, Ra, Ram, b.name, self.value_at_zero(b, "Pim"))))
         self.internal_names[f"volume_im:{b.name}"] = ("dV", el_cim)
         self.coronaries.append(b)
         venous = self.pd_node(b, "P_v")
@@ -1558,11 +1559,6 @@ class _Translator:
         ic = self.config.get("initial_condition") or {}
         if not isinstance(ic, dict):
             self.fail("initial_condition must be an object")
-        if not sim["steady_initial"] and self.coronaries:
-            self.fail("without steady_initial it is not supported: svZeroDSolver offsets its "
-                      "intramyocardial pressure by one taken from the initial state (its "
-                      "P_Cim_0, Pim_0), which the import does not reproduce for a given "
-                      "initial_condition", self.coronaries[0])
         if sim["steady_initial"] and self.has_chamber:
             self.fail("steady_initial (svZeroDSolver's default) with a chamber is not "
                       "supported: its steady iteration runs the chambers' activation; set "
@@ -1582,6 +1578,16 @@ class _Translator:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 self.fail(f"initial_condition {svz!r} must be a number")
             self.elements[el][fname] = float(v) * self.factor(dim)
+
+    def value_at_zero(self, b: _Block, key: str) -> float:
+        """A value of the block at t = 0, in our units: a table's (svZeroDSolver's periodic
+        interpolation, first segment extrapolated before its first time) or a constant."""
+        v = b.values.get(key)
+        if isinstance(v, list) and len(v) > 1:
+            tk, vk = _svzerod_table(np.array(b.values["t"], dtype=float),
+                                    np.array(v, dtype=float) * self.factor(PRESSURE))
+            return float(vk[0])
+        return self.number(b, key, PRESSURE)
 
     def given_state(self, ic) -> dict:
         """Every state's value in ``initial_condition`` (0 where it gives none)."""
@@ -1615,8 +1621,13 @@ class _Translator:
                 value = sum(c * get(svz) * self.factor(dim) for svz, dim, c in data)
             elif kind == "rc":  # BloodVesselRC: its capacitor holds the inlet's pressure
                 value = get(f"pressure:{data}") * fp
-            elif kind == "coronary":  # only with steady_initial, which starts from it open
-                value = 0.0
+            elif kind == "coronary":  # Cc's charge: volume_im / Cim plus the offset
+                _, _, node, Ra, Ram, name, pim0 = data
+                q = get(f"flow:{node}") * fq
+                offset = get(f"pressure:{node}") * fp - (Ra + Ram) * q - pim0
+                self.coronary_offset[el] = offset
+                value = get(f"volume_im:{name}") * self.factor(VOLUME) \
+                    / self.values[self.elements[el]["C"]] + offset
             else:  # an internal variable: pressure or volume
                 dim = VOLUME if data.startswith("Vc:") else PRESSURE
                 value = get(data) * self.factor(dim)
@@ -1768,6 +1779,7 @@ class _Translator:
                 a, b = self.el_nodes[el]
                 state[el] = float(y[node(a)] - (0.0 if node(b) is None else y[node(b)])
                                   + data[1] * yd[node(data[0])])
+                self.coronary_offset[el] = state[el]  # its volume_im is 0 there
             else:
                 a, b = self.el_nodes[el]
                 ia, ib = node(a), node(b)
@@ -1862,10 +1874,10 @@ class _Translator:
             elif kind == "X":  # a state of the element's own, by its name
                 state, dim = key
                 names.entries[svz] = NameEntry("X", {state: 1.0}, 1.0 / self.factor(dim))
-            elif kind == "dV":  # the volume's change since t = 0
+            elif kind == "dV":  # Cim times the pressure across less its initial offset
                 el = self.elements[key]
                 names.entries[svz] = NameEntry("V", {key: 1.0}, 1.0 / fv,
-                                               -self.values[el["C"]] * el["p0"])
+                                               -self.values[el["C"]] * self.coronary_offset[key])
             else:
                 names.entries[svz] = NameEntry("V", {key: 1.0}, 1.0 / fv)
         return names

@@ -485,11 +485,67 @@ def test_closed_loop_heart_with_coronaries_matches_svzerodsolver():
     assert len(ref.values) == 44
 
 
-def test_steady_initial_with_a_chamber_is_refused():
-    with open(case("chamber_inductor")) as fh:
+@pytest.mark.parametrize("name,block", [("chamber_sphere", "ventricle"),
+                                        ("closedLoopHeart_singleVessel", "CLH")])
+def test_steady_initial_with_a_sphere_or_the_heart_is_refused(name, block):
+    with open(case(name)) as fh:
         cfg = json.load(fh)
     cfg["simulation_parameters"]["steady_initial"] = True
-    with pytest.raises(NetlistError, match="steady_initial .* with a chamber is not supported"):
+    with pytest.raises(NetlistError, match=f"{block}.*steady_initial .* is not supported with "
+                                           "this block"):
+        import_svzerod(cfg)
+
+
+def steady_on(cfg):
+    cfg["simulation_parameters"]["steady_initial"] = True
+
+
+STEADY_CHAMBERS = ["chamber_inductor", "chamber_tanh_valve", "closed_loop_two_hill"]
+
+
+@pytest.mark.parametrize("name", STEADY_CHAMBERS)
+def test_steady_initial_with_chambers_matches_svzerodsolvers_own(name):
+    """With steady_initial svZeroDSolver's steady phase runs the chambers' activation, each
+    step's E(t) and V0(t) at its alpha_f point (i + alpha_f) T/10: its output at t = 0 holds
+    the chambers' volumes (and the inductor's flow) the import's repetition reaches (measured
+    to 3e-13 relative; E held at t = 0 instead gives chamber_inductor's Vc 191.99, not
+    189.68)."""
+    with open(case(name)) as fh:
+        cfg = json.load(fh)
+    steady_on(cfg)
+    cfg["simulation_parameters"]["output_all_cycles"] = True  # its output from t = 0
+    imp = import_svzerod(cfg)
+    run = run_svzerod(cfg, imp)
+    assert run.t[0] == 0.0
+    els = imp.mapping["elements"]
+    checks = {n: els[imp.names.to_netlist(n).split("[")[1].rstrip("]")]["v0"]
+              for n in run.values if n.startswith("Vc:")}
+    if name == "chamber_inductor":
+        checks["flow:ventricle:aortic"] = els["ventricle_L"]["q0"]
+    assert len(checks) >= 1
+    for n, ours in checks.items():
+        assert run.values[n][0] == pytest.approx(ours, rel=1e-9), n
+
+
+@pytest.mark.parametrize("name", STEADY_CHAMBERS[:2])
+def test_steady_initial_with_chambers_runs_as_svzerodsolver(name):
+    """The whole run from that steady start, compared live as above (the closed loop is
+    left to the test above: svZeroDSolver's first step after its steady phase jumps, its
+    algebraic state being the steady phase's at 3.07 periods, by a first-order amount that a
+    closed loop's volume keeps: Vc:RA 1.1e-8 after one step at 1/4 of its step, 1.4e-9 at
+    1/32, and still 1e-11 in the third cycle)."""
+    compare_live(name, mutate=steady_on)
+
+
+def test_steady_initial_that_svzerodsolver_cannot_solve_is_refused():
+    """chamber_tanh_implicit with steady_initial: svZeroDSolver's own steady Newton iteration
+    stops (\"Maximum number of non-linear iterations reached\"); the import's stops too."""
+    with open(case("chamber_tanh_implicit")) as fh:
+        cfg = json.load(fh)
+    steady_on(cfg)
+    with pytest.raises(RuntimeError, match="non-linear iterations"):
+        svzerod.Solver(cfg).run()
+    with pytest.raises(NetlistError, match="steady initialisation does not converge"):
         import_svzerod(cfg)
 
 

@@ -18,7 +18,9 @@ segment before ``t[0]``, as svZeroDSolver does; the netlist table then starts at
 The initial state is the config's ``initial_condition`` or, when ``steady_initial`` is on
 (svZeroDSolver's default), the end of its steady initialisation, repeated here step for step:
 31 generalised-alpha steps of a tenth of the period with every time-varying input at the
-mean of its samples and the outlets' capacitances removed.
+mean of its samples and the outlets' capacitances removed, elastance chambers following their
+activation at each step's time. A CORONARY's intramyocardial offset is taken from whichever
+initial state it is.
 
 A stenosis coefficient gives a ``stenosis`` element, a tanh valve a resistor whose R depends
 on the pressures at its ends (with Rmin = 0, where that R reaches 0, the same law as its
@@ -45,12 +47,14 @@ import json
 import math
 import os
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
 import yaml
 
+from .. import expressions
 from .. import units as unit_systems
 from ..elements import ELEMENT_KINDS, Role
 from ..errors import NetlistError
@@ -425,7 +429,7 @@ class _Translator:
         self.balances: list[tuple] = []
         self.initial: list[tuple] = []         # (element, field, kind, data) for p0/q0/v0
         self.internal_names: dict[str, tuple] = {}
-        self.has_chamber = False
+        self.steady_unsupported = None  # a block the steady iteration here does not take
         self.coronaries = []
         self.coronary_offset = {}  # Cc's element -> P_Cim_0 - Pim_0 (initial_state)
         self.closed_loop_coronaries = []  # (block, its intramyocardial pressure source)
@@ -1186,7 +1190,7 @@ class _Translator:
     def heart(self, b: _Block):
         """ClosedLoopHeartAndPulmonary (docs/svzerod-import.md has its law beside this)."""
         self.ports(b, 1, 1)
-        self.has_chamber = True  # its activation runs in a steady phase too: refused there
+        self.steady_unsupported = self.steady_unsupported or b  # refused with steady_initial
         self.set_period(b.extra["period"], b)
         inlet, outlet = b.ins[0], b.outs[0]
         for key in b.values:
@@ -1310,7 +1314,6 @@ class _Translator:
     def chamber(self, b: _Block):
         if not b.ins or not b.outs:
             self.fail("a chamber needs at least one inlet and one outlet", b)
-        self.has_chamber = True
         node = b.ins[0]
         for n in b.ins[1:]:
             self.merge(node, n)
@@ -1326,6 +1329,7 @@ class _Translator:
             self.inductor(b, "L", node, b.outs[0], L, "Impedance")
         el = _ident(f"{b.name}")
         self.element(el, "chamber", node, GROUND, b)  # E, V0 once the period is known
+        self.dc.append(("CH", el, node, GROUND))  # its activation runs in the steady phase
         self.initial.append((el, "v0", "internal", f"Vc:{b.name}"))
         self.internal_names[f"Vc:{b.name}"] = ("V", el)
         self.balances.append((list(b.ins), list(b.outs), {el: 1.0}))
@@ -1339,7 +1343,7 @@ class _Translator:
         ``alpha_max·f + alpha_min·(1 − f)`` a signal (once the period is known), its
         material's constants its W1, W2 (mooney_rivlin) or C0..C3 (exponential)."""
         self.ports(b, 1, 1)
-        self.has_chamber = True
+        self.steady_unsupported = self.steady_unsupported or b  # refused with steady_initial
         node = b.ins[0]
         self.merge(node, b.outs[0])
         el = _ident(b.name)
@@ -1559,10 +1563,12 @@ class _Translator:
         ic = self.config.get("initial_condition") or {}
         if not isinstance(ic, dict):
             self.fail("initial_condition must be an object")
-        if sim["steady_initial"] and self.has_chamber:
-            self.fail("steady_initial (svZeroDSolver's default) with a chamber is not "
-                      "supported: its steady iteration runs the chambers' activation; set "
-                      "\"steady_initial\": false and give an initial_condition")
+        if sim["steady_initial"] and self.steady_unsupported:
+            self.fail("steady_initial (svZeroDSolver's default) is not supported with this "
+                      "block: the import repeats svZeroDSolver's steady iteration with elastance "
+                      "chambers, not with a ChamberSphere's wall or the closed-loop heart's own "
+                      "equations; set \"steady_initial\": false and give an initial_condition",
+                      self.steady_unsupported)
         state = self.given_state(ic)
         if sim["steady_initial"] and self.tanh_rmin_zero:
             self.fail("with steady_initial (svZeroDSolver's default) Rmin = 0 is not supported: "
@@ -1588,6 +1594,32 @@ class _Translator:
                                     np.array(v, dtype=float) * self.factor(PRESSURE))
             return float(vk[0])
         return self.number(b, key, PRESSURE)
+
+    def value_at(self, name, t: float) -> float:
+        """A parameter's or an expression signal's value at time ``t`` (a number as it is),
+        read with the netlist's own expression parser: this module's expressions, their
+        time ``t`` given to it as a name."""
+        if isinstance(name, (int, float)):
+            return float(name)
+        translator = self
+
+        class Values(Mapping):  # every name the expression reads, resolved when read
+            def __getitem__(self, key):
+                return t if key == _TIME_NAME else translator.value_at(key, t)
+
+            def __iter__(self):
+                return iter(())
+
+            def __len__(self):
+                return 0
+
+        if name in self.values:
+            return float(self.values[name])
+        sig = self.signals.get(name)
+        if sig is None or "expr" not in sig:  # a table: none of the chambers' laws has one
+            self.fail(f"{name!r} is not an expression of time to evaluate in the steady phase")
+        text = _TIME_TOKEN.sub(_TIME_NAME, sig["expr"])
+        return float(expressions.evaluate(expressions.parse(text), Values()))
 
     def given_state(self, ic) -> dict:
         """Every state's value in ``initial_condition`` (0 where it gives none)."""
@@ -1639,14 +1671,16 @@ class _Translator:
         time-varying input at the mean of its samples, the RCR, ClosedLoopRCR and CORONARY
         capacitances removed (``Model::to_steady``; the coronary's steady assembly is its
         three resistances in series), then 31 generalised-alpha steps of a tenth of the period
-        from the given state with zero time derivatives. Written on the circuit's own nodal
-        equations: node pressures and the flows of sources, inductors and stenoses."""
+        from the given state with zero time derivatives, an elastance chamber's E and V0 at
+        each step's alpha_f point (its activation reads the model's time, which to_steady
+        does not hold). Written on the circuit's own nodal equations: node pressures, the
+        flows of sources, inductors and stenoses, and the chambers' volumes."""
         import scipy.sparse as sps
         from scipy.sparse.linalg import splu, spsolve
 
         names = sorted({nodes[k] for e in self.dc for k in e[2:4]} - {GROUND})
         idx = {n: i for i, n in enumerate(names)}
-        flow_vars = [e[1] for e in self.dc if e[0] in ("PS", "L", "ST", "RC")]
+        flow_vars = [e[1] for e in self.dc if e[0] in ("PS", "L", "ST", "RC", "CH")]
         xi = {el: len(names) + i for i, el in enumerate(flow_vars)}
         n = len(names) + len(flow_vars)
 
@@ -1693,6 +1727,16 @@ class _Translator:
                         if row is not None:
                             r[row] += sign * q
                             jd.extend((row, c, sign * e[4] * v) for c, v in ddp)
+                elif kind == "CH":  # its volume: P = E(t) (Vc - V0(t)), dVc/dt its inflow
+                    i = xi[el]
+                    E, V0 = elastance[el]
+                    for row, sign in ((ia, 1.0), (ib, -1.0)):
+                        if row is not None:
+                            r[row] += sign * yd[i]
+                            jd.append((row, i, sign))
+                    r[i] = dp - E * (y[i] - V0)
+                    jy.extend((i, c, v) for c, v in ddp)
+                    jy.append((i, i, -E))
                 else:
                     i = xi[el]
                     kcl(ia, ib, y[i], [(i, 1.0)])
@@ -1727,7 +1771,7 @@ class _Translator:
                 i = node(e[2])
                 if i is not None:
                     y[i] = start[e[1]] + (0.0 if node(e[3]) is None else y[node(e[3])])
-            elif e[0] == "L":
+            elif e[0] in ("L", "CH"):  # an inductor's flow, a chamber's volume
                 y[xi[e[1]]] = start[e[1]]
         rho = sim["rho_infty"]
         am = 0.5 * (3.0 - rho) / (1.0 + rho)
@@ -1736,11 +1780,22 @@ class _Translator:
         dt = self.period / 10.0
         scale = max([1.0] + [abs(e[4]) for e in self.dc if e[0] in ("PS", "QS")])
         # the linear laws once: their residual is r_lin + jy_lin y + jd_lin y'
-        nonlinear = [e for e in self.dc if e[0] in ("VA", "TV", "ST")]
+        # the chambers' E(t), V0(t), time-varying: assembled at every step with the rest
+        varying = ("VA", "TV", "ST", "CH")
+        nonlinear = [e for e in self.dc if e[0] in varying]
+        chambers = [e[1] for e in self.dc if e[0] == "CH"]
+        elastance: dict = {}
         r_lin, jy_lin, jd_lin = assemble(np.zeros(n), np.zeros(n),
-                                         [e for e in self.dc if e[0] not in ("VA", "TV", "ST")])
+                                         [e for e in self.dc if e[0] not in varying])
         lu = None  # the iteration matrix, factorised once when every law is linear
-        for _ in range(31):
+        for step_index in range(31):
+            # svZeroDSolver evaluates every time-dependent law at the step's alpha_f point,
+            # its steady phase's steps starting at 0 (Integrator::step); the chambers'
+            # activation there too (to_steady holds only tabulated parameters at their mean)
+            t_af = (step_index + af) * dt
+            for el in chambers:
+                elastance[el] = (self.value_at(self.elements[el]["E"], t_af),
+                                 self.value_at(self.elements[el]["V0"], t_af))
             yd1 = yd * (1.0 - 1.0 / gamma)  # svZeroDSolver's predictor: y kept, y' consistent
             y1 = y.copy()
             for it in range(50):
@@ -1771,7 +1826,7 @@ class _Translator:
             y, yd = y1, yd1
         state = {}
         for el, fname, kind, data in self.initial:
-            if fname == "q0":
+            if fname in ("q0", "v0") and el in xi:  # an inductor's flow, a chamber's volume
                 state[el] = float(y[xi[el]])
             elif kind == "rc":  # the inlet's pressure (vessel_rc)
                 state[el] = float(y[node(data)])
@@ -1925,6 +1980,9 @@ _REFUSED = {  # known to svZeroDSolver, refused with the reason
                      "SimplifiedRCR\"): there is no law of its to translate",
 }
 
+# the time in this module's own expressions, renamed for their evaluation (value_at)
+_TIME_TOKEN = re.compile(r"(?<![A-Za-z0-9_.])t(?![A-Za-z0-9_(])")
+_TIME_NAME = "svzTimeOfSteadyPhase"
 _CLOSED_LOOP_CORONARY = {"ClosedLoopCoronaryLeft", "ClosedLoopCoronaryRight"}
 
 # ClosedLoopHeartAndPulmonary's values and their dimensions

@@ -154,7 +154,7 @@ def test_names_and_refusals():
          "material 'mooney_rivlin': unknown value 'eta'"),
         (lambda c: c["chambers"][0]["material"].pop("W2"), "missing value 'W2'"),
         (lambda c: c["simulation_parameters"].update(steady_initial=True),
-         "steady_initial .* with a chamber is not supported"),
+         "steady_initial .* is not supported with this block"),
     ]:
         cfg = copy.deepcopy(base)
         mutate(cfg)

@@ -1578,7 +1578,8 @@ class _Translator:
             self.fail("steady_initial (svZeroDSolver's default) is not supported with this "
                       "block: the import repeats svZeroDSolver's steady iteration with elastance "
                       "chambers, not with a ChamberSphere's wall, an exponential chamber's law "
-                      "or the closed-loop heart's own equations; set \"steady_initial\": false and give an initial_condition",
+                      "or the closed-loop heart's own equations; set \"steady_initial\": "
+                      "false and give an initial_condition",
                       self.steady_unsupported)
         state = self.given_state(ic)
         if sim["steady_initial"] and self.tanh_rmin_zero:

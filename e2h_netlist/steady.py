@@ -35,9 +35,12 @@ nominal point, :func:`monodromy`), the search is a quasi-Newton shooting instead
 (:func:`_newton`): Anderson's secant model knows only what the last beats showed, and needs
 a few plain beats before it may extrapolate, while a Jacobian known up front steers from the
 first beat; Broyden's update corrects it beat by beat for the run's own parameters. Its steps
-keep the start's linear invariants exactly (they move only across them), and the first step
-that does not shrink the change hands the search to Anderson's. Eye2Heart from a nearby
-periodic state: about 5 beats where Anderson's search needs 11.
+keep the start's linear invariants exactly (they move only across them). A step that does
+not shrink the change went beyond where the model holds: its secant corrects the model and a
+shorter step is tried, in a trust region that grows again as the model proves itself; only
+after BACKTRACKS such steps in a row does Anderson's search take over. Its beats are coarse
+while the change is large (``NEWTON_COARSE``: a Newton step corrects all but a beat's own
+error). Eye2Heart from a nearby periodic state: about 5 beats where Anderson's search needs 11.
 """
 from __future__ import annotations
 
@@ -60,6 +63,9 @@ HISTORY = 5  # secant pairs Anderson keeps (Eye2Heart: four slow modes)
 # (rtol, while the change is above): a beat's integration error (about 20 rtol) stays far
 # below the distance still to go, so the coarse beats steer as well as exact ones would
 COARSE = ((1e-5, 1e-2), (1e-7, 1e-4))
+# the quasi-Newton search's: its step corrects all but a beat's own error, so a beat may
+# be coarser the larger the change still to correct
+NEWTON_COARSE = ((1e-5, 3e-2),)
 TRUST = 100  # a coarse beat's change below this times its rtol is within its own error
 RHO_UNKNOWN = 0.5  # the slowest mode's contraction a beat, until plain beats show it ...
 RHO_MAX = 0.95  # ... and at most this
@@ -133,11 +139,16 @@ class _BeatMap:
     def __init__(self, model, c, values, period, method, rtol, atol, max_order=None):
         self.model, self.c, self.values, self.period = model, c, values, period
         self.method, self.rtol, self.atol = method, rtol, atol
-        self.max_order = max_order  # CVODE's cap (None: its automatic choice)
+        self.max_order = max_order  # CVODE's cap (None: its automatic choice ...)
+        self.orders = None  # ... by one period after another: cvode.BeatOrders
         self.beats = 0
         # the coarse levels looser than the run's own tolerance (a level no looser would
         # only integrate a start twice at the same tolerance)
-        self.coarse = tuple(level for level in COARSE if level[0] > rtol)
+        self.coarse = self.levels(COARSE)
+
+    def levels(self, table):
+        """The levels of ``table`` looser than the run's own tolerance."""
+        return tuple(level for level in table if level[0] > self.rtol)
 
     def __call__(self, y, sampled=False, level=None):
         """(end state, solution) of a beat from ``y``; ``level`` indexes ``self.coarse``
@@ -166,7 +177,7 @@ class _BeatMap:
             out, _, _, st = cvode.beat(model, c, t0, t1, y, rtol, atol, self.period / 100.0,
                                        t_eval, values=self.values, checked=sampled,
                                        factor=CVODE_FACTOR, switches=not coarse,
-                                       max_order=self.max_order)
+                                       max_order=self.max_order, orders=self.orders)
         except cvode.CvodeError as exc:
             raise cvode.failure(model, c, t0, y, exc) from None
         except cvode.CheckFailed as exc:
@@ -245,6 +256,7 @@ def periodic_steady_state(model: PeriodicModel, params: dict[str, float] | None 
     beat_map = _BeatMap(model, c, values, period, method, rtol * tighten, atol * tighten,
                         max_order)
     beat_map.watch = _Progress(model, tol, max_beats)
+    beat_map.orders = cvode.BeatOrders() if method == "CVODE" else None
     y = model.start_vector(y0, c)
     if not accelerate:
         y, sol, change = _brute_force(model, beat_map, y, tol, max_beats, progress)
@@ -295,8 +307,8 @@ class _Progress:
         self.scale = None
 
     def add(self, beats: int, y: np.ndarray, y_next: np.ndarray) -> None:
-        if self.scale is None:
-            self.scale = _scale(y)
+        if self.scale is None:  # (the first end too: a start from rest has no scale)
+            self.scale = _scale(np.maximum(np.abs(y), np.abs(y_next)))
         change = float(np.max(np.abs(y_next - y) / self.scale))
         self.best.append(min(change, self.best[-1]) if self.best else change)
         if len(self.best) <= STALL_WINDOW or self.best[-1] < self.tol:
@@ -445,6 +457,10 @@ INVARIANT_RCOND = 1e-9  # singular values of the scaled right-hand sides below t
 SPREAD = 0.05  # the states the right-hand side is sampled at: the start +- this, relative
 FD_STEP = 1e-4  # finite-difference step of :func:`monodromy`, relative to each state's scale
 NEAR = 100  # a Newton step below this times tol: its beat may well be the last, sampled
+SHRINK = 0.5  # a step after a rejected one reaches at most this times as far ...
+BACKTRACKS = 2  # ... and after this many rejected in a row Anderson's search takes over
+GOOD = 0.5  # a step whose beat changes less than this times the last beat's ...
+GROW = 2.0  # ... lets the next reach this times as far
 
 
 def invariants(model: PeriodicModel, c: np.ndarray, y: np.ndarray, period: float
@@ -564,9 +580,10 @@ class _Shooting:
     that keep every invariant of the start: y = y_start + scale * (Q z).
 
     Q spans the (scaled) directions orthogonal to the invariants, so every start the
-    search tries carries the start's blood volume exactly, as brute force's beats do; J is
-    the residual's Jacobian in z, the monodromy's to begin with, corrected after every
-    beat by Broyden's (good) secant update.
+    search tries carries the start's blood volume exactly, as brute force's beats do. A
+    beat keeps the invariants too, so the residual lies in Q's span as well: the model is
+    the square A = Q^T (M - I) Q in z (M the monodromy, scaled), the given one's to begin
+    with, corrected after every beat by Broyden's (good) secant update.
     """
 
     def __init__(self, model, beat_map, y, jac):
@@ -578,79 +595,111 @@ class _Shooting:
             self.Q = full[:, W.shape[1]:]
         else:
             self.Q = np.eye(n)
-        self.J = (jac * scale[None, :] / scale[:, None] - np.eye(n)) @ self.Q
+        m = jac * scale[None, :] / scale[:, None] - np.eye(n)
+        self.A = self.Q.T @ m @ self.Q
 
     def residual(self, y, g):
-        return (g - y) / self.scale
+        """The beat's residual, in z."""
+        return self.Q.T @ ((g - y) / self.scale)
 
     def update(self, dz, dr):
         norm = float(dz @ dz)
         if norm > 0:
-            self.J += np.outer(dr - self.J @ dz, dz) / norm
+            self.A += np.outer(dr - self.A @ dz, dz) / norm
 
     def step(self, r):
         """The Newton step in z, and its size in y (relative, as ``relative_change``)."""
-        dz = np.linalg.lstsq(self.J, -r, rcond=RCOND)[0]
+        try:
+            dz = np.linalg.solve(self.A, -r)
+        except np.linalg.LinAlgError:
+            dz = None
+        if dz is None or not np.all(np.isfinite(dz)):  # singular: the least-squares step
+            dz = np.linalg.lstsq(self.A, -r, rcond=RCOND)[0]
         return dz, float(np.max(np.abs(self.Q @ dz)))
 
     def contraction(self) -> float:
         """The slowest mode's contraction a beat, as the model has it (on the invariants'
         complement: the conserved directions do not contract)."""
-        m = self.Q.T @ self.J + np.eye(self.Q.shape[1])
+        m = self.A + np.eye(self.A.shape[0])
         return float(np.max(np.abs(np.linalg.eigvals(m)), initial=0.0))
 
 
 def _newton(model, beat_map, y, tol, max_beats, progress, jac):
-    """Quasi-Newton shooting on the beat map, safeguarded as :func:`_accelerated` is.
+    """Quasi-Newton shooting on the beat map, safeguarded by a trust region.
 
     From the start, each beat's residual gives a Newton step through the model's Jacobian
     (:class:`_Shooting`, corrected by each beat's secant), held to REACH times the beat's
     change. A start whose beat does not change less than the one it came from means the
-    model misled: Anderson's search (:func:`_accelerated`, with its own start-up) takes
-    over from the last beat kept, as it does when the model shows no contracting periodic
-    state. The first beat is coarse (``beat_map.coarse[0]``) when it is far from the
-    periodic state, its step correcting all but its own error; every beat after it runs
-    at the run's own tolerance. Converged: the beat's change is below tol (1 - rho), rho
-    the slowest contraction the model shows, and the Newton step (the model's distance
-    to the periodic state) below tol.
+    step went beyond where the model holds (far from the periodic state the beat map is
+    far from linear): its secant still corrects the model along that step, and a shorter
+    step (at most SHRINK times the one rejected) is tried from the beat kept. After
+    BACKTRACKS such steps in a row, or when the model shows no contracting periodic
+    state, Anderson's search (:func:`_accelerated`, with its own start-up) takes over
+    from the last beat kept. The first beat is coarse (``beat_map.coarse[0]``) when it is
+    far from the periodic state, its step correcting all but its own error; every beat
+    after it runs at the run's own tolerance. Converged: the beat's change is below
+    tol (1 - rho), rho the slowest contraction the model shows, and the Newton step (the
+    model's distance to the periodic state) below tol.
     """
     shooting = _Shooting(model, beat_map, y, jac)
     if shooting.contraction() >= 1.0:  # no contracting periodic state in that model
         return _accelerated(model, beat_map, y, tol, max_beats, progress)
     scale = shooting.scale
-    final = len(beat_map.coarse)
+    beat_map.coarse = coarse = beat_map.levels(NEWTON_COARSE)
+    final = len(coarse)
     level = 0  # index into beat_map.coarse; final: the run's own tolerance
     base = None  # the last beat kept: (beat end, change)
-    prev = None  # the last beat: (z, residual, level), for the secant
+    prev = None  # the last beat kept: (z, residual, level, its secant spans levels)
     z = np.zeros(shooting.Q.shape[1])  # y = y_start + scale * Q z
     y_start = y
     change = np.inf
     near = False  # the last step was small: this beat may well be the last
+    size = np.inf  # the last step's size (relative, as relative_change)
+    radius = np.inf  # the trust region: how far a step may reach (relative)
+    rejected = 0  # steps rejected in a row
     while True:
         if beat_map.beats >= max_beats:
             raise _too_many(model, max_beats, change, tol)
         g, sol, change = _trial_beat(beat_map, y, level == final and near, level, progress,
                                      base is not None, change)
+        r = None if g is None else shooting.residual(y, g)
         if base is not None and (g is None or change >= base[1]):
-            # the model misled: a new search, with its own start-up, watched from its
-            # own first beat
-            beat_map.watch = _Progress(model, tol, max_beats)
-            return _accelerated(model, beat_map, base[0], tol, max_beats, progress)
-        r = shooting.residual(y, g)
-        if prev is not None and prev[2] == level:
-            shooting.update(z - prev[0], r - prev[1])
-        if level < final and change < TRUST * beat_map.coarse[level][0]:
-            level, prev = final, None  # within the coarse beat's own error: again, finer
-            continue
-        prev = (z, r, level)
-        base = (g, change)
-        dz, size = shooting.step(r)
-        if size > REACH * change:
-            dz, size = dz * (REACH * change / size), REACH * change
-        if (level == final and size < tol
-                and change < tol * (1.0 - min(shooting.contraction(), RHO_MAX))):
-            return y, _sampled(beat_map, y, sol, change, progress), change
-        level = final
+            # the step went beyond where the model holds: its secant corrects the model,
+            # and a shorter one is tried from the beat kept
+            rejected += 1
+            if rejected > BACKTRACKS:  # a new search, watched from its own first beat
+                beat_map.watch = _Progress(model, tol, max_beats)
+                beat_map.coarse = beat_map.levels(COARSE)
+                return _accelerated(model, beat_map, base[0], tol, max_beats, progress)
+            if r is not None and (prev[2] == level or prev[3]):
+                shooting.update(z - prev[0], r - prev[1])
+            z, radius, change = prev[0], SHRINK * size, base[1]
+            dz, size = shooting.step(prev[1])
+        else:
+            if (base is not None and rejected == 0
+                    and (change < GOOD * base[1] or size >= radius)):
+                # the model held that far (or the region held the step back): trust it more
+                radius = max(radius, GROW * size)
+            rejected = 0
+            if prev is not None and (prev[2] == level or prev[3]):
+                shooting.update(z - prev[0], r - prev[1])
+            if level < final and change < TRUST * coarse[level][0]:
+                level, prev = final, None  # within the coarse beat's own error: again, finer
+                continue
+            # a coarse beat kept makes a secant with the next, finer one too: its change is
+            # above its error (TRUST), and the step from it far larger
+            prev = (z, r, level, level < final)
+            base = (g, change)
+            dz, size = shooting.step(r)
+            if (level == final and size < tol and change < tol
+                    and (change < tol * (1.0 - RHO_MAX)  # then whatever the contraction
+                         or change < tol * (1.0 - min(shooting.contraction(), RHO_MAX)))):
+                return y, _sampled(beat_map, y, sol, change, progress), change
+        reach = min(radius, REACH * change)
+        if size > reach:
+            dz, size = dz * (reach / size), reach
+        while level < final and base[1] < coarse[level][1]:
+            level += 1  # the coarsest level the change still to correct allows
         z = z + dz
         y = y_start + scale * (shooting.Q @ z)
         near = size < NEAR * tol

@@ -373,19 +373,28 @@ SOBOL = STUDY.replace("method: {monte_carlo: {n: N_RUNS, seed: 11}}",
                                                                    "pulsatile_sobol")
 
 
-def test_runs_started_from_their_block_neighbours_do_not_depend_on_the_batches(pulsatile):
+@pytest.mark.parametrize("secants", [False, True])
+def test_runs_started_from_their_block_neighbours_do_not_depend_on_the_batches(
+        pulsatile, monkeypatch, secants):
     """A Sobol' design: runs start from the periodic state of an earlier run of their
     Saltelli block. One worker, a pool of two (other batches) and a study resumed from a
     journal cut in the middle of a block (parents recomputed, not recorded) give the same
-    table, beats included, to the last bit."""
+    table, beats included, to the last bit; with the secants too (forced for this small
+    design), whose predicted starts move each run's start from its parent's."""
     import numpy as np
 
-    from e2h_netlist.study import predict, sampling
+    from e2h_netlist.study import engine, predict, sampling
     from e2h_netlist.study import spec as specs
 
     study = pulsatile / "sobol.yaml"
     study.write_text(SOBOL)
     design = sampling.design(specs.load(study))
+    if secants:  # the beat model is made in this process, and travels with the work
+        monkeypatch.setattr(predict, "SECANT_RUNS", 0)
+        model, base, spec = engine.prepare(specs.load(study))
+        bm = predict.beat_model(model, design, base, np.asarray(spec.y0), len(design),
+                                specs.load(study).solver)
+        assert bm.states is not None and bm.states.shape == (3, 2, 1)
     parent = predict.parents(design, {"R": 1.0, "C": 1.5, "HR": 75.0})
     group = design.group
     assert group == 5 and len(design) == 80
@@ -408,3 +417,38 @@ def test_runs_started_from_their_block_neighbours_do_not_depend_on_the_batches(p
     assert resumed.computed == len(design) - 37
     pd.testing.assert_frame_equal(resumed.table[VALUE_COLUMNS], straight[VALUE_COLUMNS],
                                   check_exact=True)
+
+
+def test_keep_writes_the_named_waveforms_of_every_run(pulsatile, capsys):
+    """``--keep P[p],Q[Rd]``: each run's waveforms over its beat in DIR/traces/, the same
+    numbers as the API's ``keep=``, and the mean of the kept pressure is the run's own
+    P_mean output (Q through Rd is P / R at every time)."""
+    study = write_study(pulsatile, 4)
+    out = pulsatile / "out"
+    assert main([str(study), "-o", str(out), "--workers", "1", "--quiet", "--no-figures",
+                 "--keep", "P[p],Q[Rd]"]) == 0
+    table = pd.read_parquet(out / "table.parquet")
+    api = run_study(study, workers=1, keep={"P": ("p",), "Q": ("Rd",)})
+    for _, row in table.iterrows():
+        trace = pd.read_parquet(out / "traces" / f"run_{int(row['run']):06d}.parquet")
+        assert list(trace.columns) == ["t", "P[p]", "Q[Rd]"]
+        t, p = trace["t"].to_numpy(), trace["P[p]"].to_numpy()
+        mean = float(((p[1:] + p[:-1]) / 2 * (t[1:] - t[:-1])).sum() / (t[-1] - t[0]))
+        assert mean == pytest.approx(row["P_mean"], rel=1e-9)
+        assert trace["Q[Rd]"].to_numpy() == pytest.approx(p / row["R"], rel=1e-9)
+        kept = api.traces[int(row["run"])]
+        assert kept.P["p"] == pytest.approx(p, rel=1e-12)
+
+
+@pytest.mark.parametrize("keep, words", [("P[p];Q[Rd]", "separated by commas"),
+                                         ("X[p]", "P[node], Q[element] or V[element]"),
+                                         ("P[nowhere]", "has no P[nowhere]")])
+def test_a_bad_keep_is_one_message_and_exit_2(pulsatile, capsys, keep, words):
+    study = write_study(pulsatile, 2)
+    with pytest.raises(SystemExit) as exc:
+        status = main([str(study), "-o", str(pulsatile / "out"), "--workers", "1", "--quiet",
+                       "--keep", keep])
+        raise SystemExit(status)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err

@@ -18,7 +18,9 @@ segment before ``t[0]``, as svZeroDSolver does; the netlist table then starts at
 The initial state is the config's ``initial_condition`` or, when ``steady_initial`` is on
 (svZeroDSolver's default), the end of its steady initialisation, repeated here step for step:
 31 generalised-alpha steps of a tenth of the period with every time-varying input at the
-mean of its samples and the outlets' capacitances removed.
+mean of its samples and the outlets' capacitances removed, elastance chambers following their
+activation at each step's time. A CORONARY's intramyocardial offset is taken from whichever
+initial state it is.
 
 A stenosis coefficient gives a ``stenosis`` element, a tanh valve a resistor whose R depends
 on the pressures at its ends (with Rmin = 0, where that R reaches 0, the same law as its
@@ -45,12 +47,14 @@ import json
 import math
 import os
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
 import yaml
 
+from .. import expressions
 from .. import units as unit_systems
 from ..elements import ELEMENT_KINDS, Role
 from ..errors import NetlistError
@@ -425,8 +429,9 @@ class _Translator:
         self.balances: list[tuple] = []
         self.initial: list[tuple] = []         # (element, field, kind, data) for p0/q0/v0
         self.internal_names: dict[str, tuple] = {}
-        self.has_chamber = False
+        self.steady_unsupported = None  # a block the steady iteration here does not take
         self.coronaries = []
+        self.coronary_offset = {}  # Cc's element -> P_Cim_0 - Pim_0 (initial_state)
         self.closed_loop_coronaries = []  # (block, its intramyocardial pressure source)
         self.heart_ventricles = {}  # side -> (node key, fraction of its pressure)
         self.chamber_blocks = []
@@ -1147,12 +1152,12 @@ class _Translator:
             self.fail("Ca, Cc and Rv1 must be positive", b)
         a, m, el_cim = self.kim_bed(b, node, ("Ra1", "Ra2", "Cc"), (Ra, Ram, Ca, Cim),
                                     lambda: self.pd_node(b, "Pim"))
-        # svZeroDSolver's volume_im: this capacitor's volume less its volume at t = 0
-        # (OpenLoopCoronaryBC.cpp offsets its intramyocardial pressure by the initial
-        # state's, P_Cim_0 - Pim_0, so that volume_im starts at 0)
-        # its P_Cim_0 is P_a - Ram (Q_in - Ca dP_a/dt) at the initial state: after the
-        # steady phase, Ram Ca dP_a/dt above the steady P_m (steady_initialisation)
-        self.initial.append((el_cim, "p0", "coronary", (a, Ram * Ca)))
+        # svZeroDSolver's volume_im is Cim (P_m - Pim - (P_Cim_0 - Pim_0)): it offsets the
+        # intramyocardial pressure by the initial state's (P_Cim_0 = P_a - Ram (Q_in -
+        # Ca dP_a/dt) there, Pim_0 its Pim then), so that Cc's charge is volume_im / Cim plus
+        # that offset (steady_initialisation, given_state); the name map subtracts it
+        self.initial.append((el_cim, "p0", "coronary",
+                             (a, Ram * Ca, node, Ra, Ram, b.name, self.value_at_zero(b, "Pim"))))
         self.internal_names[f"volume_im:{b.name}"] = ("dV", el_cim)
         self.coronaries.append(b)
         venous = self.pd_node(b, "P_v")
@@ -1185,7 +1190,7 @@ class _Translator:
     def heart(self, b: _Block):
         """ClosedLoopHeartAndPulmonary (docs/svzerod-import.md has its law beside this)."""
         self.ports(b, 1, 1)
-        self.has_chamber = True  # its activation runs in a steady phase too: refused there
+        self.steady_unsupported = self.steady_unsupported or b  # refused with steady_initial
         self.set_period(b.extra["period"], b)
         inlet, outlet = b.ins[0], b.outs[0]
         for key in b.values:
@@ -1309,7 +1314,6 @@ class _Translator:
     def chamber(self, b: _Block):
         if not b.ins or not b.outs:
             self.fail("a chamber needs at least one inlet and one outlet", b)
-        self.has_chamber = True
         node = b.ins[0]
         for n in b.ins[1:]:
             self.merge(node, n)
@@ -1326,6 +1330,10 @@ class _Translator:
         el = _ident(f"{b.name}")
         kind = "exponential_chamber" if b.type in _EXPONENTIAL_CHAMBERS else "chamber"
         self.element(el, kind, node, GROUND, b)  # its law's fields once the period is known
+        if kind == "chamber":  # its activation runs in the steady phase
+            self.dc.append(("CH", el, node, GROUND))
+        else:  # its exponential law is not in the steady iteration here
+            self.steady_unsupported = self.steady_unsupported or b
         self.initial.append((el, "v0", "internal", f"Vc:{b.name}"))
         self.internal_names[f"Vc:{b.name}"] = ("V", el)
         self.balances.append((list(b.ins), list(b.outs), {el: 1.0}))
@@ -1339,7 +1347,7 @@ class _Translator:
         ``alpha_max·f + alpha_min·(1 − f)`` a signal (once the period is known), its
         material's constants its W1, W2 (mooney_rivlin) or C0..C3 (exponential)."""
         self.ports(b, 1, 1)
-        self.has_chamber = True
+        self.steady_unsupported = self.steady_unsupported or b  # refused with steady_initial
         node = b.ins[0]
         self.merge(node, b.outs[0])
         el = _ident(b.name)
@@ -1566,15 +1574,13 @@ class _Translator:
         ic = self.config.get("initial_condition") or {}
         if not isinstance(ic, dict):
             self.fail("initial_condition must be an object")
-        if not sim["steady_initial"] and self.coronaries:
-            self.fail("without steady_initial it is not supported: svZeroDSolver offsets its "
-                      "intramyocardial pressure by one taken from the initial state (its "
-                      "P_Cim_0, Pim_0), which the import does not reproduce for a given "
-                      "initial_condition", self.coronaries[0])
-        if sim["steady_initial"] and self.has_chamber:
-            self.fail("steady_initial (svZeroDSolver's default) with a chamber is not "
-                      "supported: its steady iteration runs the chambers' activation; set "
-                      "\"steady_initial\": false and give an initial_condition")
+        if sim["steady_initial"] and self.steady_unsupported:
+            self.fail("steady_initial (svZeroDSolver's default) is not supported with this "
+                      "block: the import repeats svZeroDSolver's steady iteration with elastance "
+                      "chambers, not with a ChamberSphere's wall, an exponential chamber's law "
+                      "or the closed-loop heart's own equations; set \"steady_initial\": "
+                      "false and give an initial_condition",
+                      self.steady_unsupported)
         state = self.given_state(ic)
         if sim["steady_initial"] and self.tanh_rmin_zero:
             self.fail("with steady_initial (svZeroDSolver's default) Rmin = 0 is not supported: "
@@ -1590,6 +1596,42 @@ class _Translator:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 self.fail(f"initial_condition {svz!r} must be a number")
             self.elements[el][fname] = float(v) * self.factor(dim)
+
+    def value_at_zero(self, b: _Block, key: str) -> float:
+        """A value of the block at t = 0, in our units: a table's (svZeroDSolver's periodic
+        interpolation, first segment extrapolated before its first time) or a constant."""
+        v = b.values.get(key)
+        if isinstance(v, list) and len(v) > 1:
+            tk, vk = _svzerod_table(np.array(b.values["t"], dtype=float),
+                                    np.array(v, dtype=float) * self.factor(PRESSURE))
+            return float(vk[0])
+        return self.number(b, key, PRESSURE)
+
+    def value_at(self, name, t: float) -> float:
+        """A parameter's or an expression signal's value at time ``t`` (a number as it is),
+        read with the netlist's own expression parser: this module's expressions, their
+        time ``t`` given to it as a name."""
+        if isinstance(name, (int, float)):
+            return float(name)
+        translator = self
+
+        class Values(Mapping):  # every name the expression reads, resolved when read
+            def __getitem__(self, key):
+                return t if key == _TIME_NAME else translator.value_at(key, t)
+
+            def __iter__(self):
+                return iter(())
+
+            def __len__(self):
+                return 0
+
+        if name in self.values:
+            return float(self.values[name])
+        sig = self.signals.get(name)
+        if sig is None or "expr" not in sig:  # a table: none of the chambers' laws has one
+            self.fail(f"{name!r} is not an expression of time to evaluate in the steady phase")
+        text = _TIME_TOKEN.sub(_TIME_NAME, sig["expr"])
+        return float(expressions.evaluate(expressions.parse(text), Values()))
 
     def given_state(self, ic) -> dict:
         """Every state's value in ``initial_condition`` (0 where it gives none)."""
@@ -1623,8 +1665,13 @@ class _Translator:
                 value = sum(c * get(svz) * self.factor(dim) for svz, dim, c in data)
             elif kind == "rc":  # BloodVesselRC: its capacitor holds the inlet's pressure
                 value = get(f"pressure:{data}") * fp
-            elif kind == "coronary":  # only with steady_initial, which starts from it open
-                value = 0.0
+            elif kind == "coronary":  # Cc's charge: volume_im / Cim plus the offset
+                _, _, node, Ra, Ram, name, pim0 = data
+                q = get(f"flow:{node}") * fq
+                offset = get(f"pressure:{node}") * fp - (Ra + Ram) * q - pim0
+                self.coronary_offset[el] = offset
+                value = get(f"volume_im:{name}") * self.factor(VOLUME) \
+                    / self.values[self.elements[el]["C"]] + offset
             else:  # an internal variable: pressure or volume
                 dim = VOLUME if data.startswith("Vc:") else PRESSURE
                 value = get(data) * self.factor(dim)
@@ -1636,14 +1683,16 @@ class _Translator:
         time-varying input at the mean of its samples, the RCR, ClosedLoopRCR and CORONARY
         capacitances removed (``Model::to_steady``; the coronary's steady assembly is its
         three resistances in series), then 31 generalised-alpha steps of a tenth of the period
-        from the given state with zero time derivatives. Written on the circuit's own nodal
-        equations: node pressures and the flows of sources, inductors and stenoses."""
+        from the given state with zero time derivatives, an elastance chamber's E and V0 at
+        each step's alpha_f point (its activation reads the model's time, which to_steady
+        does not hold). Written on the circuit's own nodal equations: node pressures, the
+        flows of sources, inductors and stenoses, and the chambers' volumes."""
         import scipy.sparse as sps
         from scipy.sparse.linalg import splu, spsolve
 
         names = sorted({nodes[k] for e in self.dc for k in e[2:4]} - {GROUND})
         idx = {n: i for i, n in enumerate(names)}
-        flow_vars = [e[1] for e in self.dc if e[0] in ("PS", "L", "ST", "RC")]
+        flow_vars = [e[1] for e in self.dc if e[0] in ("PS", "L", "ST", "RC", "CH")]
         xi = {el: len(names) + i for i, el in enumerate(flow_vars)}
         n = len(names) + len(flow_vars)
 
@@ -1690,6 +1739,16 @@ class _Translator:
                         if row is not None:
                             r[row] += sign * q
                             jd.extend((row, c, sign * e[4] * v) for c, v in ddp)
+                elif kind == "CH":  # its volume: P = E(t) (Vc - V0(t)), dVc/dt its inflow
+                    i = xi[el]
+                    E, V0 = elastance[el]
+                    for row, sign in ((ia, 1.0), (ib, -1.0)):
+                        if row is not None:
+                            r[row] += sign * yd[i]
+                            jd.append((row, i, sign))
+                    r[i] = dp - E * (y[i] - V0)
+                    jy.extend((i, c, v) for c, v in ddp)
+                    jy.append((i, i, -E))
                 else:
                     i = xi[el]
                     kcl(ia, ib, y[i], [(i, 1.0)])
@@ -1724,7 +1783,7 @@ class _Translator:
                 i = node(e[2])
                 if i is not None:
                     y[i] = start[e[1]] + (0.0 if node(e[3]) is None else y[node(e[3])])
-            elif e[0] == "L":
+            elif e[0] in ("L", "CH"):  # an inductor's flow, a chamber's volume
                 y[xi[e[1]]] = start[e[1]]
         rho = sim["rho_infty"]
         am = 0.5 * (3.0 - rho) / (1.0 + rho)
@@ -1733,11 +1792,22 @@ class _Translator:
         dt = self.period / 10.0
         scale = max([1.0] + [abs(e[4]) for e in self.dc if e[0] in ("PS", "QS")])
         # the linear laws once: their residual is r_lin + jy_lin y + jd_lin y'
-        nonlinear = [e for e in self.dc if e[0] in ("VA", "TV", "ST")]
+        # the chambers' E(t), V0(t), time-varying: assembled at every step with the rest
+        varying = ("VA", "TV", "ST", "CH")
+        nonlinear = [e for e in self.dc if e[0] in varying]
+        chambers = [e[1] for e in self.dc if e[0] == "CH"]
+        elastance: dict = {}
         r_lin, jy_lin, jd_lin = assemble(np.zeros(n), np.zeros(n),
-                                         [e for e in self.dc if e[0] not in ("VA", "TV", "ST")])
+                                         [e for e in self.dc if e[0] not in varying])
         lu = None  # the iteration matrix, factorised once when every law is linear
-        for _ in range(31):
+        for step_index in range(31):
+            # svZeroDSolver evaluates every time-dependent law at the step's alpha_f point,
+            # its steady phase's steps starting at 0 (Integrator::step); the chambers'
+            # activation there too (to_steady holds only tabulated parameters at their mean)
+            t_af = (step_index + af) * dt
+            for el in chambers:
+                elastance[el] = (self.value_at(self.elements[el]["E"], t_af),
+                                 self.value_at(self.elements[el]["V0"], t_af))
             yd1 = yd * (1.0 - 1.0 / gamma)  # svZeroDSolver's predictor: y kept, y' consistent
             y1 = y.copy()
             for it in range(50):
@@ -1768,7 +1838,7 @@ class _Translator:
             y, yd = y1, yd1
         state = {}
         for el, fname, kind, data in self.initial:
-            if fname == "q0":
+            if fname in ("q0", "v0") and el in xi:  # an inductor's flow, a chamber's volume
                 state[el] = float(y[xi[el]])
             elif kind == "rc":  # the inlet's pressure (vessel_rc)
                 state[el] = float(y[node(data)])
@@ -1776,6 +1846,7 @@ class _Translator:
                 a, b = self.el_nodes[el]
                 state[el] = float(y[node(a)] - (0.0 if node(b) is None else y[node(b)])
                                   + data[1] * yd[node(data[0])])
+                self.coronary_offset[el] = state[el]  # its volume_im is 0 there
             else:
                 a, b = self.el_nodes[el]
                 ia, ib = node(a), node(b)
@@ -1870,10 +1941,10 @@ class _Translator:
             elif kind == "X":  # a state of the element's own, by its name
                 state, dim = key
                 names.entries[svz] = NameEntry("X", {state: 1.0}, 1.0 / self.factor(dim))
-            elif kind == "dV":  # the volume's change since t = 0
+            elif kind == "dV":  # Cim times the pressure across less its initial offset
                 el = self.elements[key]
                 names.entries[svz] = NameEntry("V", {key: 1.0}, 1.0 / fv,
-                                               -self.values[el["C"]] * el["p0"])
+                                               -self.values[el["C"]] * self.coronary_offset[key])
             else:
                 names.entries[svz] = NameEntry("V", {key: 1.0}, 1.0 / fv)
         return names
@@ -1921,6 +1992,9 @@ _REFUSED = {  # known to svZeroDSolver, refused with the reason
                      "SimplifiedRCR\"): there is no law of its to translate",
 }
 
+# the time in this module's own expressions, renamed for their evaluation (value_at)
+_TIME_TOKEN = re.compile(r"(?<![A-Za-z0-9_.])t(?![A-Za-z0-9_(])")
+_TIME_NAME = "svzTimeOfSteadyPhase"
 _CLOSED_LOOP_CORONARY = {"ClosedLoopCoronaryLeft", "ClosedLoopCoronaryRight"}
 
 # ClosedLoopHeartAndPulmonary's values and their dimensions

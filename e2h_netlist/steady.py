@@ -112,13 +112,15 @@ class Beat(Result):
     accelerated: bool = True
 
 
-def _scale(y):
+def state_scale(y: np.ndarray) -> np.ndarray:
+    """Each state's scale for relative changes: its size, at least SCALE_FLOOR of the
+    largest state's."""
     return np.maximum(np.abs(y), SCALE_FLOOR * np.max(np.abs(y)) + 1e-300)
 
 
 def relative_change(y_old: np.ndarray, y_new: np.ndarray) -> float:
     """Largest change of any state, relative to its size (floored by the largest state)."""
-    return float(np.max(np.abs(y_new - y_old) / _scale(y_old)))
+    return float(np.max(np.abs(y_new - y_old) / state_scale(y_old)))
 
 
 def integrator(model: PeriodicModel, method: str) -> str:
@@ -207,7 +209,7 @@ def _anderson_step(y, f, g, pairs):
     """
     if not pairs:
         return g
-    scale = _scale(y)
+    scale = state_scale(y)
     d_f = np.column_stack([p[0] for p in pairs]) / scale[:, None]
     d_g = np.column_stack([p[1] for p in pairs])
     norms = np.linalg.norm(d_f, axis=0)
@@ -308,7 +310,7 @@ class _Progress:
 
     def add(self, beats: int, y: np.ndarray, y_next: np.ndarray) -> None:
         if self.scale is None:  # (the first end too: a start from rest has no scale)
-            self.scale = _scale(np.maximum(np.abs(y), np.abs(y_next)))
+            self.scale = state_scale(np.maximum(np.abs(y), np.abs(y_next)))
         change = float(np.max(np.abs(y_next - y) / self.scale))
         self.best.append(min(change, self.best[-1]) if self.best else change)
         if len(self.best) <= STALL_WINDOW or self.best[-1] < self.tol:
@@ -566,7 +568,7 @@ def monodromy(model: PeriodicModel, y: np.ndarray, params: dict[str, float] | No
         return beat_map(start)[0]
 
     f0 = beat(y)
-    scale = _scale(y)
+    scale = state_scale(y)
     jac = np.empty((len(y), len(y)))
     for j in range(len(y)):
         step = np.zeros(len(y))
@@ -587,7 +589,7 @@ class _Shooting:
     """
 
     def __init__(self, model, beat_map, y, jac):
-        self.scale = scale = _scale(y)
+        self.scale = scale = state_scale(y)
         n = len(y)
         W = run_invariants(model, beat_map.c, y, beat_map.period) * scale[:, None]
         if W.shape[1]:

@@ -197,4 +197,6 @@ elements:
     with pytest.raises(e2h.SimulationError, match="not converging") as exc:
         m.periodic_steady_state()
     change = float(str(exc.value).split("still changes by ")[1].split(" a beat")[0])
-    assert 1e-3 < change < 10.0  # Q0 / C a beat, against the largest state's scale
+    # the capacitor gains Q0 T / C a beat, measured against the first beat's own scale,
+    # which is that gain: exactly 1 (to the message's digits)
+    assert change == pytest.approx(1.0, rel=1e-3)

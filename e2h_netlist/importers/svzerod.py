@@ -670,8 +670,8 @@ class _Translator:
             period = float(period) * self.factor(TIME)
         return {"cycles": cycles, "points_per_cycle": pts,
                 "cycle_error": self.read_cycle_error(sp, cycles), "cycle_rule": None,
-                "steady_initial": bool(sp.get("steady_initial", True)),
-                "output_all_cycles": bool(sp.get("output_all_cycles", False)),
+                "steady_initial": self.flag(sp, "steady_initial", True),
+                "output_all_cycles": self.flag(sp, "output_all_cycles"),
                 "output_interval": self.read_interval(sp),
                 "output_variable_based": self.flag(sp, "output_variable_based"),
                 "output_mean_only": self.flag(sp, "output_mean_only"),
@@ -682,8 +682,8 @@ class _Translator:
                 "absolute_tolerance": float(sp.get("absolute_tolerance", 1e-8)),
                 "rho_infty": float(sp.get("rho_infty", 0.5))}
 
-    def flag(self, sp, key):
-        v = sp.get(key, False)
+    def flag(self, sp, key, default=False):
+        v = sp.get(key, default)
         if not isinstance(v, bool):
             self.fail(f"simulation parameter {key!r} must be true or false, got {v!r}")
         return v

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import NetlistError
-from ..steady import monodromy
+from ..steady import monodromy, state_scale
 from .sampling import Design
 from .warmstart import conserve
 
@@ -91,7 +91,7 @@ class BeatModel:
         u, v = self._offsets(params), self._offsets(from_params)
         move = (np.tensordot(u - v, self.states[:, 0], axes=1)
                 + np.tensordot(u * u - v * v, self.states[:, 1], axes=1))
-        scale = np.maximum(np.abs(y), 1e-3 * np.max(np.abs(y)) + 1e-300)
+        scale = state_scale(y)
         reach = float(np.max(np.abs(move) / scale))
         if reach > START_REACH:
             move *= START_REACH / reach

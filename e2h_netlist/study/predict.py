@@ -8,8 +8,8 @@ map. Both are helped by what the study computes once.
 the nominal periodic state, and, for a design with many runs, its parabola along each
 varied parameter (through the monodromies a quarter of the parameter's spread on either
 side, in the logarithm for a positive one). A run's monodromy is predicted from its own
-parameters (Eye2Heart: about 4.1 beats a run against 4.5 with secants on one side and 3.6
-with each run's own monodromy), and the search is a quasi-Newton one
+parameters (Eye2Heart's Sobol' benchmark, bench/bench_study.py: 4.3 beats a run against 5.2
+with secants on one side; each run's own monodromy would give about 3.6), and the search is a quasi-Newton one
 (``periodic_steady_state(monodromy=...)``): a few beats where Anderson's needs about a
 dozen. The prediction only steers: each run still converges to its own periodic state to
 the study's tolerance.
@@ -111,8 +111,8 @@ def beat_model(model, design: Design, base: dict[str, float], y: np.ndarray, run
     The nominal monodromy costs n + 1 beats and saves several beats a run; each
     parameter's secants cost two periodic states and two monodromies (about 2 n + 12
     beats, at a tighter tolerance, before the workers start) and save about a beat a run
-    (Eye2Heart: 6.9 -> 6.0 beats with the secants on one side, 5.2 -> 4.2 with the
-    predicted starts and the curvatures): computed only for designs of SECANT_RUNS times
+    (Eye2Heart's Sobol' benchmark: 5.2 beats a run with the secants on one side, 4.3 with
+    the predicted starts and the curvatures): computed only for designs of SECANT_RUNS times
     n + 7 runs per parameter.
     """
     n = len(y)

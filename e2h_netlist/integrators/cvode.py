@@ -619,6 +619,10 @@ def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: 
     f = model.functions
     if int(f.n) == 0:
         return _stateless(model, c, t0, t1, max_step, times, steps, values)
+    # the order choice's verdict from the parameters alone, before the modes of this
+    # run's start are set in its own copy of c
+    period = None if max_order is not None else _trial_period(model, c, t0, t1, values,
+                                                              orders is not None)
     locked = ev.events.modes
     modes = None
     if locked:  # laws locked to a mode: its switches are needed, and the run's own c
@@ -638,8 +642,6 @@ def beat(model: Any, c: np.ndarray, t0: float, t1: float, y0: np.ndarray, rtol: 
         s.checks(f.outputs_pointer, f.n_outputs, *found)
     else:
         s.checks(None, 0, ())
-    period = None if max_order is not None else _trial_period(model, c, t0, t1, values,
-                                                              orders is not None)
     if orders is not None:
         orders.level(rtol)
     s.start(c, t0, y0, t1, *tolerances(rtol, atol, factor), max_step,

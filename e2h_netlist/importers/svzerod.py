@@ -430,7 +430,6 @@ class _Translator:
         self.initial: list[tuple] = []         # (element, field, kind, data) for p0/q0/v0
         self.internal_names: dict[str, tuple] = {}
         self.steady_unsupported = None  # a block the steady iteration here does not take
-        self.coronaries = []
         self.coronary_offset = {}  # Cc's element -> P_Cim_0 - Pim_0 (initial_state)
         self.closed_loop_coronaries = []  # (block, its intramyocardial pressure source)
         self.heart_ventricles = {}  # side -> (node key, fraction of its pressure)
@@ -731,7 +730,7 @@ class _Translator:
             if cycles < 1:
                 self.fail(f"use_cycle_to_cycle_error: its number of cycles, ceil(-max(Rd C)/T "
                           f"ln(error)) = {cycles}, is not positive")
-            sim.update(cycles=cycles, cycle_rule="windkessel", windkessel_time_constant=tau)
+            sim.update(cycles=cycles, cycle_rule="windkessel")
             return
         caps = []
         for v in self.config.get("vessels") or []:
@@ -1159,7 +1158,6 @@ class _Translator:
         self.initial.append((el_cim, "p0", "coronary",
                              (a, Ram * Ca, node, Ra, Ram, b.name, self.value_at_zero(b, "Pim"))))
         self.internal_names[f"volume_im:{b.name}"] = ("dV", el_cim)
-        self.coronaries.append(b)
         venous = self.pd_node(b, "P_v")
         self.series(b, "Rv1", m, venous, Rv, rname="Rv1")
 
@@ -1193,9 +1191,6 @@ class _Translator:
         self.steady_unsupported = self.steady_unsupported or b  # refused with steady_initial
         self.set_period(b.extra["period"], b)
         inlet, outlet = b.ins[0], b.outs[0]
-        for key in b.values:
-            if not key.startswith("_") and key not in _HEART_VALUES:
-                self.fail(f"unknown value {key!r}", b)
         v = {key: self.parameter(b, key, self.number(b, key, dim))
              for key, dim in _HEART_VALUES.items()}
         T = self.parameter(b, "T", b.extra["period"])
@@ -2059,6 +2054,7 @@ _HANDLERS = {
 }
 
 _ALLOWED = {
+    "ClosedLoopHeartAndPulmonary": set(_HEART_VALUES),
     "BloodVessel": {"R_poiseuille", "C", "L", "stenosis_coefficient"},
     "BloodVesselCRL": {"R_poiseuille", "C", "L", "stenosis_coefficient"},
     "BloodVesselRC": {"Rpd", "Cp"},

@@ -241,6 +241,7 @@ def check_constant_fields(model: Any, c: Any, overrides: dict[str, float] | None
     most are one of the run-time constants ``c`` or a number, read from ``Runtime``; the
     others a small expression of them, evaluated on the program)."""
     issues = []
+    index = None  # the program's constants by symbol, for the first check that needs it
     for k, (ename, fname, at, number) in enumerate(model.runtime.constant_checks):
         if at is not None:
             value = c[at]
@@ -248,7 +249,8 @@ def check_constant_fields(model: Any, c: Any, overrides: dict[str, float] | None
             value = number
         else:
             expr = model.program.constant_checks[k][2]
-            index = {sym: i for i, sym in enumerate(model.program.c)}
+            if index is None:
+                index = {sym: i for i, sym in enumerate(model.program.c)}
             try:
                 value = float(expr.xreplace({s: c[index[s]] for s in expr.free_symbols}))
             except (TypeError, ValueError, ArithmeticError):  # e.g. sympy's zoo, 1/0

@@ -843,8 +843,7 @@ def _inverse(d: sp.Expr) -> sp.Expr:
     return 1 / d if d.is_number else sp.Pow(d, -1, evaluate=False)
 
 
-def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None,
-              slopes: dict | None = None):
+def _jacobian(assignments, rhs, xs, blocks, prog: _Program, slopes: dict):
     """Sparse d(rhs)/dx by forward accumulation through the assignments.
 
     The unknowns of an implicit block are independent variables until its residuals g are
@@ -858,7 +857,7 @@ def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None,
     the Jacobian entries that need it share it rather than each writing it out.
     """
     index = {x: j for j, x in enumerate(xs)}
-    slope_prog = _Program(prog.names) if prog is not None and slopes is not None else None
+    slope_prog = _Program(prog.names)
     deriv: dict[sp.Symbol, dict] = {}
     free_z: set[sp.Symbol] = set()
     ends = {}
@@ -920,13 +919,10 @@ def _jacobian(assignments, rhs, xs, blocks=(), prog: _Program | None = None,
     free_z.update(z for block in blocks for z in block.z)
     started = 0
     for n, (sym, expr) in enumerate(assignments, start=1):
-        if slope_prog is None:
-            deriv[sym] = gradient(expr)
-        else:
-            before = len(slope_prog.assignments)
-            deriv[sym] = gradient(expr, lambda e, sym=sym: slope_prog.assign(f"d_{sym.name}", e))
-            if len(slope_prog.assignments) > before:
-                slopes[n] = slope_prog.assignments[before:]
+        before = len(slope_prog.assignments)
+        deriv[sym] = gradient(expr, lambda e, sym=sym: slope_prog.assign(f"d_{sym.name}", e))
+        if len(slope_prog.assignments) > before:
+            slopes[n] = slope_prog.assignments[before:]
         for k in ends.get(n, ()):
             solve_block(blocks[k], [s for s, _ in assignments[started:n]])
             started = n

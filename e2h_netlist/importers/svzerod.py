@@ -1214,9 +1214,8 @@ class _Translator:
 
         def atrium(volume, side, node, volume_offset=None):
             el = self.element(f"{name}_{volume}", "exponential_chamber", node, GROUND, b,
-                              E=f"{act}*{v['Emax_' + side]}",
-                              Kp=f"(1 - {act})*{v['Kxp_' + side]}",
-                              Kv=v["Kxv_" + side], V0=v["Vaso_" + side])
+                              **_atrial_law(act, v["Emax_" + side], v["Kxp_" + side],
+                                            v["Kxv_" + side], v["Vaso_" + side]))
             if volume_offset is not None:
                 self.templates[el] = {"V0": volume_offset}
             return el
@@ -1401,8 +1400,7 @@ class _Translator:
             kxp = self.parameter(b, "Kxp", self.number(b, "Kxp", PRESSURE))
             kxv = self.parameter(b, "Kxv", self.number(b, "Kxv", PER_VOLUME))
             vaso = self.parameter(b, "Vaso", self.number(b, "Vaso", VOLUME))
-            self.elements[el].update(E=f"{act}*{emax}", Kp=f"(1 - {act})*{kxp}", Kv=kxv,
-                                     V0=vaso)
+            self.elements[el].update(_atrial_law(act, emax, kxp, kxv, vaso))
         else:
             emax = self.parameter(b, "Emax", self.number(b, "Emax", ELASTANCE))
             emin = self.parameter(b, "Emin", self.number(b, "Emin", ELASTANCE))
@@ -1993,6 +1991,13 @@ _TIME_NAME = "svzTimeOfSteadyPhase"
 _CLOSED_LOOP_CORONARY = {"ClosedLoopCoronaryLeft", "ClosedLoopCoronaryRight"}
 
 # ClosedLoopHeartAndPulmonary's values and their dimensions
+def _atrial_law(act: str, emax: str, kxp: str, kxv: str, vaso: str) -> dict:
+    """An exponential chamber's fields for svZeroDSolver's atrial law,
+    P = A(t) Emax (V - Vaso) + (1 - A(t)) Kxp (exp(Kxv (V - Vaso)) - 1): the heart block's
+    atria and ChamberElastanceInductorExponential."""
+    return {"E": f"{act}*{emax}", "Kp": f"(1 - {act})*{kxp}", "Kv": kxv, "V0": vaso}
+
+
 _HEART_VALUES = {
     "Tsa": NONE, "tpwave": NONE, "Erv_s": ELASTANCE, "Elv_s": ELASTANCE, "iml": NONE,
     "imr": NONE, "Lra_v": INERTANCE, "Rra_v": RESISTANCE, "Lrv_a": INERTANCE,

@@ -52,7 +52,8 @@ def notice(message: str) -> None:
         LOG.warning("e2h-netlist: %s", message)
 SPARSE_FROM = 60  # states; from here on the Jacobian is handed over as a sparse matrix
 UNITS = metrics.UNITS  # t: s, P: mmHg, Q: ml/s, V: ml
-_COLUMN = re.compile(r"([PQV])\[([^\[\]]+)\]\Z")
+# a result column that names a quantity: its letter and the node or element
+COLUMN = re.compile(r"([PQV])\[([^\[\]]+)\]\Z")
 
 
 def unit_of(column: str, units: dict[str, str] | None = None) -> str:
@@ -61,7 +62,7 @@ def unit_of(column: str, units: dict[str, str] | None = None) -> str:
     units = units or UNITS
     if column == "t":
         return units["t"]
-    match = _COLUMN.match(column)
+    match = COLUMN.match(column)
     if match is None:
         raise NetlistError(f"{column!r} names no quantity: expected t, P[node], Q[element] or "
                            "V[element]")
@@ -302,7 +303,7 @@ class Result:
                                "and at least two rows of numbers")
         header = rows[0]
         for name in header[1:]:
-            if _COLUMN.match(name) is None:
+            if COLUMN.match(name) is None:
                 raise NetlistError(f"{path}: column {name!r} names no quantity: expected "
                                    "P[node], Q[element] or V[element]")
         try:
@@ -327,7 +328,7 @@ class Result:
                 system = meta.get("system")
         tables: dict[str, dict[str, np.ndarray]] = {"P": {}, "Q": {}, "V": {}}
         for j, name in enumerate(header[1:], start=1):
-            match = _COLUMN.match(name)
+            match = COLUMN.match(name)
             tables[match.group(1)][match.group(2)] = data[:, j]
         return cls(t, np.zeros((0, len(t))), [], tables["P"], tables["Q"], tables["V"], params,
                    {"source": os.fspath(path), "system": system})

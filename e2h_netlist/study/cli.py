@@ -8,13 +8,13 @@ an interrupted study exits 130 and says how to resume.
 """
 from __future__ import annotations
 
-import re
 import sys
 import time
 from pathlib import Path
 
 from ..cli import Parser, run_guarded
 from ..errors import NetlistError
+from ..results import COLUMN
 from . import spec as specs
 from .run import run_study
 
@@ -23,15 +23,12 @@ def _say(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-KEPT = re.compile(r"(P|Q|V)\[([^\[\],]+)\]")
-
-
 def kept_waveforms(text: str) -> dict[str, tuple[str, ...]] | None:
     """``--keep P[node],V[element]`` as ``run_study``'s ``keep=`` mapping; None if
     malformed."""
     keep: dict[str, list[str]] = {}
     for item in text.split(","):
-        match = KEPT.fullmatch(item.strip())
+        match = COLUMN.match(item.strip())
         if match is None:
             return None
         names = keep.setdefault(match.group(1), [])

@@ -144,22 +144,20 @@ class _BeatMap:
         self.max_order = max_order  # CVODE's cap (None: its automatic choice ...)
         self.orders = None  # ... by one period after another: cvode.BeatOrders
         self.beats = 0
-        # the coarse levels looser than the run's own tolerance (a level no looser would
-        # only integrate a start twice at the same tolerance)
-        self.coarse = self.levels(COARSE)
 
     def levels(self, table):
-        """The levels of ``table`` looser than the run's own tolerance."""
+        """The levels of ``table`` looser than the run's own tolerance (a level no looser
+        would only integrate a start twice at the same tolerance)."""
         return tuple(level for level in table if level[0] > self.rtol)
 
-    def __call__(self, y, sampled=False, level=None):
-        """(end state, solution) of a beat from ``y``; ``level`` indexes ``self.coarse``
-        (None, or past its end: the run's own tolerance)."""
+    def __call__(self, y, sampled=False, coarse=None):
+        """(end state, solution) of a beat from ``y``; ``coarse``: a looser rtol for it
+        (atol in proportion), None: the run's own tolerance."""
         t0 = self.beats * self.period
         t1 = t0 + self.period
         rtol, atol = self.rtol, self.atol
-        if level is not None and level < len(self.coarse):  # atol in proportion
-            rtol, atol = self.coarse[level][0], atol * self.coarse[level][0] / rtol
+        if coarse is not None:
+            rtol, atol = coarse, atol * coarse / rtol
         t_eval = np.linspace(t0, t1, SAMPLES_PER_BEAT + 1) if sampled else np.array([t1])
         self.beats += 1
         if self.method == "CVODE":
@@ -364,12 +362,14 @@ def _brute_force(model, beat_map, y, tol, max_beats, progress):
         y = y_next
 
 
-def _trial_beat(beat_map, y, sampled, level, progress, may_fail, change):
-    """(end, solution, change) of a beat from ``y``, counted and watched; a start that
-    ``may_fail`` (one the search proposed) and that the solver cannot integrate gives
+def _trial_beat(beat_map, y, sampled, coarse, level, progress, may_fail, change):
+    """(end, solution, change) of a beat from ``y`` at the level ``level`` of the search's
+    table ``coarse`` (past its end: the run's own tolerance), counted and watched; a start
+    that ``may_fail`` (one the search proposed) and that the solver cannot integrate gives
     (None, None, the last change): the search rejects it."""
     try:
-        g, sol = beat_map(y, sampled=sampled, level=level)
+        g, sol = beat_map(y, sampled=sampled,
+                          coarse=coarse[level][0] if level < len(coarse) else None)
     except SimulationError:
         if not may_fail:
             raise
@@ -410,14 +410,14 @@ def _accelerated(model, beat_map, y, tol, max_beats, progress):
     accelerating = False  # the plain beats showed the linear regime
     rho = RHO_UNKNOWN  # the slowest contraction a beat, as the plain beats showed it
     extrapolated = False  # whether y came from the secant model
-    coarse = beat_map.coarse
+    coarse = beat_map.levels(COARSE)
     level = 0  # index into coarse; len(coarse): the run's own tolerance
     change = np.inf
     while True:
         if beat_map.beats >= max_beats:
             raise _too_many(model, max_beats, change, tol)
         final = level == len(coarse)
-        g, sol, change = _trial_beat(beat_map, y, final and change < 100 * tol, level,
+        g, sol, change = _trial_beat(beat_map, y, final and change < 100 * tol, coarse, level,
                                      progress, extrapolated, change)
         if extrapolated and (g is None or change >= base[2]):
             # the secant model misled: step plainly from the last start kept
@@ -637,8 +637,8 @@ def _newton(model, beat_map, y, tol, max_beats, progress, jac):
     step (at most SHRINK times the one rejected) is tried from the beat kept. After
     BACKTRACKS such steps in a row, or when the model shows no contracting periodic
     state, Anderson's search (:func:`_accelerated`, with its own start-up) takes over
-    from the last beat kept. The first beat is coarse (``beat_map.coarse[0]``) when it is
-    far from the periodic state, its step correcting all but its own error; every beat
+    from the last beat kept. The first beat is coarse (``NEWTON_COARSE``'s first level) when
+    it is far from the periodic state, its step correcting all but its own error; every beat
     after it runs at the run's own tolerance. Converged: the beat's change is below
     tol (1 - rho), rho the slowest contraction the model shows, and the Newton step (the
     model's distance to the periodic state) below tol.
@@ -647,9 +647,9 @@ def _newton(model, beat_map, y, tol, max_beats, progress, jac):
     if shooting.contraction() >= 1.0:  # no contracting periodic state in that model
         return _accelerated(model, beat_map, y, tol, max_beats, progress)
     scale = shooting.scale
-    beat_map.coarse = coarse = beat_map.levels(NEWTON_COARSE)
+    coarse = beat_map.levels(NEWTON_COARSE)
     final = len(coarse)
-    level = 0  # index into beat_map.coarse; final: the run's own tolerance
+    level = 0  # index into coarse; final: the run's own tolerance
     base = None  # the last beat kept: (beat end, change)
     prev = None  # the last beat kept: (z, residual, level, its secant spans levels)
     z = np.zeros(shooting.Q.shape[1])  # y = y_start + scale * Q z
@@ -662,8 +662,8 @@ def _newton(model, beat_map, y, tol, max_beats, progress, jac):
     while True:
         if beat_map.beats >= max_beats:
             raise _too_many(model, max_beats, change, tol)
-        g, sol, change = _trial_beat(beat_map, y, level == final and near, level, progress,
-                                     base is not None, change)
+        g, sol, change = _trial_beat(beat_map, y, level == final and near, coarse, level,
+                                     progress, base is not None, change)
         r = None if g is None else shooting.residual(y, g)
         if base is not None and (g is None or change >= base[1]):
             # the step went beyond where the model holds: its secant corrects the model,
@@ -671,7 +671,6 @@ def _newton(model, beat_map, y, tol, max_beats, progress, jac):
             rejected += 1
             if rejected > BACKTRACKS:  # a new search, watched from its own first beat
                 beat_map.watch = _Progress(model, tol, max_beats)
-                beat_map.coarse = beat_map.levels(COARSE)
                 return _accelerated(model, beat_map, base[0], tol, max_beats, progress)
             if r is not None and (prev[2] == level or prev[3]):
                 shooting.update(z - prev[0], r - prev[1])
